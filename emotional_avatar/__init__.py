@@ -1,0 +1,14 @@
+"""Emotional Avatar core: everything that does not need Blender.
+
+Arrays in, arrays out. Nothing in this package imports ``bpy``; the Blender layer
+(``operators/``, ``panels/`` at the extension's root) calls into it.
+
+Folders, one concern each:
+
+- ``mesh/``     polygon meshes as numpy arrays: OBJ and MakeHuman target I/O, triangulation.
+- ``assets/``   files the extension needs at run time (landmark models, the default avatar):
+                where they live, how set-up fetches and checks them, clear errors when missing.
+- ``cli/``      ``python -m emotional_avatar <command>``: one module per command.
+"""
+
+__version__ = "0.1.0"
