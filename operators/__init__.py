@@ -1,0 +1,41 @@
+"""Blender operators: read Blender data, call the core, write results back, report errors.
+
+Heavy work (and the core's scipy/OpenCV imports) happens inside ``execute``; registering stays light.
+"""
+
+import bpy
+
+from .base import AvatarOperator
+
+
+class AVATAR_OT_add_default_avatar(AvatarOperator):
+    """Add the bundled MakeHuman head (CC0) with eyes and ARKit face-unit shape keys"""
+
+    bl_idname = "avatar.add_default_avatar"
+    bl_label = "Add Default Avatar"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    def run(self, context):
+        from .avatar import add_default_avatar
+
+        head = add_default_avatar(context.collection)
+        for obj in context.selected_objects:
+            obj.select_set(False)
+        head.select_set(True)
+        context.view_layer.objects.active = head
+        self.report({'INFO'}, f"Added {head.name} ({len(head.data.vertices)} vertices, "
+                              f"{len(head.data.shape_keys.key_blocks) - 1} face units)")
+        return {'FINISHED'}
+
+
+classes = (AVATAR_OT_add_default_avatar,)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

@@ -1,0 +1,44 @@
+"""Put the default avatar (head, eyes, ARKit face-unit shape keys, materials) into a scene."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import bpy
+from mathutils import Matrix
+
+from ..emotional_avatar.avatar import load_default_avatar
+from ..emotional_avatar.avatar.eyes import uv_sphere
+from .materials import make_eye_material, make_skin_material
+from .meshes import add_shape_keys, mesh_from_polymesh
+
+AVATAR_PROP = "emotional_avatar"           # JSON on the head object: what it is, for later set-up
+HEAD_NAME = "Avatar Head"
+
+# The core works in the MakeHuman frame (decimetres, +Y up, face along +Z). The object
+# transform turns that into Blender's (metres, +Z up, face along -Y) so mesh data == core arrays.
+CORE_TO_BLENDER = Matrix.Rotation(math.pi / 2, 4, 'X') @ Matrix.Scale(0.1, 4)
+
+
+def add_default_avatar(collection: bpy.types.Collection) -> bpy.types.Object:
+    """Create the default avatar in ``collection``; returns the head object (eyes are its children)."""
+    avatar = load_default_avatar()
+    head = bpy.data.objects.new(HEAD_NAME, mesh_from_polymesh(HEAD_NAME, avatar.head))
+    head.matrix_world = CORE_TO_BLENDER
+    head.data.materials.append(make_skin_material())
+    collection.objects.link(head)
+    add_shape_keys(head, avatar.face_units)
+    head[AVATAR_PROP] = json.dumps({"kind": "default_avatar", "format": 1,
+                                    "vertex_count": avatar.head.n_vertices})
+
+    eye_material = make_eye_material()
+    eye_mesh = mesh_from_polymesh("Avatar Eye", uv_sphere(avatar.eye_radius))
+    eye_mesh.materials.append(eye_material)
+    for side, centre in zip(("L", "R"), avatar.eye_centres):
+        eye = bpy.data.objects.new(f"Avatar Eye.{side}", eye_mesh)
+        eye.parent = head
+        eye.matrix_parent_inverse = Matrix.Identity(4)
+        eye.location = centre
+        collection.objects.link(eye)
+    return head

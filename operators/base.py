@@ -1,0 +1,32 @@
+"""The one base class every Emotional Avatar operator uses: errors become reports, not crashes."""
+
+from __future__ import annotations
+
+import logging
+
+import bpy
+
+log = logging.getLogger(__name__)
+
+
+class AvatarOperator(bpy.types.Operator):
+    """Runs ``run(context)``; a failure is reported and the operator cancels.
+
+    Blender's undo system restores the scene for ``{'UNDO'}`` operators that cancel, so a
+    failed operator leaves the scene as it was. Tests set ``raise_errors = True`` to see tracebacks.
+    """
+
+    raise_errors = False
+
+    def run(self, context) -> set[str]:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def execute(self, context):
+        try:
+            return self.run(context)
+        except Exception as exc:  # noqa: BLE001 - every failure must become a report
+            log.exception("%s failed", self.bl_idname)
+            self.report({'ERROR'}, f"{self.bl_label} failed: {exc}")
+            if self.raise_errors:
+                raise
+            return {'CANCELLED'}

@@ -1,0 +1,79 @@
+"""Materials the project makes by nodes: skin and eyes (no textures of unclear licence)."""
+
+from __future__ import annotations
+
+import bpy
+
+
+def _principled(tree) -> bpy.types.Node:
+    return next(n for n in tree.nodes if n.type == 'BSDF_PRINCIPLED')
+
+
+def _set_input(node, names: tuple[str, ...], value) -> None:
+    """Set the first input that exists: socket names moved between Blender versions."""
+    for name in names:
+        if name in node.inputs:
+            node.inputs[name].default_value = value
+            return
+
+
+def make_skin_material(name: str = "Avatar Skin") -> bpy.types.Material:
+    """Principled skin: two tones mixed by fine noise (mottling), subsurface scattering, soft gloss."""
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    tree = mat.node_tree
+    bsdf = _principled(tree)
+    coords = tree.nodes.new("ShaderNodeTexCoord")
+    noise = tree.nodes.new("ShaderNodeTexNoise")
+    noise.inputs["Scale"].default_value = 45.0
+    noise.inputs["Detail"].default_value = 6.0
+    tones = tree.nodes.new("ShaderNodeValToRGB")
+    tones.color_ramp.elements[0].color = (0.50, 0.27, 0.18, 1.0)
+    tones.color_ramp.elements[1].color = (0.60, 0.35, 0.25, 1.0)
+    tones.color_ramp.elements[0].position = 0.35
+    tones.color_ramp.elements[1].position = 0.70
+    bump = tree.nodes.new("ShaderNodeBump")
+    bump.inputs["Strength"].default_value = 0.04
+    links = tree.links
+    links.new(coords.outputs["Object"], noise.inputs["Vector"])
+    links.new(noise.outputs["Fac"], tones.inputs["Fac"])
+    links.new(tones.outputs["Color"], bsdf.inputs["Base Color"])
+    links.new(noise.outputs["Fac"], bump.inputs["Height"])
+    links.new(bump.outputs["Normal"], bsdf.inputs["Normal"])
+    _set_input(bsdf, ("Roughness",), 0.48)
+    _set_input(bsdf, ("Subsurface Weight", "Subsurface"), 0.25)
+    _set_input(bsdf, ("Subsurface Radius",), (1.0, 0.35, 0.2))
+    _set_input(bsdf, ("Subsurface Scale",), 0.05)
+    _set_input(bsdf, ("Specular IOR Level", "Specular"), 0.4)
+    mat.diffuse_color = (0.78, 0.55, 0.45, 1.0)          # Workbench / viewport colour
+    return mat
+
+
+def make_eye_material(name: str = "Avatar Eye") -> bpy.types.Material:
+    """Sclera, iris and pupil by angle from the eyeball's +Z pole (object coordinates)."""
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    tree = mat.node_tree
+    bsdf = _principled(tree)
+    coords = tree.nodes.new("ShaderNodeTexCoord")
+    normalize = tree.nodes.new("ShaderNodeVectorMath")
+    normalize.operation = 'NORMALIZE'
+    split = tree.nodes.new("ShaderNodeSeparateXYZ")
+    ramp = tree.nodes.new("ShaderNodeValToRGB")
+    ramp.color_ramp.interpolation = 'EASE'
+    elements = ramp.color_ramp.elements
+    elements[0].position, elements[0].color = 0.80, (0.85, 0.83, 0.80, 1.0)   # sclera
+    elements[1].position, elements[1].color = 0.985, (0.01, 0.01, 0.01, 1.0)  # pupil
+    for position, color in ((0.905, (0.80, 0.78, 0.75, 1.0)), (0.915, (0.16, 0.09, 0.04, 1.0)),
+                            (0.955, (0.30, 0.18, 0.08, 1.0)), (0.975, (0.02, 0.015, 0.01, 1.0))):
+        element = elements.new(position)
+        element.color = color
+    links = tree.links
+    links.new(coords.outputs["Object"], normalize.inputs[0])
+    links.new(normalize.outputs["Vector"], split.inputs["Vector"])
+    links.new(split.outputs["Z"], ramp.inputs["Fac"])
+    links.new(ramp.outputs["Color"], bsdf.inputs["Base Color"])
+    _set_input(bsdf, ("Roughness",), 0.08)
+    _set_input(bsdf, ("Coat Weight", "Clearcoat"), 0.6)
+    mat.diffuse_color = (0.9, 0.9, 0.9, 1.0)
+    return mat
