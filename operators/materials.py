@@ -5,6 +5,14 @@ from __future__ import annotations
 import bpy
 
 
+def _new_node_material(name: str) -> bpy.types.Material:
+    """A material with its default node tree (Blender 5 always has one; 4.x needs use_nodes)."""
+    mat = bpy.data.materials.new(name)
+    if bpy.app.version < (5, 0, 0):
+        mat.use_nodes = True
+    return mat
+
+
 def _principled(tree) -> bpy.types.Node:
     return next(n for n in tree.nodes if n.type == 'BSDF_PRINCIPLED')
 
@@ -19,8 +27,7 @@ def _set_input(node, names: tuple[str, ...], value) -> None:
 
 def make_skin_material(name: str = "Avatar Skin") -> bpy.types.Material:
     """Principled skin: two tones mixed by fine noise (mottling), subsurface scattering, soft gloss."""
-    mat = bpy.data.materials.new(name)
-    mat.use_nodes = True
+    mat = _new_node_material(name)
     tree = mat.node_tree
     bsdf = _principled(tree)
     coords = tree.nodes.new("ShaderNodeTexCoord")
@@ -51,8 +58,7 @@ def make_skin_material(name: str = "Avatar Skin") -> bpy.types.Material:
 
 def make_eye_material(name: str = "Avatar Eye") -> bpy.types.Material:
     """Sclera, iris and pupil by angle from the eyeball's +Z pole (object coordinates)."""
-    mat = bpy.data.materials.new(name)
-    mat.use_nodes = True
+    mat = _new_node_material(name)
     tree = mat.node_tree
     bsdf = _principled(tree)
     coords = tree.nodes.new("ShaderNodeTexCoord")

@@ -9,6 +9,7 @@ Units are the base mesh's: decimetres, +Z forward, +Y up.
 from __future__ import annotations
 
 import json
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -113,6 +114,8 @@ def build_default_avatar(source_dir: Path | None = None, out_path: Path | None =
 
     out_path = Path(out_path or data_dir() / "avatar" / "default_head.npz")
     out_path.parent.mkdir(parents=True, exist_ok=True)
+    if (source_dir / "LICENSE.md").is_file():          # CC0 needs no notice; keep the provenance anyway
+        shutil.copyfile(source_dir / "LICENSE.md", out_path.parent / "LICENSE-MakeHuman-CC0.md")
     np.savez_compressed(
         out_path, format_version=FORMAT_VERSION,
         vertices=head.vertices, loop_starts=head.loop_starts, loop_totals=head.loop_totals,

@@ -1,0 +1,97 @@
+"""Build the installable extension zip(s): fetch the manifest's wheels, validate, build.
+
+    python scripts/build_extension.py [--out build/extension] [--platform linux-x64]
+
+Wheel file names in ``blender_manifest.toml`` are the source of truth: each is downloaded from
+PyPI with ``pip download --only-binary=:all: --platform ... --python-version ...`` into ``wheels/``.
+Then Blender's own extension CLI (shipped inside the bpy wheel) validates and builds, one zip per
+platform (``--split-platforms``). Run with the project's environment (it needs bpy installed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import re
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+WHEEL_NAME = re.compile(r"^(?P<name>[^-]+)-(?P<version>[^-]+)-(?P<py>[^-]+)-(?P<abi>[^-]+)-(?P<plat>[^-]+)\.whl$")
+BLENDER_PLATFORM_OF_TAG = (("manylinux", "linux-x64"), ("win_amd64", "windows-x64"), ("macosx", "macos-arm64"))
+
+
+def blender_ext_cli() -> Path:
+    """Path of ``blender_ext.py`` inside the installed bpy module."""
+    spec = importlib.util.find_spec("bpy")
+    if spec is None or not spec.submodule_search_locations:
+        sys.exit("error: bpy is not installed in this Python; run scripts/setup.sh first")
+    for location in spec.submodule_search_locations:
+        found = sorted(Path(location).glob("*/scripts/addons_core/bl_pkg/cli/blender_ext.py"))
+        if found:
+            return found[-1]
+    sys.exit("error: blender_ext.py not found inside the bpy module")
+
+
+def wheel_platform(filename: str) -> str | None:
+    plat = WHEEL_NAME.match(filename)["plat"]
+    return next((p for tag, p in BLENDER_PLATFORM_OF_TAG if tag in plat), None)
+
+
+def fetch_wheel(filename: str, into: Path) -> None:
+    """Download exactly ``filename`` from PyPI (pip picks by tags; the name is then checked)."""
+    m = WHEEL_NAME.match(filename)
+    if m is None:
+        sys.exit(f"error: {filename} is not a wheel file name")
+    cmd = [sys.executable, "-m", "pip", "download", "--quiet", "--no-deps", "--only-binary=:all:",
+           "-d", str(into), f"{m['name'].replace('_', '-')}=={m['version']}"]
+    if m["plat"] != "any":
+        python = "3.11" if m["abi"] == "abi3" else f"{m['py'][2]}.{m['py'][3:]}"
+        cmd += ["--platform", m["plat"].split(".")[0], "--python-version", python]
+    subprocess.run(cmd, check=True)
+    if not (into / filename).is_file():
+        sys.exit(f"error: PyPI did not give {filename}; update blender_manifest.toml")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "build" / "extension")
+    parser.add_argument("--platform", action="append",
+                        help="only these Blender platforms (linux-x64, windows-x64, macos-arm64); default all")
+    args = parser.parse_args(argv)
+
+    manifest = tomllib.loads((ROOT / "blender_manifest.toml").read_text())
+    platforms = args.platform or manifest["platforms"]
+    wheels_dir = ROOT / "wheels"
+    wheels_dir.mkdir(exist_ok=True)
+    for entry in manifest["wheels"]:
+        filename = Path(entry).name
+        target_platform = wheel_platform(filename)
+        if (target_platform is None or target_platform in platforms) and not (wheels_dir / filename).is_file():
+            print(f"fetching {filename}")
+            fetch_wheel(filename, wheels_dir)
+
+    data = ROOT / "emotional_avatar" / "data"
+    if not (data / "models").is_dir() or not (data / "avatar" / "default_head.npz").is_file():
+        sys.exit("error: run-time files missing; run `python -m emotional_avatar setup` first")
+
+    cli = blender_ext_cli()
+    subprocess.run([sys.executable, str(cli), "validate", str(ROOT)], check=True)
+    args.out.mkdir(parents=True, exist_ok=True)
+    for platform in platforms:
+        missing = [Path(w).name for w in manifest["wheels"] if wheel_platform(Path(w).name) == platform
+                   and not (wheels_dir / Path(w).name).is_file()]
+        if missing:
+            sys.exit(f"error: wheels missing for {platform}: {missing}")
+    subprocess.run([sys.executable, str(cli), "build", "--source-dir", str(ROOT),
+                    "--output-dir", str(args.out), "--split-platforms"], check=True)
+    # --split-platforms builds every platform of the manifest; keep the ones asked for.
+    for zip_path in sorted(args.out.glob("*.zip")):
+        print(f"built {zip_path} ({zip_path.stat().st_size / 1e6:.0f} MB)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

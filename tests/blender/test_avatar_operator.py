@@ -1,0 +1,68 @@
+"""The Add Default Avatar operator on real Blender data."""
+
+import numpy as np
+import bpy
+
+from emotional_avatar.avatar import load_default_avatar
+
+
+def _snapshot():
+    return (len(bpy.data.objects), len(bpy.data.meshes), len(bpy.data.materials))
+
+
+def test_add_default_avatar_builds_head_eyes_and_shape_keys(ext, empty_scene):
+    assert bpy.ops.avatar.add_default_avatar() == {'FINISHED'}
+    head = bpy.data.objects["Avatar Head"]
+    avatar = load_default_avatar()
+    co = np.empty(len(head.data.vertices) * 3, dtype=np.float32)
+    head.data.vertices.foreach_get("co", co)
+    assert np.allclose(co.reshape(-1, 3), avatar.head.vertices, atol=1e-5)   # mesh data == core arrays
+    keys = head.data.shape_keys.key_blocks
+    assert len(keys) == 53 and keys[0].name == "Basis"
+    jaw = np.empty(len(co), dtype=np.float32)
+    keys["jawOpen"].data.foreach_get("co", jaw)
+    assert np.allclose(jaw.reshape(-1, 3) - co.reshape(-1, 3), avatar.face_unit_dense("jawOpen"), atol=1e-5)
+    eyes = [o for o in bpy.data.objects if o.parent is head]
+    assert sorted(o.name for o in eyes) == ["Avatar Eye.L", "Avatar Eye.R"]
+    # Blender's frame: Z up, face towards -Y, real size (a head is ~25-30 cm tall)
+    z = [(head.matrix_world @ v.co).z for v in head.data.vertices]
+    assert 0.2 < max(z) - min(z) < 0.35
+    nose = max(head.data.vertices, key=lambda v: v.co.z)
+    assert (head.matrix_world @ nose.co).y < -0.1
+    assert head.active_material.name.startswith("Avatar Skin")
+
+
+def test_missing_avatar_file_is_reported_and_changes_nothing(ext, empty_scene, tmp_path, monkeypatch):
+    monkeypatch.setenv("EMOTIONAL_AVATAR_DATA", str(tmp_path))
+    before = _snapshot()
+    try:
+        bpy.ops.avatar.add_default_avatar()
+    except RuntimeError as exc:          # bpy turns an ERROR report into RuntimeError when run from Python
+        assert "run set-up first" in str(exc)
+    else:
+        raise AssertionError("the operator should have reported an error")
+    assert _snapshot() == before
+
+
+def test_panel_draws_with_and_without_avatar(ext, empty_scene):
+    from types import SimpleNamespace
+
+    class Layout:
+        def __init__(self):
+            self.calls = []
+
+        def operator(self, idname, **kw):
+            self.calls.append(("operator", idname))
+
+        def label(self, text="", **kw):
+            self.calls.append(("label", text))
+
+    panel_cls = bpy.types.VIEW3D_PT_emotional_avatar
+    for with_avatar in (False, True):
+        if with_avatar:
+            bpy.ops.avatar.add_default_avatar()
+        layout = Layout()
+        panel_cls.draw(SimpleNamespace(layout=layout), bpy.context)
+        assert ("operator", "avatar.add_default_avatar") in layout.calls
+        labels = " ".join(text for kind, text in layout.calls if kind == "label")
+        assert ("52 face units" in labels) == with_avatar

@@ -1,0 +1,49 @@
+"""The demo job end to end, as a pipeline user runs it."""
+
+import subprocess
+import sys
+
+import numpy as np
+
+from testdata import ROOT
+
+
+def _run_demo(out, *extra):
+    return subprocess.run([sys.executable, "-m", "emotional_avatar", "demo", "--out", str(out), *extra],
+                          cwd=ROOT, capture_output=True, text=True, timeout=600)
+
+
+def _check_outputs(out):
+    import cv2
+
+    assert (out / "avatar.blend").stat().st_size > 100_000
+    image = cv2.imread(str(out / "avatar.png"))
+    assert image is not None
+    h, w = image.shape[:2]
+    centre = image[h // 3: 2 * h // 3, w // 3: 2 * w // 3].astype(float)
+    corner = image[: h // 10, : w // 10].astype(float)
+    assert centre.std() > 5                                    # shaded face, not a flat fill
+    assert abs(centre.mean() - corner.mean()) > 20             # the head stands out from the background
+    # skin is warm: red above blue in the face (OpenCV images are BGR)
+    assert centre[..., 2].mean() > centre[..., 0].mean() + 10
+    return image
+
+
+def test_demo_cycles_writes_blend_and_png(tmp_path):
+    result = _run_demo(tmp_path, "--resolution", "256", "256", "--samples", "4")
+    assert result.returncode == 0, result.stderr[-2000:]
+    _check_outputs(tmp_path)
+
+
+def test_demo_blend_reloads_with_the_avatar(tmp_path):
+    result = _run_demo(tmp_path, "--engine", "workbench", "--resolution", "200", "200")
+    assert result.returncode == 0, result.stderr[-2000:]
+    _check_outputs(tmp_path)
+    check = ("import bpy, sys; bpy.ops.wm.open_mainfile(filepath=sys.argv[1]); "
+             "h = bpy.data.objects['Avatar Head']; "
+             "print(len(h.data.vertices), len(h.data.shape_keys.key_blocks), 'emotional_avatar' in h)")
+    reopened = subprocess.run([sys.executable, "-c", check, str(tmp_path / "avatar.blend")],
+                              capture_output=True, text=True, timeout=300)
+    assert reopened.returncode == 0, reopened.stderr[-2000:]
+    count, keys, tagged = reopened.stdout.split()[-3:]
+    assert int(count) > 3000 and int(keys) == 53 and tagged == "True"

@@ -1,0 +1,53 @@
+"""The built zip validates, installs into a clean user folder, registers, and unregisters cleanly."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from testdata import ROOT
+
+HERE = Path(__file__).resolve().parent
+
+
+@pytest.fixture(scope="module")
+def extension_zip():
+    """The linux-x64 zip that scripts/test.sh builds; built here if a developer runs pytest alone."""
+    zips = sorted((ROOT / "build" / "extension").glob("emotional_avatar-*-linux_x64.zip"))
+    if not zips:
+        subprocess.run([sys.executable, str(ROOT / "scripts" / "build_extension.py"),
+                        "--platform", "linux-x64"], check=True, cwd=ROOT)
+        zips = sorted((ROOT / "build" / "extension").glob("emotional_avatar-*-linux_x64.zip"))
+    return zips[-1]
+
+
+def test_manifest_validates():
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from build_extension import blender_ext_cli
+
+    result = subprocess.run([sys.executable, str(blender_ext_cli()), "validate", str(ROOT)],
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_zip_installs_registers_and_unregisters(extension_zip, tmp_path):
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
+    result = subprocess.run([sys.executable, str(HERE / "install_check.py"), str(extension_zip)],
+                            capture_output=True, text=True, env=env, timeout=600)
+    line = next((l for l in result.stdout.splitlines() if l.startswith("REPORT ")), None)
+    assert line, result.stdout[-3000:] + result.stderr[-3000:]
+    report = json.loads(line[len("REPORT "):])
+    assert report["before"]["enabled"] is False and report["before"]["classes"] == []
+    assert report["install_result"] == ["FINISHED"]
+    assert report["installed"]["enabled"] and report["installed"]["panel"] and report["installed"]["operator"]
+    assert report["operator_result"] == ["FINISHED"]
+    assert {"Avatar Head", "Avatar Eye.L", "Avatar Eye.R"} <= set(report["objects"])
+    disabled = report["disabled"]
+    assert disabled["enabled"] is False and disabled["classes"] == []
+    assert disabled["handlers"] == report["before"]["handlers"]
+    # the wheels for this Python were unpacked into the user folder, and removed on disable
+    assert {"scipy", "sklearn", "cv2", "joblib"} <= set(report["wheels"])
+    assert not {"scipy", "sklearn", "cv2"} & set(report["wheels_after_disable"])
