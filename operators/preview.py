@@ -62,7 +62,8 @@ def configure_render(scene: bpy.types.Scene, engine: str = "cycles", resolution=
     if scene.world is None:
         scene.world = bpy.data.worlds.new("Avatar World")
     scene.world.color = (0.05, 0.055, 0.065)
-    scene.world.use_nodes = True
+    if bpy.app.version < (5, 0, 0):
+        scene.world.use_nodes = True
     background = scene.world.node_tree.nodes.get("Background")
     if background is not None:
         background.inputs["Color"].default_value = (0.05, 0.055, 0.065, 1.0)
