@@ -12,7 +12,10 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import json
+import os
 import re
+import shutil
 import subprocess
 import sys
 import tomllib
@@ -79,18 +82,40 @@ def main(argv=None) -> int:
 
     cli = blender_ext_cli()
     subprocess.run([sys.executable, str(cli), "validate", str(ROOT)], check=True)
+    stage = stage_sources(manifest, platforms, ROOT / "build" / "stage")
     args.out.mkdir(parents=True, exist_ok=True)
-    for platform in platforms:
-        missing = [Path(w).name for w in manifest["wheels"] if wheel_platform(Path(w).name) == platform
-                   and not (wheels_dir / Path(w).name).is_file()]
-        if missing:
-            sys.exit(f"error: wheels missing for {platform}: {missing}")
-    subprocess.run([sys.executable, str(cli), "build", "--source-dir", str(ROOT),
+    subprocess.run([sys.executable, str(cli), "build", "--source-dir", str(stage),
                     "--output-dir", str(args.out), "--split-platforms"], check=True)
-    # --split-platforms builds every platform of the manifest; keep the ones asked for.
-    for zip_path in sorted(args.out.glob("*.zip")):
+    for platform in platforms:
+        zip_path = args.out / f"{manifest['id']}-{manifest['version']}-{platform.replace('-', '_')}.zip"
         print(f"built {zip_path} ({zip_path.stat().st_size / 1e6:.0f} MB)")
     return 0
+
+
+def stage_sources(manifest: dict, platforms: list[str], stage: Path) -> Path:
+    """A copy of the sources whose manifest lists only ``platforms`` and their wheels.
+
+    ``blender_ext.py build --split-platforms`` builds every platform its manifest names, so a
+    partial build (CI needs linux-x64 only) builds from this narrowed copy. Wheels are hard links.
+    """
+    shutil.rmtree(stage, ignore_errors=True)
+    skip = {".git", ".venv", "build", "wheels", "__pycache__", ".pytest_cache"}
+    shutil.copytree(ROOT, stage, ignore=lambda folder, names: [n for n in names if n in skip])
+    (stage / "wheels").mkdir()
+    kept = []
+    for entry in manifest["wheels"]:
+        name = Path(entry).name
+        if wheel_platform(name) in (None, *platforms):
+            source = ROOT / "wheels" / name
+            if not source.is_file():
+                sys.exit(f"error: wheel missing: {name}")
+            os.link(source, stage / "wheels" / name)
+            kept.append(entry)
+    text = (ROOT / "blender_manifest.toml").read_text()
+    text = re.sub(r"(?ms)^platforms = \[.*?\]", "platforms = " + json.dumps(platforms), text)
+    text = re.sub(r"(?ms)^wheels = \[.*?^\]", "wheels = [\n" + "".join(f'  "{w}",\n' for w in kept) + "]", text)
+    (stage / "blender_manifest.toml").write_text(text)
+    return stage
 
 
 if __name__ == "__main__":
