@@ -1,0 +1,16 @@
+"""Face landmarks: BlazeFace detection, FaceMesh 468-point landmarks, tracking, smoothing, head pose.
+
+- ``detector.py``  BlazeFace short range (128x128, 896 anchors) -> face boxes and 6 keypoints.
+- ``mesh.py``      FaceMesh v1 on a rotated 192x192 crop -> 468x3 landmarks and a presence score.
+- ``roi.py``       the rotated square crop (from a detection or from the previous landmarks).
+- ``tracker.py``   MediaPipe-style tracking: landmarks of frame t give the crop of frame t+1.
+- ``smoothing.py`` One Euro filter for landmarks (switchable).
+- ``pose.py``      similarity (Umeyama) alignment to a neutral on rigid points; head rotation.
+- ``indices.py``   named FaceMesh landmark indices used across the package.
+"""
+
+from .detector import Detection, FaceDetector
+from .mesh import FaceMesh
+from .tracker import FaceTracker, TrackResult
+
+__all__ = ["Detection", "FaceDetector", "FaceMesh", "FaceTracker", "TrackResult"]

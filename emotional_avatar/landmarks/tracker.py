@@ -1,0 +1,92 @@
+"""MediaPipe-style face tracking: detect once, then follow the face with the previous frame's landmarks."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .detector import Detection, FaceDetector
+from .mesh import FaceMesh
+from .roi import roi_from_detection, roi_from_landmarks
+
+
+@dataclass(frozen=True)
+class TrackResult:
+    """What the tracker saw in one frame.
+
+    face_found : whether landmarks are valid in this frame.
+    landmarks : (468, 3) float64 image pixels (z in the same scale), or None without a face.
+    presence : FaceMesh's face-presence score of the returned landmarks (0 without a face).
+    detected : whether the detector ran in this frame (False while tracking).
+    n_faces : faces the detector saw when it ran (0 when it did not run).
+    """
+
+    face_found: bool
+    landmarks: np.ndarray | None
+    presence: float
+    detected: bool
+    n_faces: int
+
+
+NO_FACE = TrackResult(False, None, 0.0, True, 0)
+
+
+class FaceTracker:
+    """Follows one face through a sequence of RGB frames.
+
+    The detector only runs when there is no track (start, or presence fell below
+    ``presence_threshold``). At start the largest face is chosen; on re-detection the face
+    nearest the last known position, so with several faces the same person stays followed.
+    """
+
+    def __init__(self, detector: FaceDetector | None = None, mesh: FaceMesh | None = None,
+                 presence_threshold: float = 0.5):
+        self.detector = detector or FaceDetector()
+        self.mesh = mesh or FaceMesh()
+        self.presence_threshold = presence_threshold
+        self._previous: np.ndarray | None = None     # landmarks of the last tracked frame
+        self._last_center: np.ndarray | None = None  # where the followed face was last seen
+
+    def reset(self) -> None:
+        """Forget the followed face (the next frame picks the largest face again)."""
+        self._previous = None
+        self._last_center = None
+
+    def _choose(self, detections: list[Detection]) -> Detection:
+        if self._last_center is None:
+            return max(detections, key=lambda d: d.area)
+        return min(detections, key=lambda d: float(np.linalg.norm(d.center - self._last_center)))
+
+    def _from_detection(self, rgb: np.ndarray) -> TrackResult:
+        detections = self.detector.detect(rgb)
+        if not detections:
+            return NO_FACE
+        face = self._choose(detections)
+        landmarks, presence = self.mesh.run(rgb, roi_from_detection(face.box, face.keypoints))
+        if presence < self.presence_threshold:
+            return TrackResult(False, None, presence, True, len(detections))
+        return self._keep(TrackResult(True, landmarks, presence, True, len(detections)))
+
+    def _keep(self, result: TrackResult) -> TrackResult:
+        self._previous = result.landmarks
+        self._last_center = result.landmarks[:, :2].mean(axis=0)
+        return result
+
+    def update(self, rgb: np.ndarray) -> TrackResult:
+        """Landmarks for the next frame (RGB uint8, h x w x 3)."""
+        if self._previous is not None:
+            landmarks, presence = self.mesh.run(rgb, roi_from_landmarks(self._previous))
+            if presence >= self.presence_threshold:
+                return self._keep(TrackResult(True, landmarks, presence, False, 0))
+            self._previous = None          # lost: fall through to a fresh detection in this frame
+        return self._from_detection(rgb)
+
+    def process_image(self, rgb: np.ndarray) -> TrackResult:
+        """One still image: detect afresh (the largest face), without touching the track."""
+        previous, center = self._previous, self._last_center
+        self.reset()
+        try:
+            return self._from_detection(rgb)
+        finally:
+            self._previous, self._last_center = previous, center
