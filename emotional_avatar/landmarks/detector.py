@@ -114,7 +114,8 @@ class FaceDetector:
         blob, side, pad_x, pad_y = self._letterbox(rgb)
         out = outputs_by_size(self.net, blob, {"scores": N_ANCHORS, "boxes": N_ANCHORS * 16})
         raw = out["boxes"].reshape(N_ANCHORS, 16)
-        scores = 1.0 / (1.0 + np.exp(-np.clip(out["scores"].reshape(N_ANCHORS).astype(np.float64), -100, 100)))
+        logits = out["scores"].reshape(N_ANCHORS).astype(np.float64)
+        scores = 1.0 / (1.0 + np.exp(-np.clip(logits, -100, 100)))
         keep = scores >= self.score_threshold
         if not keep.any():
             return []
