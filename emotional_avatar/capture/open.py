@@ -1,0 +1,24 @@
+"""Choosing a frame source from what the user typed: a camera index, a video, an image or a folder."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import InvalidInputError
+from .images import IMAGE_SUFFIXES, ImageFolderSource
+from .video import VideoSource
+
+
+def open_source(spec):
+    """A frame source for ``spec``: an int (or digit string) is a camera index; a folder or an image file
+    gives an ImageFolderSource; any other file a VideoSource."""
+    if isinstance(spec, int) or (isinstance(spec, str) and spec.isdigit()):
+        from .camera import CameraSource
+
+        return CameraSource(int(spec))
+    path = Path(spec)
+    if path.is_dir() or path.suffix.lower() in IMAGE_SUFFIXES:
+        return ImageFolderSource(path)
+    if not path.exists():
+        raise InvalidInputError(f"input not found: {path}")
+    return VideoSource(path)
