@@ -62,7 +62,7 @@ class Neutral:
 
 def _measures(points: np.ndarray, up: np.ndarray) -> np.ndarray:
     diff = points[_A] - points[_B]
-    return np.where(_IS_UP, -(diff @ up), np.linalg.norm(diff, axis=1))   # image y grows downwards
+    return np.where(_IS_UP, diff @ up, np.linalg.norm(diff, axis=1))   # up already points to the forehead
 
 
 def _up_axis(landmarks: np.ndarray) -> np.ndarray:

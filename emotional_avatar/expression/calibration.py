@@ -1,0 +1,116 @@
+"""Per-user expression classifier: an SVC (libsvm, as the paper) trained on the user's own frames."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from . import CLASSES
+from .features import FEATURE_NAMES, Neutral
+
+log = logging.getLogger(__name__)
+
+#: below this cross-validated recall a class is reported as unreliable (VSeeFace asks 0.95-0.98 overall)
+WARN_RECALL = 0.90
+SVC_PARAMS = {"C": 2.0, "kernel": "rbf", "gamma": "scale"}   # C=2 as OpenSeeFace's expression SVM
+
+
+@dataclass
+class CalibrationReport:
+    """Cross-validated accuracy, per-class recall, confusion matrix (rows true, columns predicted)."""
+
+    classes: tuple[str, ...]
+    accuracy: float
+    recall: dict[str, float]
+    confusion: np.ndarray
+    folds: int
+    warnings: list[str] = field(default_factory=list)
+
+    def text(self) -> str:
+        """Human-readable summary with the confusion matrix."""
+        width = max(len(c) for c in self.classes) + 2
+        lines = [f"cross-validated accuracy {self.accuracy:.3f} ({self.folds}-fold)",
+                 " " * width + "".join(f"{c[:9]:>10}" for c in self.classes) + "   recall"]
+        for c, row in zip(self.classes, self.confusion):
+            lines.append(f"{c:<{width}}" + "".join(f"{v:>10d}" for v in row) + f"   {self.recall[c]:.3f}")
+        return "\n".join(lines + [f"warning: {w}" for w in self.warnings])
+
+
+def _check(X: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    X = np.asarray(X, dtype=np.float64)
+    y = np.asarray(y).astype(str)
+    if X.ndim != 2 or X.shape[1] != len(FEATURE_NAMES) or len(X) != len(y):
+        raise InvalidInputError(f"features must be (n, {len(FEATURE_NAMES)}) with one label each, got {X.shape}")
+    if not np.isfinite(X).all():
+        raise InvalidInputError("calibration features contain NaN or infinite values")
+    unknown = sorted(set(y) - set(CLASSES))
+    if unknown:
+        raise InvalidInputError(f"unknown expression labels {unknown}; expected {list(CLASSES)}")
+    present, counts = np.unique(y, return_counts=True)
+    if len(present) < 2:
+        raise InvalidInputError("calibration needs frames of at least two expressions")
+    if counts.min() < 3:
+        raise InvalidInputError(f"calibration needs at least 3 frames per expression; "
+                                f"'{present[counts.argmin()]}' has {counts.min()}")
+    return X, y
+
+
+def build_svc(random_state: int = 0):
+    """Scaler + SVC pipeline; fixed seed so that refitting the same data gives the same model."""
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+    from sklearn.svm import SVC
+
+    return make_pipeline(StandardScaler(), SVC(probability=True, random_state=random_state, **SVC_PARAMS))
+
+
+def cross_validate(X: np.ndarray, y: np.ndarray, folds: int = 5) -> CalibrationReport:
+    """Stratified k-fold predictions -> accuracy, recall per class and the confusion matrix.
+
+    Frames of one recording are strongly correlated, so this is optimistic; the bench tools evaluate
+    on separate segments as well.
+    """
+    from sklearn.metrics import confusion_matrix
+    from sklearn.model_selection import StratifiedKFold, cross_val_predict
+
+    X, y = _check(X, y)
+    classes = tuple(c for c in CLASSES if c in set(y))
+    folds = int(min(folds, min(np.sum(y == c) for c in classes)))
+    cv = StratifiedKFold(n_splits=folds, shuffle=True, random_state=0)
+    predicted = cross_val_predict(build_svc(), X, y, cv=cv)
+    confusion = confusion_matrix(y, predicted, labels=list(classes))
+    recall = {c: float(confusion[i, i] / max(confusion[i].sum(), 1)) for i, c in enumerate(classes)}
+    warnings = [f"'{c}' is recognised in only {r:.0%} of its frames (< {WARN_RECALL:.0%}); "
+                f"record it again, more distinctly" for c, r in recall.items() if r < WARN_RECALL]
+    for w in warnings:
+        log.warning(w)
+    return CalibrationReport(classes, float(np.mean(predicted == y)), recall, confusion, folds, warnings)
+
+
+class UserClassifier:
+    """The per-user model: the neutral reference, the training features, and the SVC fitted on them.
+
+    ``X`` (n, n_features) and ``y`` (n,) are kept: they are what is saved (see ``persist.py``).
+    """
+
+    def __init__(self, neutral: Neutral, X: np.ndarray, y: np.ndarray):
+        self.neutral = neutral
+        self.X, self.y = _check(X, y)
+        self.model = build_svc().fit(self.X, self.y)
+        self.classes_ = tuple(self.model.classes_)
+
+    def predict_proba(self, X: np.ndarray) -> np.ndarray:
+        """Probabilities (n, 5) in ``CLASSES`` order; classes not calibrated get 0."""
+        X = np.atleast_2d(np.asarray(X, dtype=np.float64))
+        p = self.model.predict_proba(X)
+        out = np.zeros((len(X), len(CLASSES)))
+        for j, c in enumerate(self.classes_):
+            out[:, CLASSES.index(c)] = p[:, j]
+        return out
+
+    def decision_function(self, X: np.ndarray) -> np.ndarray:
+        """Raw SVC decision values (n, n_pairs): exact and deterministic, used to check reloads."""
+        return self.model.decision_function(np.atleast_2d(np.asarray(X, dtype=np.float64)))

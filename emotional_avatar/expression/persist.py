@@ -1,0 +1,100 @@
+"""Saving and loading a per-user calibration as validated JSON (no pickle).
+
+Choice: store the training feature vectors and refit the SVC on load, instead of storing libsvm's
+support vectors, dual coefficients and Platt parameters. Refitting a few hundred 24-dimensional
+vectors takes milliseconds and is deterministic (fixed seed), the file stays readable and independent
+of scikit-learn's private attributes (which change between versions), and nothing executable is
+stored. To catch a scikit-learn whose libsvm gives a different model, the file also keeps the
+decision values of a few training frames; a reload that differs beyond a tolerance raises.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from . import CLASSES
+from .calibration import SVC_PARAMS, UserClassifier
+from .features import FEATURE_NAMES, make_neutral
+
+SCHEMA = 1
+KIND = "emotional_avatar.calibration"
+N_CHECK = 8          # training frames whose decision values are stored to verify the refit
+CHECK_TOLERANCE = 1e-4
+
+
+def _array(a: np.ndarray) -> dict:
+    a = np.asarray(a, dtype=np.float64)
+    return {"dtype": "float64", "shape": list(a.shape), "data": a.ravel().tolist()}
+
+
+def _read_array(doc, shape_tail: tuple, what: str) -> np.ndarray:
+    try:
+        shape = tuple(int(s) for s in doc["shape"])
+        a = np.asarray(doc["data"], dtype=np.float64).reshape(shape)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InvalidInputError(f"calibration file: '{what}' is not a valid array ({exc})") from exc
+    if shape[len(shape) - len(shape_tail):] != shape_tail or not np.isfinite(a).all():
+        raise InvalidInputError(f"calibration file: '{what}' has shape {shape}, expected (..., {shape_tail})")
+    return a
+
+
+def to_json(classifier: UserClassifier, report=None) -> dict:
+    """The calibration as a JSON-ready dict."""
+    check = classifier.X[:: max(1, len(classifier.X) // N_CHECK)][:N_CHECK]
+    doc = {
+        "schema": SCHEMA, "kind": KIND,
+        "feature_names": list(FEATURE_NAMES), "classes": list(CLASSES), "svc": SVC_PARAMS,
+        "neutral_landmarks": _array(classifier.neutral.landmarks),
+        "features": _array(classifier.X), "labels": [str(v) for v in classifier.y],
+        "check": {"features": _array(check), "decision": _array(classifier.decision_function(check))},
+    }
+    if report is not None:
+        doc["report"] = {"accuracy": report.accuracy, "recall": report.recall, "folds": report.folds,
+                         "classes": list(report.classes), "confusion": report.confusion.tolist()}
+    return doc
+
+
+def from_json(doc: dict) -> UserClassifier:
+    """Validate a calibration dict and rebuild the classifier (refit, then verify against stored values)."""
+    if not isinstance(doc, dict) or doc.get("kind") != KIND:
+        raise InvalidInputError("not a calibration file (missing kind 'emotional_avatar.calibration')")
+    if doc.get("schema") != SCHEMA:
+        raise InvalidInputError(f"calibration schema {doc.get('schema')!r} is not supported (expected {SCHEMA})")
+    if doc.get("feature_names") != list(FEATURE_NAMES):
+        raise InvalidInputError("calibration was made with different features; calibrate again")
+    n = len(FEATURE_NAMES)
+    neutral = make_neutral(_read_array(doc.get("neutral_landmarks"), (468, 3), "neutral_landmarks"))
+    X = _read_array(doc.get("features"), (n,), "features")
+    labels = doc.get("labels")
+    if not isinstance(labels, list) or len(labels) != len(X):
+        raise InvalidInputError("calibration file: 'labels' must list one label per feature row")
+    classifier = UserClassifier(neutral, X, np.array(labels, dtype=str))
+    check = doc.get("check")
+    if isinstance(check, dict):
+        features = _read_array(check.get("features"), (n,), "check.features")
+        stored = np.asarray(check.get("decision", {}).get("data", []), dtype=np.float64)
+        again = classifier.decision_function(features).ravel()
+        if stored.shape != again.shape or np.abs(stored - again).max() > CHECK_TOLERANCE:
+            raise InvalidInputError("calibration does not reproduce with this scikit-learn version; calibrate again")
+    return classifier
+
+
+def save(classifier: UserClassifier, path, report=None) -> None:
+    """Write the calibration to ``path`` as JSON."""
+    Path(path).write_text(json.dumps(to_json(classifier, report)))
+
+
+def load(path) -> UserClassifier:
+    """Read and validate a calibration JSON file."""
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidInputError(f"calibration file not found: {path}")
+    try:
+        doc = json.loads(path.read_text())
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InvalidInputError(f"calibration file {path} is not valid JSON ({exc})") from exc
+    return from_json(doc)
