@@ -1,0 +1,82 @@
+"""``analyze``: landmarks, features and expression of every frame of a video, as JSON."""
+
+from __future__ import annotations
+
+import json
+
+HELP = "track the face in a video and write per-frame landmarks, AU features, probabilities and labels"
+
+
+def add_arguments(parser):
+    parser.add_argument("--video", required=True, help="video file (or image / folder of images)")
+    parser.add_argument("--calibration", help="per-user calibration JSON (from 'calibrate'); "
+                        "without it the person-independent rules run, with the first face as the neutral")
+    parser.add_argument("--out", required=True, help="result JSON to write")
+    parser.add_argument("--contact-sheet", help="PNG with a grid of annotated frames")
+    parser.add_argument("--sheet-frames", type=int, default=24, help="frames on the contact sheet (default 24)")
+    parser.add_argument("--neutral-frames", type=int, default=1,
+                        help="without calibration: faces averaged as the neutral (default 1)")
+    parser.add_argument("--smooth", action="store_true", help="One Euro smoothing of the landmarks")
+    parser.add_argument("--min-cutoff", type=float, default=1.0, help="One Euro min cut-off, Hz (default 1.0)")
+    parser.add_argument("--beta", type=float, default=0.05, help="One Euro speed coefficient (default 0.05)")
+
+
+def _frame_json(result) -> dict:
+    from ..expression import CLASSES
+    from ..expression.features import as_dict
+
+    doc = {"time": round(result.time, 4), "index": result.index, "face_found": result.face_found,
+           "label": result.label, "raw_label": result.raw_label,
+           "filtered": dict(zip(CLASSES, result.filtered.round(5).tolist()))}
+    if result.landmarks is not None:
+        doc["landmarks"] = result.landmarks.round(3).tolist()
+    if result.features is not None:
+        doc["features"] = as_dict(result.features)
+        doc["probabilities"] = dict(zip(CLASSES, result.probabilities.round(5).tolist()))
+        doc["head_quaternion"] = result.head_quaternion.round(6).tolist()
+        doc["head_euler_degrees"] = result.head_euler.round(3).tolist()
+    return doc
+
+
+def run(args) -> int:
+    import cv2
+
+    from ..capture import open_source
+    from ..expression import CLASSES
+    from ..expression.analyzer import ExpressionAnalyzer
+    from ..expression.features import FEATURE_NAMES
+    from ..expression.persist import load
+    from ..expression.sheet import contact_sheet, draw
+    from ..landmarks.smoothing import OneEuroFilter
+
+    cv2.setNumThreads(1)
+    classifier = load(args.calibration) if args.calibration else None
+    smoothing = OneEuroFilter(args.min_cutoff, args.beta) if args.smooth else None
+    analyzer = ExpressionAnalyzer(classifier=classifier, smoothing=smoothing, neutral_frames=args.neutral_frames)
+    source = open_source(args.video)
+    frames, kept = [], []
+    total = getattr(source, "frame_count", 0) or 0
+    step = max(1, total // max(args.sheet_frames, 1)) if total else 1
+    try:
+        while (frame := source.read()) is not None:
+            result = analyzer.analyze(frame.rgb, frame.time, frame.index)
+            frames.append(_frame_json(result))
+            if args.contact_sheet and frame.index % step == 0 and len(kept) < args.sheet_frames:
+                caption = f"{frame.index} {result.label or 'no face'}"
+                kept.append(draw(frame.rgb, result.landmarks, caption))
+    finally:
+        source.release()
+    doc = {"schema": 1, "kind": "emotional_avatar.analysis", "source": str(args.video),
+           "classifier": "user_svc" if classifier else "prototype_rules", "classes": list(CLASSES),
+           "feature_names": list(FEATURE_NAMES), "frames": frames}
+    with open(args.out, "w") as f:
+        json.dump(doc, f)
+    found = sum(fr["face_found"] for fr in frames)
+    counts = {c: sum(fr["label"] == c for fr in frames) for c in CLASSES}
+    print(f"{len(frames)} frames, face in {found}; labels: " + ", ".join(f"{c} {n}" for c, n in counts.items()))
+    if args.contact_sheet and kept:
+        cv2.imwrite(args.contact_sheet, cv2.cvtColor(contact_sheet(kept), cv2.COLOR_RGB2BGR))
+        print(f"wrote {args.out} and {args.contact_sheet}")
+    else:
+        print(f"wrote {args.out}")
+    return 0

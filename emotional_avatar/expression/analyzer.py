@@ -1,0 +1,97 @@
+"""Per-frame analysis: landmarks -> head pose -> features -> class probabilities -> filtered label.
+
+Everything heavy is set up in the constructor; ``analyze(frame)`` is array work only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..landmarks.pose import head_rotation, to_euler_degrees, to_quaternion
+from ..landmarks.smoothing import OneEuroFilter
+from ..landmarks.tracker import FaceTracker
+from . import CLASSES
+from .features import Neutral, features, make_neutral
+from .prototypes import PrototypeClassifier
+from .temporal import ExpressionFilter
+
+
+@dataclass(frozen=True)
+class FrameAnalysis:
+    """One frame's result. Arrays are None when no face was found.
+
+    landmarks (468, 3) image pixels; features (n_features,); head_quaternion (4,) w, x, y, z and
+    head_euler (3,) degrees (pitch, yaw, roll) relative to the neutral; probabilities (5,) raw per frame;
+    filtered (5,) after the temporal filter; label: the filtered label (None before any face).
+    """
+
+    time: float
+    index: int
+    face_found: bool
+    landmarks: np.ndarray | None
+    features: np.ndarray | None
+    head_quaternion: np.ndarray | None
+    head_euler: np.ndarray | None
+    probabilities: np.ndarray | None
+    raw_label: str | None
+    filtered: np.ndarray
+    label: str | None
+
+
+class ExpressionAnalyzer:
+    """Tracks one face and recognises its expression frame by frame.
+
+    Parameters
+    ----------
+    classifier : a ``UserClassifier`` (carries its neutral) or None for the person-independent rules.
+    neutral : the neutral reference for the rules; None = take the first ``neutral_frames`` faces seen.
+    smoothing : One Euro filter for the landmarks, or None to switch it off.
+    """
+
+    def __init__(self, tracker: FaceTracker | None = None, classifier=None, neutral: Neutral | None = None,
+                 smoothing: OneEuroFilter | None = None, temporal: ExpressionFilter | None = None,
+                 neutral_frames: int = 1):
+        self.tracker = tracker or FaceTracker()
+        self.classifier = classifier or PrototypeClassifier()
+        self.neutral = getattr(classifier, "neutral", None) or neutral
+        self.smoothing = smoothing
+        self.temporal = temporal or ExpressionFilter(len(CLASSES))
+        self.neutral_frames = neutral_frames
+        self._neutral_samples: list[np.ndarray] = []
+
+    def _landmarks(self, rgb: np.ndarray, time: float) -> np.ndarray | None:
+        result = self.tracker.update(rgb)
+        if not result.face_found:
+            if self.smoothing is not None:
+                self.smoothing.reset()       # a face found later must not glide in from the old position
+            return None
+        if self.smoothing is not None:
+            return self.smoothing(result.landmarks, time)
+        return result.landmarks
+
+    def _ensure_neutral(self, landmarks: np.ndarray) -> bool:
+        if self.neutral is not None:
+            return True
+        self._neutral_samples.append(landmarks)
+        if len(self._neutral_samples) >= self.neutral_frames:
+            self.neutral = make_neutral(np.array(self._neutral_samples))
+            return True
+        return False
+
+    def analyze(self, rgb: np.ndarray, time: float = 0.0, index: int = 0) -> FrameAnalysis:
+        """Analyse one RGB frame (h, w, 3) uint8 taken at ``time`` seconds."""
+        landmarks = self._landmarks(rgb, time)
+        if landmarks is None or not self._ensure_neutral(landmarks):
+            filtered, _ = self.temporal.update(None)
+            # no label without a face (or before the neutral is known): say so rather than repeat the last one
+            return FrameAnalysis(time, index, landmarks is not None, landmarks, None, None, None, None, None,
+                                 filtered, None)
+        values, fit = features(landmarks, self.neutral)
+        rotation = head_rotation(fit)
+        probabilities = self.classifier.predict_proba(values[None])[0]
+        filtered, label = self.temporal.update(probabilities)
+        return FrameAnalysis(time, index, True, landmarks, values, to_quaternion(rotation),
+                             to_euler_degrees(rotation), probabilities, CLASSES[int(probabilities.argmax())],
+                             filtered, CLASSES[label])
