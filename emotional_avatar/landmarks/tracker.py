@@ -29,7 +29,8 @@ class TrackResult:
     n_faces: int
 
 
-NO_FACE = TrackResult(False, None, 0.0, True, 0)
+#: detections checked with FaceMesh before a frame is declared faceless
+MAX_CANDIDATES = 3
 
 
 class FaceTracker:
@@ -53,20 +54,23 @@ class FaceTracker:
         self._previous = None
         self._last_center = None
 
-    def _choose(self, detections: list[Detection]) -> Detection:
+    def _candidates(self, detections: list[Detection]) -> list[Detection]:
+        """Detections in the order to try: largest first at start, nearest the last position later."""
         if self._last_center is None:
-            return max(detections, key=lambda d: d.area)
-        return min(detections, key=lambda d: float(np.linalg.norm(d.center - self._last_center)))
+            return sorted(detections, key=lambda d: -d.area)
+        return sorted(detections, key=lambda d: float(np.linalg.norm(d.center - self._last_center)))
 
     def _from_detection(self, rgb: np.ndarray) -> TrackResult:
         detections = self.detector.detect(rgb)
-        if not detections:
-            return NO_FACE
-        face = self._choose(detections)
-        landmarks, presence = self.mesh.run(rgb, roi_from_detection(face.box, face.keypoints))
-        if presence < self.presence_threshold:
-            return TrackResult(False, None, presence, True, len(detections))
-        return self._keep(TrackResult(True, landmarks, presence, True, len(detections)))
+        best_presence = 0.0
+        # FaceMesh's presence score confirms a candidate: a false detection (a patch of background that
+        # BlazeFace scores 0.6-0.7) must not win just for being the largest box
+        for face in self._candidates(detections)[:MAX_CANDIDATES]:
+            landmarks, presence = self.mesh.run(rgb, roi_from_detection(face.box, face.keypoints))
+            if presence >= self.presence_threshold:
+                return self._keep(TrackResult(True, landmarks, presence, True, len(detections)))
+            best_presence = max(best_presence, presence)
+        return TrackResult(False, None, best_presence, True, len(detections))
 
     def _keep(self, result: TrackResult) -> TrackResult:
         self._previous = result.landmarks

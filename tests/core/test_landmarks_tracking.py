@@ -1,0 +1,41 @@
+"""Tracking through the real videos: detect once, follow, re-detect after a loss."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from conftest import shared
+from emotional_avatar.capture import VideoSource
+from emotional_avatar.landmarks import indices as ix
+from trackdata import SAD, SMILE, track, tracker
+
+
+def test_detector_runs_once_then_landmarks_carry_the_track():
+    results = track(SMILE)
+    assert len(results) == 72 and all(r.face_found for r in results)
+    assert results[0].detected and not any(r.detected for r in results[1:])
+    marks = np.array([r.landmarks for r in results])
+    # the man sits still: the nose moves a few pixels, not tens
+    nose = marks[:, ix.NOSE_TIP, :2]
+    assert np.abs(nose - nose.mean(axis=0)).max() < 25
+
+
+def test_hand_over_face_keeps_or_recovers_the_face():
+    results = track(SAD)
+    found = np.array([r.face_found for r in results])
+    assert found.mean() > 0.95                    # the hand covers part of the face, rarely all of it
+    assert found[-50:].all()
+
+
+def test_lost_face_is_reported_and_redetected():
+    t = tracker()
+    t.reset()
+    frames = [f.rgb for _, f in zip(range(5), VideoSource(shared("video", SMILE)))]
+    first = t.update(frames[0])
+    blank = t.update(np.zeros_like(frames[1]))
+    again = t.update(frames[2])
+    assert first.face_found and first.detected
+    assert not blank.face_found and blank.landmarks is None
+    assert again.face_found and again.detected
+    assert np.linalg.norm(again.landmarks[ix.NOSE_TIP] - first.landmarks[ix.NOSE_TIP]) < 20
+    t.reset()
