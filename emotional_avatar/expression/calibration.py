@@ -15,7 +15,10 @@ log = logging.getLogger(__name__)
 
 #: below this cross-validated recall a class is reported as unreliable (VSeeFace asks 0.95-0.98 overall)
 WARN_RECALL = 0.90
-SVC_PARAMS = {"C": 2.0, "kernel": "rbf", "gamma": "scale"}   # C=2 as OpenSeeFace's expression SVM
+# C=2 as OpenSeeFace's expression SVM. No StandardScaler and a fixed gamma: every feature is already in one
+# physical unit (a fraction of the neutral's eye span), and per-feature scaling blew up features that only
+# carry noise for a given person (on the sad/happy video, held-out balanced accuracy 0.53 with scaling vs 0.83)
+SVC_PARAMS = {"C": 2.0, "kernel": "rbf", "gamma": 1.0}
 
 
 @dataclass
@@ -59,12 +62,10 @@ def _check(X: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def build_svc(random_state: int = 0):
-    """Scaler + SVC pipeline; fixed seed so that refitting the same data gives the same model."""
-    from sklearn.pipeline import make_pipeline
-    from sklearn.preprocessing import StandardScaler
+    """The SVC (libsvm) with Platt probabilities; fixed seed so that refitting the same data gives the same model."""
     from sklearn.svm import SVC
 
-    return make_pipeline(StandardScaler(), SVC(probability=True, random_state=random_state, **SVC_PARAMS))
+    return SVC(probability=True, random_state=random_state, **SVC_PARAMS)
 
 
 def cross_validate(X: np.ndarray, y: np.ndarray, folds: int = 5) -> CalibrationReport:

@@ -17,11 +17,13 @@ class ExpressionFilter:
     ``margin`` : lead a new class needs over the current label to take over.
     """
 
-    def __init__(self, n_classes: int = 5, stay: float = 0.9, margin: float = 0.15, floor: float = 1e-3):
+    def __init__(self, n_classes: int = 5, stay: float = 0.9, margin: float = 0.15, floor: float = 0.05):
         self.n_classes = n_classes
         self.stay = stay
         self.margin = margin
-        self.floor = floor      # no class is ever ruled out entirely, so the filter can always recover
+        # evidence below the floor counts as the floor: one frame, however confident, then shifts the belief by
+        # at most 1/floor (20x), less than the stay/move ratio (36x), so a single-frame blip cannot flip the label
+        self.floor = floor
         move = (1.0 - stay) / (n_classes - 1)
         self.transition = np.full((n_classes, n_classes), move) + np.eye(n_classes) * (stay - move)
         self.reset()

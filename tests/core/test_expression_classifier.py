@@ -1,0 +1,115 @@
+"""Person-independent rules, per-user SVC calibration, JSON round trip, temporal filter, on real footage."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from emotional_avatar.errors import InvalidInputError
+from emotional_avatar.expression import CLASSES
+from emotional_avatar.expression.calibration import UserClassifier, cross_validate
+from emotional_avatar.expression.features import features, make_neutral
+from emotional_avatar.expression.persist import from_json, load, save, to_json
+from emotional_avatar.expression.prototypes import PrototypeClassifier
+from emotional_avatar.expression.temporal import ExpressionFilter
+from trackdata import SAD, SMILE, landmarks, segment_labels
+
+
+def _video_features(video, neutral_frames):
+    marks = landmarks(video)
+    neutral = make_neutral(marks[neutral_frames])
+    return neutral, np.array([features(m, neutral)[0] for m in marks]), segment_labels(video)
+
+
+def test_rules_from_one_neutral_frame_recognise_the_real_smile():
+    _, X, labels = _video_features(SMILE, slice(0, 1))
+    predicted = PrototypeClassifier().predict(X)
+    assert np.mean(predicted[labels == "happy"] == "happy") > 0.9
+    assert np.mean(predicted[1:17] == "neutral") > 0.9
+    p = PrototypeClassifier().predict_proba(X)
+    assert p.shape == (72, 5) and np.allclose(p.sum(axis=1), 1)
+
+
+def _calibration_set():
+    """Both videos with one shared reference: neutral + happy from the man, sad + happy from the woman
+    would mix people, so each person is calibrated on their own frames only (neutral/happy, sad/happy)."""
+    neutral, X, labels = _video_features(SMILE, slice(0, 8))
+    keep = np.isin(labels, CLASSES)
+    return neutral, X[keep], labels[keep].astype(str)
+
+
+def test_cross_validation_reports_accuracy_confusion_and_warnings():
+    _, X, y = _calibration_set()
+    report = cross_validate(X, y)
+    assert report.classes == ("neutral", "happy")
+    assert report.confusion.sum() == len(y) and report.accuracy >= 0.95
+    assert "recall" in report.text()
+    # a deliberately confused calibration (labels shuffled) must warn
+    shuffled = np.random.default_rng(0).permutation(y)
+    assert cross_validate(X, shuffled).warnings
+
+
+def test_user_classifier_on_held_out_segment_of_the_same_person():
+    neutral, X, labels = _video_features(SAD, slice(228, 248))
+    train = np.r_[0:114, 248:360]       # first half of each segment (the sad half mostly with a hand on the face)
+    test = np.r_[114:228, 360:472]      # second half: looking up with a hand over the mouth; laughing, head tilted
+    clf = UserClassifier(neutral, X[train], labels[train].astype(str))
+    predicted = np.array(CLASSES)[clf.predict_proba(X[test]).argmax(axis=1)]
+    recall = [np.mean(predicted[labels[test] == c] == c) for c in ("sad", "happy")]
+    assert min(recall) > 0.6 and np.mean(recall) > 0.75
+
+
+def test_json_round_trip_gives_the_same_probabilities(tmp_path):
+    neutral, X, y = _calibration_set()
+    clf = UserClassifier(neutral, X, y)
+    path = tmp_path / "calibration.json"
+    save(clf, path, cross_validate(X, y))
+    text = path.read_text()
+    assert "pickle" not in text and json.loads(text)["kind"] == "emotional_avatar.calibration"
+    again = load(path)
+    assert np.allclose(again.predict_proba(X), clf.predict_proba(X), atol=1e-9)
+    assert np.allclose(again.neutral.landmarks, neutral.landmarks)
+
+
+def test_broken_calibration_files_are_clear_errors(tmp_path):
+    neutral, X, y = _calibration_set()
+    doc = to_json(UserClassifier(neutral, X, y))
+    for broken in ({}, {**doc, "schema": 99}, {**doc, "feature_names": ["x"]}, {**doc, "labels": ["happy"]},
+                   {**doc, "features": {"shape": [2, 24], "data": [0.0]}}):
+        with pytest.raises(InvalidInputError):
+            from_json(broken)
+    tampered = json.loads(json.dumps(doc))
+    tampered["check"]["decision"]["data"][0] += 1.0
+    with pytest.raises(InvalidInputError, match="reproduce"):
+        from_json(tampered)
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(InvalidInputError, match="not valid JSON"):
+        load(bad)
+
+
+def test_too_few_frames_or_one_class_is_rejected():
+    neutral, X, y = _calibration_set()
+    with pytest.raises(InvalidInputError, match="two expressions"):
+        UserClassifier(neutral, X[:10], np.array(["neutral"] * 10))
+    with pytest.raises(InvalidInputError, match="at least 3"):
+        UserClassifier(neutral, X[:12], np.array(["neutral"] * 10 + ["happy"] * 2))
+
+
+def test_temporal_filter_removes_flicker_but_follows_real_changes():
+    _, X, labels = _video_features(SMILE, slice(0, 1))
+    p = PrototypeClassifier().predict_proba(X)
+    rng = np.random.default_rng(1)
+    blips = rng.choice(np.arange(72), 10, replace=False)
+    noisy = p.copy()
+    noisy[blips] = np.roll(noisy[blips], 2, axis=1)          # single-frame wrong answers
+    raw = noisy.argmax(axis=1)
+    filt = ExpressionFilter()
+    smooth = np.array([filt.update(q)[1] for q in noisy])
+    changes = lambda s: int(np.sum(s[1:] != s[:-1]))       # noqa: E731
+    assert changes(smooth) < changes(raw) and changes(smooth) <= 3
+    truth = np.array([CLASSES.index(v) if v in CLASSES else -1 for v in labels])
+    valid = truth >= 0
+    assert np.mean(smooth[valid] == truth[valid]) > 0.85     # still follows neutral -> happy -> neutral
