@@ -31,6 +31,8 @@ class TrackResult:
 
 #: detections checked with FaceMesh before a frame is declared faceless
 MAX_CANDIDATES = 3
+#: passes of "crop from the landmarks, run FaceMesh again" after a detection (the crop converges in ~2)
+REFINE_PASSES = 2
 
 
 class FaceTracker:
@@ -68,6 +70,14 @@ class FaceTracker:
         for face in self._candidates(detections)[:MAX_CANDIDATES]:
             landmarks, presence = self.mesh.run(rgb, roi_from_detection(face.box, face.keypoints))
             if presence >= self.presence_threshold:
+                # one more pass on the crop the landmarks define: the box from BlazeFace frames the face a
+                # little differently from the tracking crop, and that shifts the points systematically;
+                # refined, stills and tracked frames give the same landmarks for the same face
+                for _ in range(REFINE_PASSES):
+                    refined, refined_presence = self.mesh.run(rgb, roi_from_landmarks(landmarks))
+                    if refined_presence < self.presence_threshold:
+                        break
+                    landmarks, presence = refined, refined_presence
                 return self._keep(TrackResult(True, landmarks, presence, True, len(detections)))
             best_presence = max(best_presence, presence)
         return TrackResult(False, None, best_presence, True, len(detections))
