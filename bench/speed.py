@@ -1,0 +1,72 @@
+"""Per-frame cost at 640x480 on one core: detector only, FaceMesh only, and the whole analysis while tracking.
+
+Frames are the real smile video padded from 640x360 to 640x480 (so faces keep their shape); each stage runs
+over every frame several times; median and p95 of the per-frame wall time are printed.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from common import SHARED, VIDEOS, one_thread
+
+
+def frames_640x480() -> list[np.ndarray]:
+    import cv2
+
+    from emotional_avatar.capture import VideoSource
+
+    return [cv2.copyMakeBorder(f.rgb, 60, 60, 0, 0, cv2.BORDER_CONSTANT) for f in VideoSource(SHARED / "video" / VIDEOS[0])]
+
+
+def timed(fn, frames, repeats=4) -> np.ndarray:
+    times = []
+    for _ in range(repeats):
+        for frame in frames:
+            start = time.perf_counter()
+            fn(frame)
+            times.append(time.perf_counter() - start)
+    return np.array(times) * 1000
+
+
+def show(name, ms):
+    med, p95 = np.median(ms), np.percentile(ms, 95)
+    print(f"{name:<44} median {med:6.2f} ms  p95 {p95:6.2f} ms  ({1000 / med:6.0f} fps at the median)")
+
+
+def main():
+    one_thread()
+    from emotional_avatar.expression.analyzer import ExpressionAnalyzer
+    from emotional_avatar.landmarks import FaceTracker
+    from emotional_avatar.landmarks.roi import roi_from_landmarks
+    from emotional_avatar.landmarks.smoothing import OneEuroFilter
+
+    frames = frames_640x480()
+    print(f"{len(frames)} frames of {frames[0].shape[1]}x{frames[0].shape[0]}, cv2.setNumThreads(1)")
+    tracker = FaceTracker()
+    show("detector only (BlazeFace + decode)", timed(tracker.detector.detect, frames))
+    roi = roi_from_landmarks(tracker.process_image(frames[0]).landmarks)
+    show("landmarks only (crop + FaceMesh)", timed(lambda f: tracker.mesh.run(f, roi), frames))
+    analyzer = ExpressionAnalyzer(tracker=tracker)
+    analyzer.analyze(frames[0])
+    show("tracking + features + rules + filter", timed(analyzer.analyze, frames))
+    smooth = ExpressionAnalyzer(tracker=FaceTracker(), smoothing=OneEuroFilter())
+    clock = iter(np.arange(10000) / 30.0)
+    show("  ... with One Euro smoothing", timed(lambda f: smooth.analyze(f, next(clock)), frames))
+    # per-user SVC path: calibrate on this video's own frames (neutral 0-16, happy 20-67)
+    from emotional_avatar.expression.calibration import UserClassifier
+    from emotional_avatar.expression.features import features, make_neutral
+
+    marks = np.array([tracker.process_image(f).landmarks for f in frames])
+    neutral = make_neutral(marks[:8])
+    X = np.array([features(m, neutral)[0] for m in marks])
+    y = np.array(["neutral"] * 17 + ["transition"] * 3 + ["happy"] * 48 + ["transition"] * 4)
+    keep = y != "transition"
+    user = ExpressionAnalyzer(tracker=FaceTracker(), classifier=UserClassifier(neutral, X[keep], y[keep]))
+    show("tracking + features + user SVC + filter", timed(user.analyze, frames))
+
+
+if __name__ == "__main__":
+    main()
