@@ -1,0 +1,91 @@
+"""Person-independent recognition on the labelled photos (../shared/data/faces/labelled).
+
+Each photo is a different person, so no neutral of that person exists: the reference is a *generic*
+neutral, the mean (aligned) landmarks of the neutral photos of all *other* people (leave-one-subject-out;
+the photo's own subject never contributes). The rules (expression/prototypes.py) then classify the
+features. The photos are test data only: nothing here is fitted or shipped.
+
+Also printed, for comparison: a leave-one-subject-out SVC trained on the other muxspace photos (what a
+model trained on such data would reach; not shippable, as the photos may not ship).
+"""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+
+from common import SHARED, one_thread, report
+
+MUX_LABELS = {"neutral": "neutral", "happiness": "happy", "surprise": "surprised", "anger": "angry",
+              "sadness": "sad"}
+
+
+def load_photos(tracker):
+    """(landmarks (n, 468, 3), labels, subjects, found) for muxspace, faceapi and pyfeat photos."""
+    from emotional_avatar.capture.images import read_rgb
+    from emotional_avatar.expression import CLASSES
+
+    items = []
+    folder = SHARED / "faces" / "labelled"
+    for row in csv.DictReader(open(folder / "muxspace" / "labels.csv")):
+        items.append((folder / "muxspace" / "images" / row["image"], MUX_LABELS[row["emotion"]], row["subject"],
+                      "muxspace"))
+    for set_name in ("faceapi", "pyfeat"):
+        for path in sorted((folder / set_name).glob("*.jpg")):
+            label = path.stem
+            if label in CLASSES:                      # disgusted / fearful are not among the five classes
+                items.append((path, label, f"{set_name}:{label}", set_name))
+    marks, found = [], []
+    for path, *_ in items:
+        result = tracker.process_image(read_rgb(path))
+        found.append(result.face_found)
+        marks.append(result.landmarks if result.face_found else np.full((468, 3), np.nan))
+    labels = np.array([i[1] for i in items])
+    subjects = np.array([i[2] for i in items])
+    sets = np.array([i[3] for i in items])
+    return np.array(marks), labels, subjects, sets, np.array(found)
+
+
+def generic_neutral(marks, labels, subjects, found, subject):
+    """Mean aligned landmarks of the neutral photos of everyone but ``subject``."""
+    from emotional_avatar.expression.features import make_neutral
+
+    pool = np.where(found & (labels == "neutral") & (subjects != subject))[0]
+    return make_neutral(marks[pool])
+
+
+def main():
+    one_thread()
+    from emotional_avatar.expression import CLASSES
+    from emotional_avatar.expression.features import features
+    from emotional_avatar.expression.prototypes import PrototypeClassifier
+    from emotional_avatar.landmarks import FaceTracker
+
+    marks, labels, subjects, sets, found = load_photos(FaceTracker())
+    print(f"{len(labels)} photos; face found in {found.sum()} "
+          f"(missed: {', '.join(subjects[~found]) or 'none'})")
+    rules = PrototypeClassifier()
+    X = np.full((len(labels), 24), np.nan)
+    for i in np.where(found)[0]:
+        X[i] = features(marks[i], generic_neutral(marks, labels, subjects, found, subjects[i]))[0]
+    predicted = np.where(found, "neutral", "none").astype(object)
+    predicted[found] = rules.predict(X[found])
+    for name in ("muxspace", "faceapi", "pyfeat"):
+        keep = sets == name
+        report(f"rules, generic neutral (leave-subject-out): {name}", labels[keep], predicted[keep], list(CLASSES))
+    report("rules: all photos (a missed face counts as wrong)", labels, predicted, list(CLASSES))
+
+    from sklearn.svm import SVC
+
+    mux = np.where((sets == "muxspace") & found)[0]
+    loso = np.empty(len(mux), dtype=object)
+    for k, i in enumerate(mux):
+        train = mux[subjects[mux] != subjects[i]]
+        loso[k] = SVC(C=2.0, gamma=1.0).fit(X[train], labels[train]).predict(X[i:i + 1])[0]
+    report("reference only (not shippable): SVC trained on the other muxspace people", labels[mux], loso,
+           list(CLASSES))
+
+
+if __name__ == "__main__":
+    main()
