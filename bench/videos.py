@@ -1,0 +1,81 @@
+"""Recognition on the two shared videos, frame by frame, against bench/labels/video_segments.csv.
+
+1. Person-independent rules, neutral = the first frames with a face (smile_neutral: frame 0, as a user
+   would start; sad_to_happy has no neutral, so its calm transition frames 228-247 stand in).
+2. Per-user SVC calibrated on *other* frames of the same person, two splits:
+   - blocks: alternate 12-frame blocks (train on even blocks, test on odd ones);
+   - halves: first half of each labelled segment for training, second half for testing (harder: the
+     second half of the sad part has her looking up with a hand over the mouth; the happy part ends
+     laughing with the head tilted by ~25 degrees).
+3. Label flicker (number of label changes) raw vs after the temporal filter.
+Transition frames are left out of every rate.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from common import VIDEOS, one_thread, report, segment_labels, track_video
+
+NEUTRAL_FRAMES = {VIDEOS[0]: slice(0, 1), VIDEOS[1]: slice(228, 248)}
+
+
+def splits(labels):
+    valid = np.where(labels != "transition")[0]
+    block = (np.arange(len(labels)) // 12) % 2
+    yield "blocks", valid[block[valid] == 0], valid[block[valid] == 1]
+    train, test = [], []
+    for c in np.unique(labels[valid]):
+        idx = valid[labels[valid] == c]
+        train += list(idx[: len(idx) // 2])
+        test += list(idx[len(idx) // 2:])
+    yield "halves", np.array(train), np.array(test)
+
+
+def changes(sequence) -> int:
+    s = np.asarray(sequence)
+    return int(np.sum(s[1:] != s[:-1]))
+
+
+def main():
+    one_thread()
+    from emotional_avatar.expression import CLASSES
+    from emotional_avatar.expression.calibration import UserClassifier, cross_validate
+    from emotional_avatar.expression.features import features, make_neutral
+    from emotional_avatar.expression.prototypes import PrototypeClassifier
+    from emotional_avatar.expression.temporal import ExpressionFilter
+    from emotional_avatar.landmarks import FaceTracker
+
+    tracker = FaceTracker()
+    classes = list(CLASSES)
+    for video in VIDEOS:
+        labels, occluded = segment_labels(video)
+        marks, found = track_video(video, tracker)
+        print(f"\n===== {video}: {len(labels)} frames, face found in {found.sum()}, "
+              f"{occluded.sum()} frames with a hand over the face")
+        neutral = make_neutral(marks[NEUTRAL_FRAMES[video]])
+        X = np.array([features(m, neutral)[0] for m in marks])
+        valid = labels != "transition"
+        p = PrototypeClassifier().predict_proba(X)
+        raw = np.array(classes)[p.argmax(axis=1)]
+        filt = ExpressionFilter()
+        filtered = np.array([classes[filt.update(q)[1]] for q in p])
+        report(f"person-independent rules, raw per frame [{video}]", labels[valid], raw[valid], classes)
+        report(f"person-independent rules, temporally filtered [{video}]", labels[valid], filtered[valid], classes)
+        print(f"label changes: raw {changes(raw)}, filtered {changes(filtered)}, "
+              f"truth {changes(labels[valid])} (over the labelled frames)")
+        for name, train, test in splits(labels):
+            clf = UserClassifier(neutral, X[train], labels[train])
+            predicted = np.array(classes)[clf.predict_proba(X[test]).argmax(axis=1)]
+            report(f"per-user SVC, split '{name}': train {len(train)} / test {len(test)} [{video}]",
+                              labels[test], predicted, classes)
+            occ = occluded[test]
+            if occ.any():
+                print(f"  occluded test frames: accuracy {np.mean(predicted[occ] == labels[test][occ]):.3f} "
+                      f"(n={occ.sum()}); unoccluded {np.mean(predicted[~occ] == labels[test][~occ]):.3f}")
+        cv = cross_validate(X[valid], labels[valid])
+        print(f"\ncalibration report on all labelled frames [{video}]\n{cv.text()}")
+
+
+if __name__ == "__main__":
+    main()
