@@ -14,7 +14,7 @@ import sys
 
 from ..errors import AvatarError
 
-COMMANDS = ["setup", "info", "demo"]
+COMMANDS = ["setup", "info", "demo", "analyze", "calibrate"]
 
 
 def build_parser() -> argparse.ArgumentParser:
