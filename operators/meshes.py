@@ -38,3 +38,23 @@ def add_shape_keys(obj: bpy.types.Object, offsets: dict[str, tuple[np.ndarray, n
         co[idx] += delta.astype(np.float32)
         key.points.foreach_set("co", co.ravel())
         key.slider_min, key.slider_max = 0.0, 1.0
+
+
+def polymesh_from_mesh(mesh: bpy.types.Mesh):
+    """The mesh's rest shape (its vertex positions, not shape keys or modifiers) as a core PolyMesh."""
+    from ..emotional_avatar.mesh import PolyMesh
+
+    co = np.empty(len(mesh.vertices) * 3, dtype=np.float64)
+    mesh.vertices.foreach_get("co", co)
+    starts = np.empty(len(mesh.polygons), dtype=np.int64)
+    totals = np.empty(len(mesh.polygons), dtype=np.int64)
+    mesh.polygons.foreach_get("loop_start", starts)
+    mesh.polygons.foreach_get("loop_total", totals)
+    corners = np.empty(len(mesh.loops), dtype=np.int64)
+    mesh.loops.foreach_get("vertex_index", corners)
+    uvs = None
+    if mesh.uv_layers.active is not None:
+        uvs = np.empty(len(mesh.loops) * 2, dtype=np.float64)
+        mesh.uv_layers.active.data.foreach_get("uv", uvs)
+        uvs = uvs.reshape(-1, 2)
+    return PolyMesh(co.reshape(-1, 3), starts, totals, corners, uvs)
