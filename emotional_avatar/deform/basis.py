@@ -1,0 +1,192 @@
+"""The precomputed thin-shell deformation basis ``u = B u_H`` (Botsch & Sorkine 2008; Cho et al. 2015, Sec. 5)."""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from ..errors import InvalidInputError
+from ..mesh import PolyMesh
+from .laplacian import cotangent_laplacian, mass_matrix, mesh_triangles
+from .regions import components, fixed_by_distance
+
+log = logging.getLogger(__name__)
+
+# Masses below this fraction of the mean (loose vertices, collapsed fans) are raised to it, so M^-1
+# stays finite; such vertices have (near) zero stiffness rows anyway.
+MASS_FLOOR = 1e-8
+
+
+def thin_shell_operator(V: np.ndarray, F: np.ndarray, ks: float, kb: float, mass: str = "voronoi") -> sp.csc_matrix:
+    """SPD-form operator ``A = ks L + kb L M^-1 L (n, n)`` of ``-ks Δu + kb Δ²u = 0``.
+
+    ``L`` is the PSD cotangent matrix, ``M`` the lumped mass divided by its mean, so ``ks / kb`` is
+    measured in (mean vertex area) units and does not change with the mesh's scale or units.
+    ``A`` is symmetric positive semi-definite; its null space is the constants on each component.
+    """
+    L = cotangent_laplacian(V, F)
+    m = mass_matrix(V, F, mass).diagonal()
+    mean = m[m > 0].mean() if np.any(m > 0) else 1.0
+    m = np.maximum(m / mean, MASS_FLOOR)
+    A = ks * L + kb * (L @ sp.diags(1.0 / m) @ L)
+    return sp.csc_matrix(A)
+
+
+class DeformationBasis:
+    """Linear map from handle displacements to displacements of every vertex.
+
+    ``fit`` partitions the vertices into handles H (moved by the caller), fixed vertices (held
+    still) and free vertices, factorises ``A_ff`` once and stores ``B = -A_ff^-1 A_fH``;
+    ``apply(u_H)`` is then one dense float32 product per frame.
+
+    Rule for unconstrained parts: a connected component (or loose vertex) that holds no handle and
+    no fixed vertex has no defined deformation; its vertices are held still (added to the fixed set)
+    and listed in ``unconstrained_``. Loose vertices thus get identity rows in the system: they stay
+    where they are unless they are handles themselves.
+
+    Parameters
+    ----------
+    ks, kb : stretching (membrane) and bending (thin-plate) weights; ``ks=0`` is the pure biharmonic
+        (``igl.harmonic(..., k=2)``) solution. The default ``ks=0.1, kb=1`` bends smoothly and
+        stiffens just enough to keep far regions from bulging.
+    mass : "voronoi" or "barycentric" lumped mass.
+    """
+
+    def __init__(self, ks: float = 0.1, kb: float = 1.0, mass: str = "voronoi"):
+        self.ks = ks
+        self.kb = kb
+        self.mass = mass
+
+    # -- set-up ---------------------------------------------------------------------------------
+    def fit(self, mesh: PolyMesh | tuple[np.ndarray, np.ndarray], handles, fixed=None,
+            fixed_radius: float | None = None) -> "DeformationBasis":
+        """Factorise and compute the basis.
+
+        Parameters
+        ----------
+        mesh : PolyMesh, or ``(V (n, 3) float64, F (m, 3) int64)``.
+        handles : (h,) vertex indices, in the column order of ``u_H`` in :meth:`apply`.
+        fixed : optional vertex indices held still (e.g. a vertex group).
+        fixed_radius : optionally also hold still every vertex farther than this (geodesic) from
+            all handles.
+        """
+        V, F = _vertices_and_triangles(mesh)
+        n = len(V)
+        handles = _indices(handles, n, "handle")
+        if len(handles) == 0:
+            raise InvalidInputError("at least one handle vertex is needed")
+        if len(np.unique(handles)) != len(handles):
+            raise InvalidInputError("a handle vertex is listed twice")
+        still = np.zeros(n, dtype=bool)
+        if fixed is not None:
+            still[_indices(fixed, n, "fixed")] = True
+        if fixed_radius is not None:
+            still[fixed_by_distance(V, F, handles, fixed_radius)] = True
+        still[handles] = False
+        self.unconstrained_ = _unconstrained(n, F, handles, still)
+        still[self.unconstrained_] = True
+        if len(self.unconstrained_):
+            log.info("%d vertices lie in parts without handles or fixed vertices: held still",
+                     len(self.unconstrained_))
+
+        is_handle = np.zeros(n, dtype=bool)
+        is_handle[handles] = True
+        free = np.flatnonzero(~still & ~is_handle)
+        A = thin_shell_operator(V, F, self.ks, self.kb, self.mass)
+        block = _solve_block(A, free, handles)
+
+        # rows_: every vertex that can move (free and handle), in vertex order; fixed rows are zero
+        self.n_vertices_ = n
+        self.handles_ = handles
+        self.fixed_ = np.flatnonzero(still)
+        self.rows_ = np.flatnonzero(~still)
+        B = np.zeros((len(self.rows_), len(handles)), dtype=np.float32)
+        row_of = np.full(n, -1, dtype=np.int64)
+        row_of[self.rows_] = np.arange(len(self.rows_))
+        B[row_of[free]] = block
+        B[row_of[handles], np.arange(len(handles))] = 1.0      # handles reproduced exactly
+        self.matrix_ = B
+        return self
+
+    # -- per frame ------------------------------------------------------------------------------
+    def apply(self, handle_displacements: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Displacements ``(n, 3) float32`` of all vertices for ``handle_displacements (h, 3)``.
+
+        Array-only: one float32 matrix product (plus a row scatter when some vertices are fixed).
+        Pass a preallocated ``out (n, 3) float32`` (fixed rows must hold zeros) to avoid allocation.
+        """
+        u_h = np.asarray(handle_displacements, dtype=np.float32)
+        if u_h.shape != (len(self.handles_), 3):
+            raise InvalidInputError(f"expected ({len(self.handles_)}, 3) handle displacements, got {u_h.shape}")
+        if len(self.rows_) == self.n_vertices_:
+            if out is None:
+                return self.matrix_ @ u_h
+            np.matmul(self.matrix_, u_h, out=out)
+            return out
+        if out is None:
+            out = np.zeros((self.n_vertices_, 3), dtype=np.float32)
+        out[self.rows_] = self.matrix_ @ u_h
+        return out
+
+    def rows(self, vertices: np.ndarray) -> np.ndarray:
+        """Basis rows ``(k, h) float64`` of the given vertices (zero rows for fixed vertices)."""
+        vertices = _indices(vertices, self.n_vertices_, "vertex")
+        row_of = np.full(self.n_vertices_, -1, dtype=np.int64)
+        row_of[self.rows_] = np.arange(len(self.rows_))
+        out = np.zeros((len(vertices), len(self.handles_)))
+        moving = row_of[vertices] >= 0
+        out[moving] = self.matrix_[row_of[vertices[moving]]]
+        return out
+
+    def full_matrix(self) -> np.ndarray:
+        """The whole basis ``(n, h) float32`` (zero rows for fixed vertices), e.g. to make shape keys."""
+        full = np.zeros((self.n_vertices_, len(self.handles_)), dtype=np.float32)
+        full[self.rows_] = self.matrix_
+        return full
+
+
+def _vertices_and_triangles(mesh) -> tuple[np.ndarray, np.ndarray]:
+    if isinstance(mesh, PolyMesh):
+        return mesh.vertices, mesh_triangles(mesh)
+    V, F = mesh
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
+    keep = (F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 2] != F[:, 0])
+    return V, F[keep]
+
+
+def _indices(values, n: int, what: str) -> np.ndarray:
+    idx = np.asarray(values).ravel()
+    if idx.size and not np.issubdtype(idx.dtype, np.integer):
+        raise InvalidInputError(f"{what} indices must be integers")
+    idx = idx.astype(np.int64)
+    if idx.size and (idx.min() < 0 or idx.max() >= n):
+        raise InvalidInputError(f"a {what} index is outside the mesh's {n} vertices")
+    return idx
+
+
+def _unconstrained(n: int, F: np.ndarray, handles: np.ndarray, still: np.ndarray) -> np.ndarray:
+    labels = components(n, F)
+    anchored = np.zeros(labels.max() + 1, dtype=bool)
+    anchored[labels[handles]] = True
+    anchored[labels[still]] = True
+    return np.flatnonzero(~anchored[labels])
+
+
+def _solve_block(A: sp.csc_matrix, free: np.ndarray, handles: np.ndarray) -> np.ndarray:
+    """``-A_ff^-1 A_fH`` as a dense ``(n_free, h)`` block, from one sparse LU factorisation."""
+    if len(free) == 0:
+        return np.zeros((0, len(handles)))
+    A = A.tocsr()
+    A_ff = A[free][:, free].tocsc()
+    A_fh = A[free][:, handles].toarray()
+    # A_ff is SPD here: every free vertex's component holds a constraint. The symmetric minimum-degree
+    # ordering keeps the fill of a surface bi-Laplacian low; the block solve runs in SuperLU's C code.
+    lu = splu(A_ff, permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
+    block = lu.solve(-A_fh)
+    if not np.all(np.isfinite(block)):
+        raise InvalidInputError("the deformation system is singular (degenerate mesh?)")
+    return block
