@@ -6,12 +6,13 @@ import logging
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
 from ..errors import InvalidInputError
 from ..mesh import PolyMesh
 from .laplacian import cotangent_laplacian, mass_matrix, mesh_triangles
-from .regions import components, fixed_by_distance
+from .regions import fixed_by_distance
 
 log = logging.getLogger(__name__)
 
@@ -27,7 +28,10 @@ def thin_shell_operator(V: np.ndarray, F: np.ndarray, ks: float, kb: float, mass
     measured in (mean vertex area) units and does not change with the mesh's scale or units.
     ``A`` is symmetric positive semi-definite; its null space is the constants on each component.
     """
-    L = cotangent_laplacian(V, F)
+    return _operator(cotangent_laplacian(V, F), V, F, ks, kb, mass)
+
+
+def _operator(L: sp.csc_matrix, V, F, ks: float, kb: float, mass: str) -> sp.csc_matrix:
     m = mass_matrix(V, F, mass).diagonal()
     mean = m[m > 0].mean() if np.any(m > 0) else 1.0
     m = np.maximum(m / mean, MASS_FLOOR)
@@ -42,8 +46,8 @@ class DeformationBasis:
     still) and free vertices, factorises ``A_ff`` once and stores ``B = -A_ff^-1 A_fH``;
     ``apply(u_H)`` is then one dense float32 product per frame.
 
-    Rule for unconstrained parts: a connected component (or loose vertex) that holds no handle and
-    no fixed vertex has no defined deformation; its vertices are held still (added to the fixed set)
+    Rule for unconstrained parts: a connected part (joined by non-zero cotangent weights; a loose
+    vertex is a part of its own) that holds no handle and no fixed vertex has no defined deformation; its vertices are held still (added to the fixed set)
     and listed in ``unconstrained_``. Loose vertices thus get identity rows in the system: they stay
     where they are unless they are handles themselves.
 
@@ -86,7 +90,8 @@ class DeformationBasis:
         if fixed_radius is not None:
             still[fixed_by_distance(V, F, handles, fixed_radius)] = True
         still[handles] = False
-        self.unconstrained_ = _unconstrained(n, F, handles, still)
+        L = cotangent_laplacian(V, F)
+        self.unconstrained_ = _unconstrained(L, handles, still)
         still[self.unconstrained_] = True
         if len(self.unconstrained_):
             log.info("%d vertices lie in parts without handles or fixed vertices: held still",
@@ -95,7 +100,7 @@ class DeformationBasis:
         is_handle = np.zeros(n, dtype=bool)
         is_handle[handles] = True
         free = np.flatnonzero(~still & ~is_handle)
-        A = thin_shell_operator(V, F, self.ks, self.kb, self.mass)
+        A = _operator(L, V, F, self.ks, self.kb, self.mass)
         block = _solve_block(A, free, handles)
 
         # rows_: every vertex that can move (free and handle), in vertex order; fixed rows are zero
@@ -168,8 +173,16 @@ def _indices(values, n: int, what: str) -> np.ndarray:
     return idx
 
 
-def _unconstrained(n: int, F: np.ndarray, handles: np.ndarray, still: np.ndarray) -> np.ndarray:
-    labels = components(n, F)
+def _unconstrained(L: sp.csc_matrix, handles: np.ndarray, still: np.ndarray) -> np.ndarray:
+    """Vertices whose stiffness-connected part holds no handle and no fixed vertex.
+
+    Parts are found on the non-zero weights of L, not on mesh edges: a zero-area triangle joins its
+    vertices by an edge but by no stiffness, and would otherwise leave a singular block.
+    """
+    weights = abs(L).tocsr()
+    weights.data[weights.data <= 1e-12 * weights.data.max(initial=0.0)] = 0.0
+    weights.eliminate_zeros()
+    _, labels = connected_components(weights, directed=False)
     anchored = np.zeros(labels.max() + 1, dtype=bool)
     anchored[labels[handles]] = True
     anchored[labels[still]] = True
