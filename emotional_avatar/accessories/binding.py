@@ -1,0 +1,169 @@
+"""Binding of an accessory's LD points to a face: which face vertices each follows, saved and validated."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import InvalidInputError
+from ..mesh import PolyMesh
+from .closest import Surface
+
+RULES = ("vertex", "triangle")
+SCHEMA = 1
+
+
+def topology_hash(mesh: PolyMesh) -> str:
+    """SHA-256 of a mesh's vertex count and polygon corners (not its positions): changes when the
+    mesh is re-topologised, stays when it is only deformed."""
+    digest = hashlib.sha256()
+    digest.update(np.int64(mesh.n_vertices).tobytes())
+    digest.update(np.ascontiguousarray(mesh.loop_totals, dtype="<i8").tobytes())
+    digest.update(np.ascontiguousarray(mesh.corner_verts, dtype="<i8").tobytes())
+    return digest.hexdigest()
+
+
+@dataclass
+class Binding:
+    """Each LD point of an accessory as three face vertices, weights and an offset (the mhclo form).
+
+    ``rule="vertex"`` (Cho et al. 2015): the nearest face vertex, weights (1, 0, 0), offset along
+    that vertex's normal, so the LD point sits at the skin's distance it had, right above the vertex.
+    ``rule="triangle"``: the closest point on the closest triangle (barycentric weights) and the
+    offset vector to the point, so the binding reproduces the point exactly at rest.
+    Following is linear: the LD point moves by ``sum_j w_j u_face[v_j]`` (offsets keep their
+    direction), i.e. ``S @ u_face`` with :meth:`selection_matrix`.
+    """
+
+    rule: str
+    accessory_vertices: np.ndarray    # (k,) int64 LD point indices on the accessory
+    face_vertices: np.ndarray         # (k, 3) int64
+    weights: np.ndarray               # (k, 3) float64
+    offsets: np.ndarray               # (k, 3) float64
+    n_face_vertices: int
+    face_topology: str
+    n_accessory_vertices: int
+
+    def targets(self, face_vertices: np.ndarray) -> np.ndarray:
+        """Where the LD points belong ``(k, 3)`` on a face with positions ``face_vertices (n, 3)``."""
+        V = np.asarray(face_vertices, dtype=np.float64)
+        if len(V) != self.n_face_vertices:
+            raise InvalidInputError(f"the binding was made for a face with {self.n_face_vertices} vertices, "
+                                    f"this one has {len(V)}")
+        return np.einsum("kj,kjd->kd", self.weights, V[self.face_vertices]) + self.offsets
+
+    def selection_matrix(self) -> sp.csr_matrix:
+        """``S (k, n_face)``: LD-point displacement ``= S @ face displacement``."""
+        k = len(self.accessory_vertices)
+        return sp.csr_matrix((self.weights.ravel(), (np.repeat(np.arange(k), 3), self.face_vertices.ravel())),
+                             shape=(k, self.n_face_vertices))
+
+    def check_face(self, face: PolyMesh) -> None:
+        """Raise InvalidInputError unless ``face`` has the vertex count and topology bound to."""
+        if face.n_vertices != self.n_face_vertices:
+            raise InvalidInputError(f"the face mesh has {face.n_vertices} vertices but the accessory was bound "
+                                    f"to one with {self.n_face_vertices}: register the accessory again")
+        if topology_hash(face) != self.face_topology:
+            raise InvalidInputError("the face mesh's topology changed since the accessory was bound: "
+                                    "register the accessory again")
+
+    def check_accessory(self, accessory: PolyMesh) -> None:
+        """Raise InvalidInputError unless ``accessory`` has the vertex count bound to."""
+        if accessory.n_vertices != self.n_accessory_vertices:
+            raise InvalidInputError(f"the accessory has {accessory.n_vertices} vertices but the binding is for "
+                                    f"{self.n_accessory_vertices}")
+
+    # -- persistence (JSON or npz; never pickle) ------------------------------------------------
+    def to_dict(self) -> dict:
+        return {"schema": SCHEMA, "kind": "accessory_binding", "rule": self.rule,
+                "n_face_vertices": int(self.n_face_vertices), "face_topology": self.face_topology,
+                "n_accessory_vertices": int(self.n_accessory_vertices),
+                "accessory_vertices": self.accessory_vertices.tolist(),
+                "face_vertices": self.face_vertices.tolist(), "weights": self.weights.tolist(),
+                "offsets": self.offsets.tolist()}
+
+    @classmethod
+    def from_dict(cls, doc: dict) -> "Binding":
+        """Build from :meth:`to_dict` output, checking every field (InvalidInputError on any fault)."""
+        if not isinstance(doc, dict) or doc.get("kind") != "accessory_binding" or doc.get("schema") != SCHEMA:
+            raise InvalidInputError("not an accessory binding (or an unknown version of one)")
+        try:
+            binding = cls(str(doc["rule"]), np.asarray(doc["accessory_vertices"], dtype=np.int64).reshape(-1),
+                          np.asarray(doc["face_vertices"], dtype=np.int64).reshape(-1, 3),
+                          np.asarray(doc["weights"], dtype=np.float64).reshape(-1, 3),
+                          np.asarray(doc["offsets"], dtype=np.float64).reshape(-1, 3),
+                          int(doc["n_face_vertices"]), str(doc["face_topology"]), int(doc["n_accessory_vertices"]))
+        except (KeyError, TypeError, ValueError):
+            raise InvalidInputError("accessory binding: a field is missing or malformed") from None
+        binding.validate()
+        return binding
+
+    def validate(self) -> None:
+        """Raise InvalidInputError when fields disagree in size or point outside their meshes."""
+        k = len(self.accessory_vertices)
+        if self.rule not in RULES:
+            raise InvalidInputError(f"accessory binding: unknown rule {self.rule!r}")
+        if not (self.face_vertices.shape == self.weights.shape == self.offsets.shape == (k, 3)):
+            raise InvalidInputError("accessory binding: arrays differ in length")
+        if k and (self.face_vertices.min() < 0 or self.face_vertices.max() >= self.n_face_vertices):
+            raise InvalidInputError("accessory binding: a face vertex index is outside the bound face")
+        if k and (self.accessory_vertices.min() < 0 or self.accessory_vertices.max() >= self.n_accessory_vertices):
+            raise InvalidInputError("accessory binding: an accessory vertex index is outside the accessory")
+        if not (np.all(np.isfinite(self.weights)) and np.all(np.isfinite(self.offsets))):
+            raise InvalidInputError("accessory binding: non-finite weights or offsets")
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write as ``.json`` or ``.npz`` (chosen by the file name)."""
+        path = Path(path)
+        doc = self.to_dict()
+        if path.suffix == ".npz":
+            arrays = {k: np.asarray(v) for k, v in doc.items()}
+            np.savez_compressed(path, **arrays)
+        else:
+            path.write_text(json.dumps(doc))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "Binding":
+        """Read a binding written by :meth:`save`, validating it."""
+        path = Path(path)
+        try:
+            if path.suffix == ".npz":
+                with np.load(path, allow_pickle=False) as npz:
+                    doc = {k: npz[k].tolist() for k in npz.files}
+            else:
+                doc = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            raise InvalidInputError(f"cannot read accessory binding {path}: {exc}") from None
+        return cls.from_dict(doc)
+
+
+def bind(face: PolyMesh, surface: Surface, points: np.ndarray, accessory_vertices: np.ndarray,
+         n_accessory_vertices: int, rule: str = "triangle") -> Binding:
+    """Bind accessory points ``points (k, 3)`` (already aligned to the face) to ``face``.
+
+    ``surface`` is the face's :class:`Surface` (built once by the caller and shared).
+    """
+    if rule not in RULES:
+        raise InvalidInputError(f"unknown binding rule {rule!r} (choose from {', '.join(RULES)})")
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    k = len(points)
+    if rule == "vertex":
+        vertex, _ = surface.nearest_vertex(points)
+        normal = surface.normals[vertex]
+        height = np.einsum("ij,ij->i", points - surface.V[vertex], normal)
+        face_vertices = np.repeat(vertex[:, None], 3, axis=1)
+        weights = np.tile([1.0, 0.0, 0.0], (k, 1))
+        offsets = height[:, None] * normal
+    else:
+        hit = surface.closest(points)
+        face_vertices = surface.F[hit.triangle]
+        weights = hit.weights
+        offsets = points - hit.point
+    return Binding(rule, np.asarray(accessory_vertices, dtype=np.int64), face_vertices, weights, offsets,
+                   face.n_vertices, topology_hash(face), int(n_accessory_vertices))
