@@ -1,0 +1,138 @@
+"""Accessory registration and following against MakeHuman's own .mhclo fits (ground truth); prints a table.
+
+    OMP_NUM_THREADS=1 python bench/accessory_truth.py [--seed 0]
+
+Each accessory starts from its .mhclo fit on base.obj, displaced by a random similarity (4 deg,
++-5 % scale, 0.1 dm shift) and 0.002 dm noise, is registered on the head-and-neck cut (8 ST points:
+accessory vertices near the skin, paired with the skin point a user would click, the closest
+point to where the vertex truly belongs), then follows face units; compared with the .mhclo fit
+driven by the same face units. Units: decimetres (base.obj); head size = bounding-box diagonal.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from emotional_avatar.accessories import (AccessoryFollower, Similarity, Surface, read_mhclo,  # noqa: E402
+                                          register_accessory)
+from emotional_avatar.accessories.evaluation import clearance_change, point_errors  # noqa: E402
+from emotional_avatar.deform import mesh_triangles  # noqa: E402
+from emotional_avatar.mesh import PolyMesh, read_obj, read_target  # noqa: E402
+
+MAKEHUMAN = ROOT.parent / "shared" / "data" / "meshes" / "makehuman"
+ACCESSORIES = ("eyebrow001", "short02", "ponytail01")     # eyelashes01 is fitted to helper geometry, not skin
+UNITS = ("jawOpen", "mouthSmileLeft", "mouthSmileRight", "browInnerUp", "browDownLeft", "browOuterUpRight")
+BODY_VERTEX_COUNT, NECK_BASE_Y = 13380, 5.75
+
+
+def head_cut(base: PolyMesh) -> tuple[PolyMesh, np.ndarray]:
+    """The default avatar's cut: skin polygons above the neck base, base.obj coordinates kept."""
+    keep = np.zeros(base.n_vertices, dtype=bool)
+    keep[:BODY_VERTEX_COUNT] = True
+    keep &= base.vertices[:, 1] >= NECK_BASE_Y
+    head, base_index = base.submesh(np.logical_and.reduceat(keep[base.corner_verts], base.loop_starts))
+    head.groups = {}
+    return head, base_index
+
+
+def displaced_start(truth: np.ndarray, rng, angle_deg=4.0, scale=0.05, shift=0.1, noise=0.002) -> np.ndarray:
+    """``truth`` moved by a random similarity about its centroid, plus Gaussian noise per coordinate."""
+    rot = Rotation.from_rotvec(rng.normal(size=3) * np.deg2rad(angle_deg) / np.sqrt(3)).as_matrix()
+    sim = Similarity(1 + rng.uniform(-scale, scale), rot, rng.normal(size=3) * shift / np.sqrt(3))
+    c = truth.mean(axis=0)
+    return sim.apply(truth - c) + c + rng.normal(size=truth.shape) * noise
+
+
+def st_points(surface: Surface, truth: np.ndarray, start: np.ndarray, rng, count=8, near=0.05):
+    """ST pairs as a user would give them: accessory vertices close to the skin, and the skin point below."""
+    close = np.flatnonzero(np.abs(surface.closest(truth).signed_distance) <= near)
+    idx = rng.choice(close, min(count, len(close)), replace=False)
+    return start[idx], surface.closest(truth[idx]).point
+
+
+def unit_field(name: str, n: int) -> np.ndarray:
+    idx, delta = read_target(MAKEHUMAN / "base" / "faceunits_arkit" / f"{name}.target")
+    out = np.zeros((n, 3))
+    out[idx] = delta
+    return out
+
+
+def run(seed: int = 0, accessories=ACCESSORIES, units=UNITS, rules=("vertex", "triangle")) -> list[dict]:
+    """All measurements as rows of a table (one row per accessory, rule and face unit)."""
+    rng = np.random.default_rng(seed)
+    base = read_obj(MAKEHUMAN / "base" / "base.obj")
+    head, base_index = head_cut(base)
+    tris = mesh_triangles(head)
+    rest = Surface(head.vertices, tris)
+    size = float(np.linalg.norm(head.vertices.max(0) - head.vertices.min(0)))
+    rows = []
+    for name in accessories:
+        fit = read_mhclo(MAKEHUMAN / "accessories" / name / f"{name}.mhclo")
+        mesh = read_obj(MAKEHUMAN / "accessories" / name / f"{name}.obj")
+        truth = fit.apply(base.vertices)
+        start = displaced_start(truth, rng)
+        st = st_points(rest, truth, start, rng)
+        accessory = PolyMesh(start, mesh.loop_starts, mesh.loop_totals, mesh.corner_verts)
+        for rule in rules:
+            t0 = time.perf_counter()
+            reg = register_accessory(head, accessory, st=st, rule=rule)
+            seconds = time.perf_counter() - t0
+            fit_err = point_errors(reg.vertices, truth)
+            row = {"accessory": name, "rule": rule, "unit": "(rest)", "seconds": seconds,
+                   "mean": fit_err["mean"], "max": fit_err["max"], "start_mean": point_errors(start, truth)["mean"],
+                   "ld": reg.report["ld_points"], "gap": 0.0, "penetration": 0.0}
+            rows.append(row)
+            follower = AccessoryFollower.from_registration(reg)
+            near = 0.1
+            for unit in units:
+                full = unit_field(unit, base.n_vertices)
+                driven = fit.apply(base.vertices + full)
+                moved = reg.vertices + follower.follow(full[base_index])
+                deformed = Surface(head.vertices + full[base_index], tris)
+                # the follower's own motion error (registration error removed) and its clearance change
+                motion = point_errors(moved - reg.vertices, driven - truth)
+                clear = clearance_change(rest, reg.vertices, deformed, moved, near)
+                truth_clear = clearance_change(rest, truth, deformed, driven, near)
+                rows.append({"accessory": name, "rule": rule, "unit": unit, "mean": motion["mean"],
+                             "max": motion["max"], "abs_max": point_errors(moved, driven)["max"],
+                             "unit_max": float(np.linalg.norm(driven - truth, axis=1).max()),
+                             "gap": clear["gap"], "penetration": clear["penetration"],
+                             "mhclo_gap": truth_clear["gap"], "mhclo_penetration": truth_clear["penetration"]})
+    for row in rows:
+        row["head_size"] = size
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    rows = run(args.seed)
+    size = rows[0]["head_size"]
+    print(f"head size (bbox diagonal) {size:.3f} dm; distances in dm (and % of head size)")
+    print("registration: accessory, rule, LD points, start error mean -> fit error mean / max, seconds")
+    for r in rows:
+        if r["unit"] == "(rest)":
+            print(f"  {r['accessory']:11s} {r['rule']:8s} LD {r['ld']:5d}  start {r['start_mean']:.4f} -> "
+                  f"mean {r['mean']:.4f} ({100 * r['mean'] / size:.2f}%) max {r['max']:.4f} "
+                  f"({100 * r['max'] / size:.2f}%)  {r['seconds']:.2f} s")
+    print("following: accessory, rule, unit, |unit| max, motion error mean / max vs mhclo-driven, "
+          "abs distance max, gap, penetration (mhclo's own gap, penetration)")
+    for r in rows:
+        if r["unit"] != "(rest)":
+            print(f"  {r['accessory']:11s} {r['rule']:8s} {r['unit']:16s} {r['unit_max']:.4f}  "
+                  f"motion {r['mean']:.5f} / {r['max']:.5f}  abs {r['abs_max']:.4f}  gap {r['gap']:.5f} "
+                  f"pen {r['penetration']:.5f}  (mhclo {r['mhclo_gap']:.5f}, {r['mhclo_penetration']:.5f})")
+
+
+if __name__ == "__main__":
+    main()
