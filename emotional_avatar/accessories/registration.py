@@ -32,50 +32,59 @@ class Registration:
 
 def refine_similarity(surface: Surface, points: np.ndarray, initial: Similarity, ld: np.ndarray | None = None,
                       st: tuple[np.ndarray, np.ndarray] | None = None, st_weight: float = 1.0,
-                      ld_distance: float | None = None, iterations: int = 30, trim: float = 0.8,
-                      with_scale: bool = True) -> Similarity:
+                      clearance: float | None = None, contact: float = 0.5, iterations: int = 30,
+                      with_scale: bool | None = None) -> Similarity:
     """ICP-style refinement of a similarity transform that reduces the LD-to-skin error.
 
-    Each iteration pulls the LD points (given, or chosen afresh with :func:`choose_ld_points`'s
-    distance rule) towards the skin point below them lifted by their median height above the skin
-    (so the accessory keeps its own clearance, only its tilt and placement change), keeps the
-    ``trim`` fraction with the smallest residuals (robust to strands that leave the skin), and
-    solves the weighted Umeyama problem with the ST pairs (total weight ``st_weight`` times the LD
-    points' total) added, so given correspondences keep the fit from sliding.
-    """
-    from .feature_points import LD_DISTANCE_EDGES, mean_edge_length
+    The LD-to-skin error is measured on the accessory's contact layer: of the LD points (given, or
+    else all vertices), the ``contact`` fraction nearest to the skin in the current placement. Each
+    iteration pulls those points to the skin point below them lifted by ``clearance`` and solves the
+    weighted Umeyama problem, with the ST pairs (total weight ``st_weight`` times the contact
+    points') added so that given correspondences keep the fit from sliding along the skin: without
+    them a shell on a round head is only pinned in the normal direction.
 
-    if ld_distance is None:
-        ld_distance = LD_DISTANCE_EDGES * mean_edge_length(surface.V, surface.F)
+    Defaults follow what the inputs can pin down. ``clearance=None``: with ST pairs, the contact
+    layer's median height after the initial fit (the ST fit knows the accessory's stand-off);
+    without, 0 (the contact layer touches the skin). ``with_scale=None``: scale is refined only
+    with ST pairs; pulled onto a curved skin alone, a patch would shrink to fit the curvature.
+    """
+    candidates = np.arange(len(points)) if ld is None else ld
     sim = initial
+    if with_scale is None:
+        with_scale = st is not None
+    if clearance is None:
+        clearance = 0.0
+        if st is not None:
+            height = surface.closest(sim.apply(points[candidates])).signed_distance
+            clearance = float(np.median(height[np.abs(height) <= np.quantile(np.abs(height), contact)]))
+    scale_of_points = float(np.linalg.norm(np.ptp(points, axis=0))) or 1.0
     for _ in range(iterations):
-        moved = sim.apply(points)
-        idx = ld if ld is not None else np.flatnonzero(np.abs(surface.closest(moved).signed_distance) <= ld_distance)
-        if len(idx) < 3:
+        moved = sim.apply(points[candidates])
+        hit = surface.closest(moved)
+        height = hit.signed_distance
+        layer = np.abs(height) <= np.quantile(np.abs(height), contact)
+        if layer.sum() < 3:
             break
-        hit = surface.closest(moved[idx])
         normal = np.einsum("ij,ijd->id", hit.weights, surface.normals[surface.F[hit.triangle]])
-        lift = np.median(hit.signed_distance)
-        target = hit.point + lift * normal
-        residual = np.linalg.norm(moved[idx] - target, axis=1)
-        keep = residual <= np.quantile(residual, trim)
-        src, dst = points[idx][keep], target[keep]
+        src = points[candidates][layer]
+        dst = hit.point[layer] + clearance * normal[layer]
         w = np.ones(len(src))
         if st is not None:
             src = np.concatenate([src, st[0]])
             dst = np.concatenate([dst, st[1]])
             w = np.concatenate([w, np.full(len(st[0]), st_weight * len(w) / len(st[0]))])
         new = umeyama(src, dst, w, with_scale=with_scale)
-        step = np.abs(new.apply(points) - moved).max()
+        step = np.abs(new.apply(points) - sim.apply(points)).max()
         sim = new
-        if step < 1e-6 * ld_distance:
+        if step < 1e-7 * scale_of_points:
             break
     return sim
 
 
 def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray, np.ndarray] | None = None,
                        ld: np.ndarray | None = None, rule: str = "triangle", refine: bool = True,
-                       ld_distance: float | None = None, ks: float = 0.1, kb: float = 1.0) -> Registration:
+                       ld_distance: float | None = None, clearance: float | None = None, ks: float = 0.1,
+                       kb: float = 1.0) -> Registration:
     """Fit ``accessory`` onto ``face`` and bind it so that it can follow the face.
 
     Parameters
@@ -86,6 +95,9 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
     ld : optional LD vertex indices of the accessory; chosen by :func:`choose_ld_points` otherwise.
     rule : "triangle" (closest point, barycentric) or "vertex" (the paper's nearest face vertex).
     refine : run :func:`refine_similarity` after the initial transform.
+    ld_distance : LD-point distance from the skin for the automatic choice.
+    clearance : height above the skin for the accessory's contact layer while refining (see
+        :func:`refine_similarity` for the default).
     ks, kb : the accessory's thin-shell weights.
     """
     tris = mesh_triangles(face)
@@ -99,7 +111,7 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
         ld = np.unique(np.asarray(ld, dtype=np.int64))
         if len(ld) == 0 or ld.min() < 0 or ld.max() >= accessory.n_vertices:
             raise InvalidInputError("LD point indices must be vertices of the accessory")
-    sim = refine_similarity(surface, accessory.vertices, initial, ld, st, ld_distance=ld_distance) if refine else initial
+    sim = refine_similarity(surface, accessory.vertices, initial, ld, st, clearance=clearance) if refine else initial
     aligned = sim.apply(accessory.vertices)
     if ld is None:
         ld = choose_ld_points(surface, accessory, aligned, ld_distance)
