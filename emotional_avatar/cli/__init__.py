@@ -14,7 +14,7 @@ import sys
 
 from ..errors import AvatarError
 
-COMMANDS = ["setup", "info"]
+COMMANDS = ["setup", "info", "register"]
 
 
 def build_parser() -> argparse.ArgumentParser:

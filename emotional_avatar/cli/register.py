@@ -1,0 +1,60 @@
+"""``register``: fit an accessory OBJ onto a face OBJ, write the fitted accessory and its binding."""
+
+from __future__ import annotations
+
+import numpy as np
+
+HELP = "fit an accessory mesh onto a face mesh (similarity + linear deformation) and save its binding"
+
+
+def add_arguments(parser):
+    parser.add_argument("--face", required=True, help="face mesh (OBJ)")
+    parser.add_argument("--accessory", required=True, help="accessory mesh (OBJ), roughly placed or with ST groups")
+    parser.add_argument("--out", required=True, help="where to write the fitted accessory (OBJ)")
+    parser.add_argument("--binding", help="where to write the binding (.json or .npz)")
+    parser.add_argument("--st-group", action="append", default=[], metavar="NAME",
+                        help="a group (OBJ g/o) present in both meshes; the centroids of its vertices on each "
+                             "form one ST correspondence. Give 3 or more, or none to start from the current placement")
+    parser.add_argument("--ld-group", action="append", default=[], metavar="NAME",
+                        help="accessory group whose vertices are LD points (default: chosen by distance to the skin)")
+    parser.add_argument("--rule", choices=("triangle", "vertex"), default="triangle",
+                        help="binding rule: closest point on a triangle (default) or nearest face vertex (the paper's)")
+    parser.add_argument("--no-refine", action="store_true", help="skip the ICP refinement of the similarity")
+    parser.add_argument("--reference", help="an OBJ of the accessory where it should end up (same vertex order): "
+                                            "report the distance to it")
+
+
+def run(args) -> int:
+    from ..accessories import group_vertices, register_accessory, st_pairs_from_groups
+    from ..accessories.evaluation import point_errors
+    from ..errors import InvalidInputError
+    from ..mesh import read_obj, write_obj
+
+    face = read_obj(args.face)
+    accessory = read_obj(args.accessory)
+    st = None
+    if args.st_group:
+        if len(args.st_group) < 3:
+            raise InvalidInputError("give at least 3 --st-group names (or none)")
+        st = st_pairs_from_groups(face, accessory, args.st_group)
+    ld = np.unique(np.concatenate([group_vertices(accessory, n) for n in args.ld_group])) if args.ld_group else None
+    reg = register_accessory(face, accessory, st=st, ld=ld, rule=args.rule, refine=not args.no_refine)
+    write_obj(args.out, accessory, reg.vertices)
+    if args.binding:
+        reg.binding.save(args.binding)
+    rep = reg.report
+    angle = np.degrees(np.arccos(np.clip((np.trace(reg.similarity.rotation) - 1) / 2, -1, 1)))
+    print(f"similarity: scale {reg.similarity.scale:.4f}, rotation {angle:.2f} deg, "
+          f"translation {np.linalg.norm(reg.similarity.translation):.4f}")
+    print(f"LD points: {rep['ld_points']}; LD pull to the face mean {rep['ld_pull_mean']:.5f} "
+          f"max {rep['ld_pull_max']:.5f}; LD median height above the skin {rep['ld_height_median']:.5f}")
+    if args.reference:
+        reference = read_obj(args.reference)
+        if reference.n_vertices != accessory.n_vertices:
+            raise InvalidInputError("the reference has a different vertex count from the accessory")
+        err = point_errors(reg.vertices, reference.vertices)
+        size = float(np.linalg.norm(np.ptp(face.vertices, axis=0)))
+        print(f"fit error vs reference: mean {err['mean']:.5f} max {err['max']:.5f} "
+              f"({100 * err['mean'] / size:.2f}% / {100 * err['max'] / size:.2f}% of the face's bounding-box diagonal)")
+    print(f"wrote {args.out}" + (f" and {args.binding}" if args.binding else ""))
+    return 0
