@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import time
 
 import numpy as np
 import scipy.sparse as sp
@@ -17,8 +18,17 @@ from .regions import fixed_by_distance
 log = logging.getLogger(__name__)
 
 # Masses below this fraction of the mean (loose vertices, collapsed fans) are raised to it, so M^-1
-# stays finite; such vertices have (near) zero stiffness rows anyway.
-MASS_FLOOR = 1e-8
+# stays bounded (1e3 x the mean's inverse) and A stays well-conditioned; no vertex of a usable mesh
+# (on the MakeHuman head the smallest is 0.006 of the mean) comes near it.
+MASS_FLOOR = 1e-3
+
+# If SuperLU still meets an exactly singular pivot (numerically collapsed geometry), A_ff is
+# regularised by this fraction of its mean diagonal: a pull towards zero displacement, too weak
+# to be seen on sound parts of the mesh.
+REGULARISATION = 1e-9
+
+# Store zero rows for fixed vertices too while at least this fraction of the vertices can move.
+FULL_STORAGE_FRACTION = 0.75
 
 
 def thin_shell_operator(V: np.ndarray, F: np.ndarray, ks: float, kb: float, mass: str = "voronoi") -> sp.csc_matrix:
@@ -100,17 +110,27 @@ class DeformationBasis:
         is_handle = np.zeros(n, dtype=bool)
         is_handle[handles] = True
         free = np.flatnonzero(~still & ~is_handle)
+        t0 = time.perf_counter()
         A = _operator(L, V, F, self.ks, self.kb, self.mass)
-        block = _solve_block(A, free, handles)
+        t1 = time.perf_counter()
+        block, factorise_seconds = _solve_block(A, free, handles)
+        # where set-up time goes, for benchmarks and logs
+        self.timings_ = {"operator": t1 - t0, "factorise": factorise_seconds,
+                         "solve": time.perf_counter() - t1 - factorise_seconds}
 
-        # rows_: every vertex that can move (free and handle), in vertex order; fixed rows are zero
+        # rows_: every vertex that can move (free and handle), in vertex order. matrix_ stores the basis
+        # rows of stored_rows_: all vertices (fixed rows zero) unless most are fixed. A full matrix lets
+        # apply() write one product straight into the output; scattering rows costs ~30 % of the
+        # product (0.45 of 1.55 ms at 44k x 100, measured), more than the zero rows of a small still region.
         self.n_vertices_ = n
         self.handles_ = handles
         self.fixed_ = np.flatnonzero(still)
         self.rows_ = np.flatnonzero(~still)
-        B = np.zeros((len(self.rows_), len(handles)), dtype=np.float32)
+        full = len(self.rows_) >= FULL_STORAGE_FRACTION * n
+        self.stored_rows_ = np.arange(n) if full else self.rows_
+        B = np.zeros((len(self.stored_rows_), len(handles)), dtype=np.float32)
         row_of = np.full(n, -1, dtype=np.int64)
-        row_of[self.rows_] = np.arange(len(self.rows_))
+        row_of[self.stored_rows_] = np.arange(len(self.stored_rows_))
         B[row_of[free]] = block
         B[row_of[handles], np.arange(len(handles))] = 1.0      # handles reproduced exactly
         self.matrix_ = B
@@ -126,21 +146,21 @@ class DeformationBasis:
         u_h = np.asarray(handle_displacements, dtype=np.float32)
         if u_h.shape != (len(self.handles_), 3):
             raise InvalidInputError(f"expected ({len(self.handles_)}, 3) handle displacements, got {u_h.shape}")
-        if len(self.rows_) == self.n_vertices_:
+        if len(self.stored_rows_) == self.n_vertices_:
             if out is None:
                 return self.matrix_ @ u_h
             np.matmul(self.matrix_, u_h, out=out)
             return out
         if out is None:
             out = np.zeros((self.n_vertices_, 3), dtype=np.float32)
-        out[self.rows_] = self.matrix_ @ u_h
+        out[self.stored_rows_] = self.matrix_ @ u_h
         return out
 
     def rows(self, vertices: np.ndarray) -> np.ndarray:
         """Basis rows ``(k, h) float64`` of the given vertices (zero rows for fixed vertices)."""
         vertices = _indices(vertices, self.n_vertices_, "vertex")
         row_of = np.full(self.n_vertices_, -1, dtype=np.int64)
-        row_of[self.rows_] = np.arange(len(self.rows_))
+        row_of[self.stored_rows_] = np.arange(len(self.stored_rows_))
         out = np.zeros((len(vertices), len(self.handles_)))
         moving = row_of[vertices] >= 0
         out[moving] = self.matrix_[row_of[vertices[moving]]]
@@ -149,7 +169,7 @@ class DeformationBasis:
     def full_matrix(self) -> np.ndarray:
         """The whole basis ``(n, h) float32`` (zero rows for fixed vertices), e.g. to make shape keys."""
         full = np.zeros((self.n_vertices_, len(self.handles_)), dtype=np.float32)
-        full[self.rows_] = self.matrix_
+        full[self.stored_rows_] = self.matrix_
         return full
 
 
@@ -189,17 +209,27 @@ def _unconstrained(L: sp.csc_matrix, handles: np.ndarray, still: np.ndarray) -> 
     return np.flatnonzero(~anchored[labels])
 
 
-def _solve_block(A: sp.csc_matrix, free: np.ndarray, handles: np.ndarray) -> np.ndarray:
-    """``-A_ff^-1 A_fH`` as a dense ``(n_free, h)`` block, from one sparse LU factorisation."""
+def _solve_block(A: sp.csc_matrix, free: np.ndarray, handles: np.ndarray) -> tuple[np.ndarray, float]:
+    """``-A_ff^-1 A_fH`` as a dense ``(n_free, h)`` block from one sparse LU factorisation, and the
+    seconds the factorisation took."""
     if len(free) == 0:
-        return np.zeros((0, len(handles)))
+        return np.zeros((0, len(handles))), 0.0
     A = A.tocsr()
     A_ff = A[free][:, free].tocsc()
     A_fh = A[free][:, handles].toarray()
-    # A_ff is SPD here: every free vertex's component holds a constraint. The symmetric minimum-degree
-    # ordering keeps the fill of a surface bi-Laplacian low; the block solve runs in SuperLU's C code.
-    lu = splu(A_ff, permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
+    # A_ff is SPD here: every free vertex's part holds a constraint. scipy has no sparse Cholesky, so
+    # SuperLU; measured on the 50k-vertex head bi-Laplacian, COLAMD gives 3x less fill than the
+    # symmetric minimum-degree ordering (18.6M vs 55M non-zeros) and factorises 14x faster (1.7 s vs 24 s).
+    # The block solve of all handle columns runs in SuperLU's C code.
+    t0 = time.perf_counter()
+    try:
+        lu = splu(A_ff, permc_spec="COLAMD")
+    except RuntimeError:          # "Factor is exactly singular"
+        log.warning("deformation system singular; regularising it (degenerate geometry?)")
+        shift = REGULARISATION * abs(A_ff.diagonal()).mean()
+        lu = splu((A_ff + shift * sp.identity(A_ff.shape[0], format="csc")).tocsc(), permc_spec="COLAMD")
+    seconds = time.perf_counter() - t0
     block = lu.solve(-A_fh)
     if not np.all(np.isfinite(block)):
         raise InvalidInputError("the deformation system is singular (degenerate mesh?)")
-    return block
+    return block, seconds

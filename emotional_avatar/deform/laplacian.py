@@ -9,10 +9,11 @@ from ..errors import InvalidInputError
 from ..mesh import PolyMesh
 
 # A triangle's doubled area is floored at this fraction of its summed squared edge lengths (an
-# equilateral triangle has 2A / sum(l^2) = 0.289). Flooring the shared denominator scales the
+# equilateral triangle has 2A / sum(l^2) = 0.289; the floor bites below angles of about 0.01 deg,
+# capping cotangents near 5000). Flooring the shared denominator scales the
 # triangle's three cotangents together, so each triangle's stiffness stays a non-negative multiple
 # of a positive semi-definite matrix: weights stay finite and L stays PSD for slivers and needles.
-SLIVER_FLOOR = 1e-6
+SLIVER_FLOOR = 1e-4
 
 
 def mesh_triangles(mesh: PolyMesh) -> np.ndarray:
