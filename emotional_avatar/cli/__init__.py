@@ -14,7 +14,7 @@ import sys
 
 from ..errors import AvatarError
 
-COMMANDS = ["setup", "info", "demo", "analyze", "calibrate"]
+COMMANDS = ["setup", "info", "demo", "analyze", "calibrate", "register"]
 
 
 def build_parser() -> argparse.ArgumentParser:
