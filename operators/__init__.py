@@ -28,7 +28,9 @@ class AVATAR_OT_add_default_avatar(AvatarOperator):
         return {'FINISHED'}
 
 
-classes = (AVATAR_OT_add_default_avatar,)
+from .setup import AVATAR_OT_bake_video, AVATAR_OT_setup_avatar  # noqa: E402
+
+classes = (AVATAR_OT_add_default_avatar, AVATAR_OT_setup_avatar, AVATAR_OT_bake_video)
 
 
 def register():

@@ -56,3 +56,27 @@ def import_blender_module(name: str):
     """Import ``operators.<name>``-style modules of the Blender layer (bpy must be importable)."""
     require_bpy()
     return importlib.import_module(f"{extension_package()}.{name}")
+
+
+def register_extension():
+    """Register the Blender layer (operators, panels) outside Blender's add-on system; returns the package.
+
+    Unregistered again at interpreter exit: the bpy 4.5 module hangs on exit while Python classes
+    are still registered (seen here; 5.x exits cleanly), so scripts and tests must never leave them.
+    """
+    import atexit
+
+    package = importlib.import_module(extension_package())
+    if not getattr(package, "_registered_by_cli", False):
+        package.register()
+        package._registered_by_cli = True
+        atexit.register(unregister_extension)
+    return package
+
+
+def unregister_extension() -> None:
+    """Undo ``register_extension`` (safe to call twice)."""
+    package = sys.modules.get(extension_package())
+    if package is not None and getattr(package, "_registered_by_cli", False):
+        package.unregister()
+        package._registered_by_cli = False

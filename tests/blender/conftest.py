@@ -8,14 +8,11 @@ import bpy  # noqa: E402  (a missing bpy must fail the suite, never skip it)
 @pytest.fixture(scope="session")
 def ext():
     """The checkout mounted as the extension package (see emotional_avatar/cli/blender_layer.py)."""
-    import importlib
+    from emotional_avatar.cli.blender_layer import register_extension, unregister_extension
 
-    from emotional_avatar.cli.blender_layer import extension_package
-
-    package = importlib.import_module(extension_package())
-    package.register()
+    package = register_extension()
     yield package
-    package.unregister()
+    unregister_extension()
 
 
 @pytest.fixture

@@ -1,0 +1,103 @@
+"""The per-frame step: one analysed frame -> shape-key values, live handle motion and head rotation.
+
+Everything that can be is prepared in ``AvatarDriver.__init__`` and ``set_user_neutral``; ``step`` is
+array work on 100 handles. Two ways to animate, mixed by ``mirror_mix``:
+
+- emphasised (the paper): each emotion's shape key follows its smoothed probability times ``gain``,
+  plus the user's own detail (brow narrowing, mouth opening: the live handle motion projected on the
+  detail patterns, Section 5.2) weighted by ``detail_weights``;
+- mirror: the user's live handle motion (head pose removed, moved onto the avatar by the similarity
+  between the user's neutral and the avatar's handles) drives the "EA live" key directly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..expression import CLASSES
+from ..handles.layout import HANDLE_LANDMARKS
+from ..landmarks.pose import align_to_neutral, to_quaternion, umeyama
+from . import EXPRESSIONS
+from .patterns import DETAIL_KEYS, LIVE_KEY, expression_key
+
+@dataclass
+class DriveSettings:
+    """User-facing controls of the per-frame step."""
+
+    gain: float = 1.0                  # emotion intensity: 1 = as recognised, >1 exaggerates
+    mirror_mix: float = 0.0            # 0 = emphasised expressions only, 1 = mirror the user only
+    smoothing: float = 0.5             # 0 = none, towards 1 = slower (exponential, per frame)
+    detail_weights: dict[str, float] = field(default_factory=lambda: {"brow_narrow": 1.0, "mouth_open": 1.0})
+    head_rotation: bool = True
+
+
+@dataclass(frozen=True)
+class DriveFrame:
+    """What the Blender side applies for one frame."""
+
+    values: dict[str, float]           # shape-key name -> value
+    live_handles: np.ndarray | None    # (100, 3) float32 avatar-frame handle motion for the live key at value 1
+    head_quaternion: np.ndarray | None # (w, x, y, z) rotation in the avatar's frame, relative to neutral
+    label: str | None
+    face_found: bool
+
+
+class AvatarDriver:
+    """Turns ``FrameAnalysis`` results into ``DriveFrame`` s for one avatar."""
+
+    def __init__(self, avatar_handles: np.ndarray, detail_patterns: dict[str, np.ndarray],
+                 settings: DriveSettings | None = None):
+        self.avatar_handles = np.asarray(avatar_handles, dtype=np.float64)
+        self.settings = settings or DriveSettings()
+        # detail key name -> (pattern flattened, 1 / |pattern|^2): projection coefficients per frame
+        self._details = {DETAIL_KEYS[name]: (p.ravel(), 1.0 / max(float(p.ravel() @ p.ravel()), 1e-12), name)
+                         for name, p in detail_patterns.items()}
+        self._class_of = [CLASSES.index(e) for e in EXPRESSIONS]
+        self._weights = np.zeros(len(EXPRESSIONS))
+        self._neutral: np.ndarray | None = None
+        self._to_avatar = np.eye(3)                 # linear part of user-neutral -> avatar similarity
+        self._rotation_frame = np.eye(3)            # rotation part, for the head rotation
+
+    # -- set-up, once per user neutral ----------------------------------------------------------
+    def set_user_neutral(self, neutral_landmarks: np.ndarray) -> None:
+        """The user's neutral (468, 3) image landmarks: fixes the user -> avatar similarity."""
+        neutral = np.asarray(neutral_landmarks, dtype=np.float64)
+        fit = umeyama(neutral[HANDLE_LANDMARKS], self.avatar_handles)
+        self._neutral = neutral
+        self._to_avatar = fit.scale * fit.rotation
+        self._rotation_frame = fit.rotation
+        self._weights[:] = 0.0
+
+    # -- per frame ------------------------------------------------------------------------------
+    def step(self, analysis) -> DriveFrame:
+        """One frame. Without a face the emotion weights relax towards neutral, ``live_handles`` is None
+        (the live key keeps its last shape) and so is the head rotation."""
+        s = self.settings
+        found = bool(analysis.face_found and analysis.landmarks is not None and analysis.probabilities is not None)
+        target = np.zeros(len(EXPRESSIONS))
+        if found:
+            target = np.clip(np.asarray(analysis.filtered)[self._class_of] * s.gain, 0.0, 1.5)
+        alpha = np.clip(s.smoothing, 0.0, 0.99)
+        self._weights = alpha * self._weights + (1 - alpha) * target
+        emphasis = 1.0 - np.clip(s.mirror_mix, 0.0, 1.0)
+        values = {expression_key(e): float(emphasis * w) for e, w in zip(EXPRESSIONS, self._weights)}
+
+        live, rotation = None, None
+        if found and self._neutral is not None:
+            aligned, fit = align_to_neutral(analysis.landmarks, self._neutral)
+            live = ((aligned[HANDLE_LANDMARKS] - self._neutral[HANDLE_LANDMARKS]) @ self._to_avatar.T)
+            live = live.astype(np.float32)
+            flat = live.ravel()
+            for key, (pattern, inv_norm, name) in self._details.items():
+                coefficient = float(np.clip(flat @ pattern * inv_norm, 0.0, 1.5))
+                values[key] = emphasis * s.detail_weights.get(name, 0.0) * coefficient
+            if s.head_rotation:
+                head = fit.rotation.T                          # image frame, relative to the neutral
+                frame = self._rotation_frame
+                rotation = to_quaternion(frame @ head @ frame.T)
+        values[LIVE_KEY] = float(np.clip(s.mirror_mix, 0.0, 1.0))
+        for key in self._details:
+            values.setdefault(key, 0.0)
+        return DriveFrame(values, live, rotation, analysis.label, found)

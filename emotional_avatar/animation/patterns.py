@@ -1,0 +1,39 @@
+"""Handle patterns on one avatar, and the shape keys they become (everything after the handles is linear).
+
+``P_k`` is an expression's peak (from its displacement set moved onto the avatar, D -> D') or a
+user-detail pattern; its face shape key is ``B @ P_k``, exactly what the per-vertex path would give.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import EXPRESSIONS
+from .displacements import DisplacementSet, to_avatar
+
+KEY_PREFIX = "EA "
+DETAIL_KEYS = {"brow_narrow": "EA detail brow narrow", "mouth_open": "EA detail mouth open"}
+LIVE_KEY = "EA live"
+
+
+def expression_key(expression: str) -> str:
+    return KEY_PREFIX + expression
+
+
+def avatar_patterns(sets: dict[str, DisplacementSet], details: dict[str, np.ndarray],
+                    avatar_handles: np.ndarray) -> dict[str, np.ndarray]:
+    """Shape-key name -> handle pattern (100, 3) on the avatar whose handle points are ``avatar_handles``."""
+    patterns = {}
+    for name in EXPRESSIONS:
+        if name in sets:
+            patterns[expression_key(name)] = to_avatar(sets[name], avatar_handles).peak
+    reference = next(iter(sets.values()))
+    for name, pattern in details.items():
+        moved = to_avatar(DisplacementSet(name, reference.neutral, pattern[None], "detail"), avatar_handles)
+        patterns[DETAIL_KEYS[name]] = moved.peak
+    return patterns
+
+
+def shape_key_offsets(basis, patterns: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Per-vertex offsets (n, 3) float32 of each pattern's shape key: ``B @ P_k``."""
+    return {name: basis.apply(pattern) for name, pattern in patterns.items()}

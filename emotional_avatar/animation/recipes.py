@@ -1,0 +1,65 @@
+"""The four expressions as ARKit face-unit recipes, after EMFACS prototypes.
+
+Each entry is ``unit -> (peak weight, onset, full)``: the unit ramps (smoothstep) from 0 at time
+``onset`` to its peak at time ``full`` of a 0..1 neutral-to-peak sequence, so brows lead and the
+mouth follows as in real expressions. Action units in the comments.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+RECIPES: dict[str, dict[str, tuple[float, float, float]]] = {
+    "happy": {                                  # AU6 + AU12 (+ AU25 lips part)
+        "mouthSmileLeft": (1.0, 0.0, 0.8), "mouthSmileRight": (1.0, 0.0, 0.8),
+        "cheekSquintLeft": (0.7, 0.2, 1.0), "cheekSquintRight": (0.7, 0.2, 1.0),
+        "eyeSquintLeft": (0.3, 0.3, 1.0), "eyeSquintRight": (0.3, 0.3, 1.0),
+        "mouthUpperUpLeft": (0.2, 0.4, 1.0), "mouthUpperUpRight": (0.2, 0.4, 1.0),
+        "jawOpen": (0.1, 0.4, 1.0),
+    },
+    "angry": {                                  # AU4 + AU5/7 + AU9 + AU23/24
+        "browDownLeft": (1.0, 0.0, 0.6), "browDownRight": (1.0, 0.0, 0.6),
+        "eyeSquintLeft": (0.5, 0.1, 0.7), "eyeSquintRight": (0.5, 0.1, 0.7),
+        "noseSneerLeft": (0.5, 0.2, 0.9), "noseSneerRight": (0.5, 0.2, 0.9),
+        "mouthPressLeft": (0.6, 0.3, 1.0), "mouthPressRight": (0.6, 0.3, 1.0),
+        "mouthFrownLeft": (0.3, 0.3, 1.0), "mouthFrownRight": (0.3, 0.3, 1.0),
+    },
+    "surprised": {                              # AU1 + AU2 + AU5 + AU26
+        "browInnerUp": (1.0, 0.0, 0.5), "browOuterUpLeft": (1.0, 0.0, 0.5),
+        "browOuterUpRight": (1.0, 0.0, 0.5),
+        "eyeWideLeft": (1.0, 0.0, 0.5), "eyeWideRight": (1.0, 0.0, 0.5),
+        "jawOpen": (0.55, 0.2, 1.0), "mouthFunnel": (0.2, 0.3, 1.0),
+    },
+    "sad": {                                    # AU1 + AU4 + AU15 (+ AU17)
+        "browInnerUp": (0.9, 0.0, 0.6), "browDownLeft": (0.25, 0.0, 0.6),
+        "browDownRight": (0.25, 0.0, 0.6),
+        "mouthFrownLeft": (1.0, 0.2, 0.9), "mouthFrownRight": (1.0, 0.2, 0.9),
+        "mouthShrugLower": (0.4, 0.3, 1.0), "mouthLowerDownLeft": (0.2, 0.4, 1.0),
+        "mouthLowerDownRight": (0.2, 0.4, 1.0),
+        "eyeSquintLeft": (0.15, 0.3, 1.0), "eyeSquintRight": (0.15, 0.3, 1.0),
+    },
+}
+
+#: the user-detail patterns of Section 5.2, as face units (the per-frame step scales them by how much
+#: the user's own brows narrow and mouth opens)
+DETAIL_RECIPES: dict[str, dict[str, float]] = {
+    "brow_narrow": {"browDownLeft": 1.0, "browDownRight": 1.0},
+    "mouth_open": {"jawOpen": 1.0},
+}
+
+#: handle parts each detail pattern may move (the rest of the face stays as the expression has it)
+DETAIL_PARTS: dict[str, tuple[str, ...]] = {
+    "brow_narrow": ("right_brow", "left_brow"),
+    "mouth_open": ("outer_lips", "inner_lips", "face_oval"),
+}
+
+
+def smoothstep(x: np.ndarray) -> np.ndarray:
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3 - 2 * x)
+
+
+def unit_weights(recipe: dict[str, tuple[float, float, float]], times: np.ndarray) -> dict[str, np.ndarray]:
+    """Weight of each unit at each time of the 0..1 sequence."""
+    return {unit: peak * smoothstep((times - onset) / (full - onset))
+            for unit, (peak, onset, full) in recipe.items()}

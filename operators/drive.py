@@ -1,0 +1,180 @@
+"""Apply the per-frame step to a set-up avatar in Blender (main thread only), and bake it to keys."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import bpy
+from mathutils import Matrix, Quaternion, Vector
+
+from ..emotional_avatar.animation.defaults import load_default_sets
+from ..emotional_avatar.animation.driver import AvatarDriver, DriveSettings
+from ..emotional_avatar.animation.patterns import DETAIL_KEYS, LIVE_KEY, avatar_patterns
+from ..emotional_avatar.errors import AvatarError
+from .meshes import polymesh_from_mesh
+from .rig import basis_for
+
+
+class LiveAvatar:
+    """A set-up avatar ready for per-frame updates: basis, rest shape and rest transform cached."""
+
+    def __init__(self, obj: bpy.types.Object, settings: DriveSettings | None = None, sets=None, details=None):
+        self.obj = obj
+        self.rig, self.basis = basis_for(obj)
+        mesh = polymesh_from_mesh(obj.data)
+        if sets is None:
+            sets, details = load_default_sets()
+        patterns = avatar_patterns(sets, details, self.rig.handle_positions(mesh))
+        detail_of_key = {key: name for name, key in DETAIL_KEYS.items()}
+        self.driver = AvatarDriver(self.rig.handle_positions(mesh),
+                                   {detail_of_key[k]: p for k, p in patterns.items() if k in detail_of_key},
+                                   settings)
+        keys = obj.data.shape_keys.key_blocks if obj.data.shape_keys else {}
+        missing = [k for k in (*patterns, LIVE_KEY) if k not in keys]
+        if missing:
+            raise AvatarError(f"'{obj.name}' lacks the shape keys {missing}: run Avatar Set-up again")
+        self.keys = {name: keys[name] for name in (*patterns, LIVE_KEY)}
+        self.rest = mesh.vertices.astype(np.float32)
+        self._live = np.empty_like(self.rest)
+        self.rest_matrix = obj.matrix_world.copy()
+        p = Vector(self.rig.pivot)
+        self._to_pivot, self._from_pivot = Matrix.Translation(p), Matrix.Translation(-p)
+
+    def head_matrix(self, quaternion) -> Matrix:
+        """World matrix with the head turned by ``quaternion`` (w, x, y, z, avatar frame) about the neck."""
+        rotation = Quaternion(tuple(quaternion)).to_matrix().to_4x4()
+        return self.rest_matrix @ self._to_pivot @ rotation @ self._from_pivot
+
+    def apply(self, frame) -> None:
+        """Write one DriveFrame: key values, the live key's shape (``u = B u_H``), the head rotation."""
+        for name, value in frame.values.items():
+            self.keys[name].value = value
+        if frame.live_handles is not None:
+            np.add(self.rest, self.basis.apply(frame.live_handles), out=self._live)
+            self.keys[LIVE_KEY].points.foreach_set("co", self._live.ravel())
+            self.obj.data.update()
+        if frame.head_quaternion is not None and self.driver.settings.head_rotation:
+            self.obj.matrix_world = self.head_matrix(frame.head_quaternion)
+
+    def restore(self) -> None:
+        """Back to the rest transform and neutral values (end of a live session)."""
+        self.obj.matrix_world = self.rest_matrix
+        for key in self.keys.values():
+            key.value = 0.0
+
+
+@dataclass
+class BakeReport:
+    frames: int = 0
+    faces: int = 0
+    seconds: float = 0.0
+    stage_seconds: dict = field(default_factory=dict)
+    labels: dict = field(default_factory=dict)
+
+    @property
+    def fps(self) -> float:
+        return self.frames / self.seconds if self.seconds else 0.0
+
+
+MIRROR_KEY_PREFIX = "EA mirror "
+MAX_MIRROR_MODES = 16
+MIRROR_ENERGY = 0.999
+
+
+def _mirror_modes(live: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Principal modes of the live handle motion (T, 100, 3): (modes (k, 100, 3), coefficients (T, k)).
+
+    Baked keys must be plain values, so the live per-vertex path is baked as a few shape keys
+    ``B @ mode_i`` whose keyframed values reproduce the motion (to MIRROR_ENERGY of its energy).
+    """
+    flat = live.reshape(len(live), -1).astype(np.float64)
+    u, sigma, vt = np.linalg.svd(flat, full_matrices=False)
+    energy = np.cumsum(sigma ** 2) / max((sigma ** 2).sum(), 1e-18)
+    k = int(min(MAX_MIRROR_MODES, np.searchsorted(energy, MIRROR_ENERGY) + 1, len(sigma)))
+    return vt[:k].reshape(k, *live.shape[1:]), u[:, :k] * sigma[:k]
+
+
+def bake_video(obj: bpy.types.Object, source, analyzer, settings: DriveSettings | None = None,
+               frame_start: int = 1, progress=None, cancel=None) -> BakeReport:
+    """Run ``source`` through analysis and the per-frame step; write keyframes for every frame.
+
+    Keys: every "EA" shape-key value, the head (location + quaternion about the neck pivot) and,
+    when ``mirror_mix`` > 0, the live motion as "EA mirror NN" keys. Nothing is written before the
+    whole video has been analysed, so a failure or a cancel leaves the object as it was.
+    """
+    from ..emotional_avatar.animation.pipeline import analyze_stream
+
+    avatar = LiveAvatar(obj, settings)
+    driver = avatar.driver
+    report = BakeReport()
+    total = max(int(getattr(source, "frame_count", 0) or 0), 1)
+    times, values, live, quats = [], [], [], []
+    t0 = time.perf_counter()
+    step_seconds = 0.0
+    last_live = np.zeros((len(driver.avatar_handles), 3), dtype=np.float32)
+    last_quat = np.array([1.0, 0.0, 0.0, 0.0])
+    for frame, analysis in analyze_stream(source, analyzer, cancel):
+        s0 = time.perf_counter()
+        if driver._neutral is None and getattr(analyzer, "neutral", None) is not None:
+            driver.set_user_neutral(analyzer.neutral.landmarks)
+        drive = driver.step(analysis)
+        last_live = drive.live_handles if drive.live_handles is not None else last_live
+        last_quat = drive.head_quaternion if drive.head_quaternion is not None else last_quat
+        times.append(frame.time)
+        values.append(drive.values)
+        live.append(last_live)
+        quats.append(last_quat)
+        report.faces += drive.face_found
+        report.labels[drive.label] = report.labels.get(drive.label, 0) + 1
+        step_seconds += time.perf_counter() - s0
+        if progress is not None:
+            progress(min(len(times) / total, 1.0))
+    if cancel is not None and cancel.is_set():
+        raise AvatarError("bake cancelled: nothing was written")
+    if not times:
+        raise AvatarError("the video has no frames")
+    analysed = time.perf_counter()
+    _write_bake(obj, avatar, frame_start, np.array(times), values, np.array(live), np.array(quats))
+    report.frames = len(times)
+    report.seconds = time.perf_counter() - t0
+    report.stage_seconds = {"analysis+step (overlapped)": analysed - t0, "step (main thread)": step_seconds,
+                            "keyframes": time.perf_counter() - analysed}
+    return report
+
+
+def _write_bake(obj, avatar: LiveAvatar, frame_start: int, times, values, live, quats) -> None:
+    from .keyframes import write_keys
+
+    scene = bpy.context.scene
+    fps = scene.render.fps / scene.render.fps_base
+    frames = frame_start + times * fps
+    keys = obj.data.shape_keys
+    names = [n for n in values[0] if n != LIVE_KEY]
+    mix = avatar.driver.settings.mirror_mix
+    for name in names:
+        write_keys(keys, f'key_blocks["{name}"].value', frames, np.array([v[name] for v in values]))
+    write_keys(keys, f'key_blocks["{LIVE_KEY}"].value', frames, np.zeros(len(frames)))
+    if mix > 0:
+        modes, coefficients = _mirror_modes(live)
+        for k, mode in enumerate(modes):
+            name = f"{MIRROR_KEY_PREFIX}{k + 1:02d}"
+            key = keys.key_blocks.get(name) or obj.shape_key_add(name=name, from_mix=False)
+            key.slider_min, key.slider_max = -10.0, 10.0
+            key.points.foreach_set("co", (avatar.rest + avatar.basis.apply(mode)).ravel())
+            write_keys(keys, f'key_blocks["{name}"].value', frames, mix * coefficients[:, k])
+    if avatar.driver.settings.head_rotation:
+        obj.rotation_mode = 'QUATERNION'
+        matrices = [avatar.head_matrix(q) for q in quats]
+        parts = [m.decompose() for m in matrices]
+        locations = np.array([loc for loc, _, _ in parts])
+        rotations = np.array([rot for _, rot, _ in parts])
+        flips = np.cumsum(np.r_[0, (rotations[1:] * rotations[:-1]).sum(1) < 0]) % 2 == 1
+        rotations[flips] *= -1                        # q and -q are one rotation: keep the curve continuous
+        for axis in range(3):
+            write_keys(obj, "location", frames, locations[:, axis], axis)
+        for axis in range(4):
+            write_keys(obj, "rotation_quaternion", frames, rotations[:, axis], axis)
+    scene.frame_start = frame_start
+    scene.frame_end = int(np.ceil(frames[-1]))

@@ -1,0 +1,40 @@
+"""Bulk keyframes: one fcurve per channel filled with ``keyframe_points.add`` + ``foreach_set``.
+
+Works with Blender 4.2-4.3 (``action.fcurves``) and 4.4+/5.x layered actions
+(``Action.fcurve_ensure_for_datablock`` creates the slot and channelbag as needed).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import bpy
+
+BAKE_ACTION_SUFFIX = " EA bake"
+
+
+def ensure_fcurve(id_data: bpy.types.ID, data_path: str, index: int = 0) -> bpy.types.FCurve:
+    """The fcurve animating ``id_data.<data_path>[index]``, created with its action if needed."""
+    anim = id_data.animation_data or id_data.animation_data_create()
+    if anim.action is None:
+        anim.action = bpy.data.actions.new(id_data.name + BAKE_ACTION_SUFFIX)
+    action = anim.action
+    if hasattr(action, "fcurve_ensure_for_datablock"):
+        return action.fcurve_ensure_for_datablock(id_data, data_path, index=index)
+    fcurves = action.fcurves
+    return fcurves.find(data_path, index=index) or fcurves.new(data_path, index=index)
+
+
+def write_keys(id_data: bpy.types.ID, data_path: str, frames: np.ndarray, values: np.ndarray,
+               index: int = 0) -> bpy.types.FCurve:
+    """Replace the keys of one channel by ``values`` at ``frames`` (linear interpolation)."""
+    fcurve = ensure_fcurve(id_data, data_path, index)
+    points = fcurve.keyframe_points
+    points.clear()
+    points.add(len(frames))
+    co = np.empty(2 * len(frames), dtype=np.float32)
+    co[0::2], co[1::2] = frames, values
+    points.foreach_set("co", co)
+    linear = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["LINEAR"].value
+    points.foreach_set("interpolation", np.full(len(frames), linear, dtype=np.int32))
+    fcurve.update()
+    return fcurve

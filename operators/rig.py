@@ -1,0 +1,91 @@
+"""Avatar Set-up in Blender: handles, fixed region, basis, expression shape keys, stored on the object.
+
+All computation happens before the first write to Blender data, so a failure leaves the object as it was.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import bpy
+
+from ..emotional_avatar.animation.patterns import LIVE_KEY, avatar_patterns, shape_key_offsets
+from ..emotional_avatar.animation.rig import AvatarRig
+from ..emotional_avatar.deform import fixed_by_distance
+from ..emotional_avatar.errors import AvatarError
+from .meshes import polymesh_from_mesh
+
+RIG_PROP = "emotional_avatar_rig"
+FIXED_GROUP = "EA Fixed"
+FIXED_RADIUS = 0.9          # vertices farther than this x the face height (geodesic) from every handle stay still
+
+_basis_cache: dict[tuple[str, str], object] = {}    # (mesh name, fingerprint) -> DeformationBasis
+
+
+def read_rig(obj: bpy.types.Object) -> AvatarRig | None:
+    """The rig stored on ``obj`` by set-up, or None; a damaged one raises InvalidInputError."""
+    text = obj.get(RIG_PROP)
+    return None if text is None else AvatarRig.from_json(text)
+
+
+def _group_vertices(obj: bpy.types.Object, name: str) -> np.ndarray | None:
+    group = obj.vertex_groups.get(name)
+    if group is None:
+        return None
+    index = group.index
+    return np.array([v.index for v in obj.data.vertices
+                     if any(g.group == index and g.weight > 0.5 for g in v.groups)], dtype=np.int64)
+
+
+def _auto_fixed(mesh, handles: np.ndarray) -> np.ndarray:
+    face_height = np.ptp(mesh.vertices[handles][:, 1])
+    triangles = mesh.triangulate()[0]
+    return fixed_by_distance(mesh.vertices, triangles, handles, FIXED_RADIUS * face_height)
+
+
+def compute_setup(obj: bpy.types.Object, sets, details, handle_vertices=None):
+    """Everything set-up writes, computed without touching ``obj``: (rig, basis, key offsets, fixed)."""
+    from .handles import place_avatar_handles
+
+    if obj is None or obj.type != 'MESH':
+        raise AvatarError("select the avatar's face mesh first")
+    mesh = polymesh_from_mesh(obj.data)
+    if handle_vertices is None:
+        handle_vertices = place_avatar_handles(obj).vertices
+    fixed = _group_vertices(obj, FIXED_GROUP)
+    if fixed is None:
+        fixed = _auto_fixed(mesh, handle_vertices)
+    rig = AvatarRig.create(mesh, handle_vertices, np.setdiff1d(fixed, handle_vertices))
+    basis = rig.fit_basis(mesh)
+    offsets = shape_key_offsets(basis, avatar_patterns(sets, details, rig.handle_positions(mesh)))
+    return rig, basis, offsets, mesh
+
+
+def write_setup(obj: bpy.types.Object, rig: AvatarRig, basis, offsets: dict, mesh) -> None:
+    """Store the rig, the fixed group and the expression keys (our "EA " keys only) on ``obj``."""
+    if obj.data.shape_keys is None:
+        obj.shape_key_add(name="Basis", from_mix=False)
+    rest = mesh.vertices.astype(np.float32)
+    keys = obj.data.shape_keys.key_blocks
+    for name, offset in {**offsets, LIVE_KEY: np.zeros_like(rest)}.items():
+        key = keys.get(name) or obj.shape_key_add(name=name, from_mix=False)
+        key.points.foreach_set("co", (rest + offset).ravel())
+        key.slider_min, key.slider_max, key.value = -1.0, 2.0, 0.0
+    group = obj.vertex_groups.get(FIXED_GROUP) or obj.vertex_groups.new(name=FIXED_GROUP)
+    group.remove(list(range(len(obj.data.vertices))))
+    group.add(rig.fixed_vertices.tolist(), 1.0, 'REPLACE')
+    obj[RIG_PROP] = rig.to_json()
+    obj.data.update()
+    _basis_cache[(obj.data.name, rig.mesh_fingerprint)] = basis
+
+
+def basis_for(obj: bpy.types.Object):
+    """(rig, basis) for a set-up object; recomputed once per session after a reload."""
+    rig = read_rig(obj)
+    if rig is None:
+        raise AvatarError(f"'{obj.name}' is not set up: run Avatar Set-up first")
+    mesh = polymesh_from_mesh(obj.data)
+    rig.check(mesh)
+    key = (obj.data.name, rig.mesh_fingerprint)
+    if key not in _basis_cache:
+        _basis_cache[key] = rig.fit_basis(mesh)
+    return rig, _basis_cache[key]
