@@ -82,6 +82,10 @@ def run(seed: int = 0, accessories=ACCESSORIES, units=UNITS, rules=("vertex", "t
         start = displaced_start(truth, rng)
         st = st_points(rest, truth, start, rng)
         accessory = PolyMesh(start, mesh.loop_starts, mesh.loop_totals, mesh.corner_verts)
+        for label, kwargs in (("noST+ICP", {"st": None}), ("ST+ICP", {"st": st, "refine": True})):
+            reg = register_accessory(head, accessory, **kwargs)
+            err = point_errors(reg.vertices, truth)
+            rows.append({"accessory": name, "rule": "triangle", "unit": label, "mean": err["mean"], "max": err["max"]})
         for rule in rules:
             t0 = time.perf_counter()
             reg = register_accessory(head, accessory, st=st, rule=rule)
@@ -125,10 +129,15 @@ def main() -> None:
             print(f"  {r['accessory']:11s} {r['rule']:8s} LD {r['ld']:5d}  start {r['start_mean']:.4f} -> "
                   f"mean {r['mean']:.4f} ({100 * r['mean'] / size:.2f}%) max {r['max']:.4f} "
                   f"({100 * r['max'] / size:.2f}%)  {r['seconds']:.2f} s")
+    print("similarity variants (triangle rule): default above is ST only (no ICP)")
+    for r in rows:
+        if r["unit"] in ("noST+ICP", "ST+ICP"):
+            print(f"  {r['accessory']:11s} {r['unit']:9s} mean {r['mean']:.4f} ({100 * r['mean'] / size:.2f}%) "
+                  f"max {r['max']:.4f} ({100 * r['max'] / size:.2f}%)")
     print("following: accessory, rule, unit, |unit| max, motion error mean / max vs mhclo-driven, "
           "abs distance max, gap, penetration (mhclo's own gap, penetration)")
     for r in rows:
-        if r["unit"] != "(rest)":
+        if r["unit"] not in ("(rest)", "noST+ICP", "ST+ICP"):
             print(f"  {r['accessory']:11s} {r['rule']:8s} {r['unit']:16s} {r['unit_max']:.4f}  "
                   f"motion {r['mean']:.5f} / {r['max']:.5f}  abs {r['abs_max']:.4f}  gap {r['gap']:.5f} "
                   f"pen {r['penetration']:.5f}  (mhclo {r['mhclo_gap']:.5f}, {r['mhclo_penetration']:.5f})")

@@ -52,7 +52,9 @@ def problem(base, size: str, n_handles: int = 100):
     face = np.flatnonzero((V[:, 2] > 0.55) & (V[:, 1] > V[:, 1].min() + 0.4))
     handles = face[farthest_points(V[face], n_handles)]
     still = np.flatnonzero(V[:, 1] < V[:, 1].min() + 0.15)
-    u_h = np.random.default_rng(0).normal(scale=0.03, size=(n_handles, 3))
+    # a smooth, expression-like frame (neighbouring handles move alike), up to ~0.05 dm
+    P = V[handles] - V[handles].mean(axis=0)
+    u_h = 0.05 * np.stack([np.sin(2 * P[:, 0] + 1), np.cos(1.5 * P[:, 1]) * np.sin(P[:, 0]), np.sin(2 * P[:, 2] + P[:, 0])], 1)
     return mesh, handles, still, u_h
 
 
@@ -126,10 +128,79 @@ def time_blender_laplacian(mesh, handles, still, u_h, reps: int = 3):
     return float(np.median(times)), positions.reshape(-1, 3) - mesh.vertices
 
 
+def time_following(reps: int = 200):
+    """Accessory following on the real head cut: ours (B_acc S u) vs Blender's Surface Deform, both
+    against the mhclo-driven ground truth, for the short02 hair and the eyebrow, face units applied."""
+    import bpy
+
+    from accessory_truth import MAKEHUMAN, head_cut, unit_field
+    from emotional_avatar.accessories import AccessoryFollower, read_mhclo, register_accessory
+    from emotional_avatar.mesh import PolyMesh
+
+    base = read_obj(BASE)
+    head, base_index = head_cut(base)
+    frame = sum(w * unit_field(n, base.n_vertices) for n, w in
+                (("jawOpen", 0.7), ("browInnerUp", 1.0), ("mouthSmileLeft", 0.8), ("mouthSmileRight", 0.8)))
+    rows = []
+    for name in ("eyebrow001", "short02"):
+        fit = read_mhclo(MAKEHUMAN / "accessories" / name / f"{name}.mhclo")
+        mesh = read_obj(MAKEHUMAN / "accessories" / name / f"{name}.obj")
+        truth = fit.apply(base.vertices)
+        driven = fit.apply(base.vertices + frame) - truth
+        accessory = PolyMesh(truth, mesh.loop_starts, mesh.loop_totals, mesh.corner_verts)
+        reg = register_accessory(head, accessory, refine=False)          # placed exactly: isolate following
+        follower = AccessoryFollower.from_registration(reg)
+        u_face = frame[base_index]
+        ours = follower.follow(u_face)
+        times = []
+        for _ in range(reps):
+            t = time.perf_counter()
+            follower.follow(u_face)
+            times.append(time.perf_counter() - t)
+        ours_err = np.linalg.norm(ours - driven, axis=1)
+
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        objects = {}
+        for label, m, co in (("face", head, head.vertices), ("acc", accessory, truth)):
+            me = bpy.data.meshes.new(label)
+            me.from_pydata(co.tolist(), [], [p.tolist() for p in m.polygons()])
+            objects[label] = bpy.data.objects.new(label, me)
+            bpy.context.scene.collection.objects.link(objects[label])
+        face, acc = objects["face"], objects["acc"]
+        face.shape_key_add(name="Basis")
+        key = face.shape_key_add(name="frame")
+        key.data.foreach_set("co", (head.vertices + u_face).astype(np.float32).ravel())
+        key.value = 0.0
+        mod = acc.modifiers.new("surf", "SURFACE_DEFORM")
+        mod.target = face
+        bpy.context.view_layer.objects.active = acc
+        with bpy.context.temp_override(object=acc, active_object=acc):
+            bpy.ops.object.surfacedeform_bind(modifier=mod.name)
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        depsgraph.update()
+        blender_times = []
+        for i in range(21):
+            key.value = 1.0 if i % 2 == 0 else 0.999
+            t = time.perf_counter()
+            depsgraph.update()
+            co = np.empty(accessory.n_vertices * 3, dtype=np.float32)
+            acc.evaluated_get(depsgraph).data.vertices.foreach_get("co", co)
+            blender_times.append(time.perf_counter() - t)
+        key.value = 1.0
+        depsgraph.update()
+        co = np.empty(accessory.n_vertices * 3, dtype=np.float32)
+        acc.evaluated_get(depsgraph).data.vertices.foreach_get("co", co)
+        blender_err = np.linalg.norm(co.reshape(-1, 3) - truth - driven, axis=1)
+        rows.append((name, accessory.n_vertices, float(np.median(times)), ours_err, float(np.median(blender_times)),
+                     blender_err, bool(mod.is_bound), float(np.linalg.norm(driven, axis=1).max())))
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", nargs="+", default=list(SIZES), choices=list(SIZES))
     parser.add_argument("--no-blender", action="store_true")
+    parser.add_argument("--no-follow", action="store_true", help="skip the accessory-following comparison")
     args = parser.parse_args()
     threads = os.environ.get("OMP_NUM_THREADS", "unset")
     print(f"threads: OMP_NUM_THREADS={threads}")
@@ -152,6 +223,17 @@ def main() -> None:
             print(f"  Blender Laplacian Deform {1e3 * lap_time:.1f} ms/frame ({lap_time / frame:.0f}x ours); "
                   f"misses handles by mean {miss.mean():.4f} max {miss.max():.4f} (ours: "
                   f"{np.abs(ours[handles] - u_h).max():.1e}); max |Blender - ours| {np.abs(lap - ours).max():.4f}")
+    if not (args.no_blender or args.no_follow):
+        print_following()
+
+
+def print_following() -> None:
+    print("[follow] accessory on the 4.3k head cut, frame = 0.7 jawOpen + browInnerUp + 0.8 mouthSmileLeft/Right; "
+          "error vs the mhclo-driven accessory")
+    for name, n, t, err, bt, berr, bound, motion in time_following():
+        print(f"  {name} ({n} vertices, max motion {motion:.4f}): ours {1e3 * t:.3f} ms, error mean {err.mean():.5f} "
+              f"max {err.max():.5f}; Blender Surface Deform (bound={bound}) {1e3 * bt:.2f} ms (depsgraph), "
+              f"error mean {berr.mean():.5f} max {berr.max():.5f}")
 
 
 if __name__ == "__main__":

@@ -13,6 +13,10 @@ from .closest import Surface
 # the layer that touches the skin, whatever the mesh's units.
 LD_DISTANCE_EDGES = 1.5
 
+# At most this many automatic LD points: the accessory basis is dense (n_acc x LD), so its per-frame
+# cost grows with them; farther-apart points add little (the basis interpolates smoothly between them).
+MAX_LD_POINTS = 300
+
 
 def mean_edge_length(V: np.ndarray, F: np.ndarray) -> float:
     """Mean length of the triangle edges ``(F (m, 3))`` of ``V``."""
@@ -21,13 +25,15 @@ def mean_edge_length(V: np.ndarray, F: np.ndarray) -> float:
 
 
 def choose_ld_points(surface: Surface, accessory: PolyMesh, aligned: np.ndarray,
-                     distance: float | None = None) -> np.ndarray:
+                     distance: float | None = None, max_points: int | None = MAX_LD_POINTS) -> np.ndarray:
     """LD points chosen automatically: accessory vertices within ``distance`` of the skin.
 
     ``aligned (n, 3)`` are the accessory's vertices after the similarity transform. ``distance``
     defaults to :data:`LD_DISTANCE_EDGES` mean face-edge lengths. Every connected piece of the
     accessory that would get no LD point (a strand that floats off the skin) gets its vertex
-    closest to the skin, so that every piece follows the face rather than stand still.
+    closest to the skin, so that every piece follows the face rather than stand still. Beyond
+    ``max_points``, the near-skin points are thinned by farthest-point sampling (evenly spread); the
+    one-per-piece points are always kept.
     Returns sorted vertex indices ``(k,) int64``.
     """
     if distance is None:
@@ -40,8 +46,23 @@ def choose_ld_points(surface: Surface, accessory: PolyMesh, aligned: np.ndarray,
     first = order[np.r_[True, labels[order][1:] != labels[order][:-1]]]
     has_ld = np.zeros(labels.max() + 1, dtype=bool)
     has_ld[labels[near]] = True
-    near[first[~has_ld[labels[first]]]] = True
-    return np.flatnonzero(near).astype(np.int64)
+    pieces = first[~has_ld[labels[first]]]
+    chosen = np.flatnonzero(near)
+    if max_points is not None and len(chosen) + len(pieces) > max_points:
+        keep = max(max_points - len(pieces), 3)
+        chosen = chosen[farthest_point_sample(aligned[chosen], min(keep, len(chosen)))]
+    return np.unique(np.concatenate([chosen, pieces])).astype(np.int64)
+
+
+def farthest_point_sample(points: np.ndarray, count: int) -> np.ndarray:
+    """Indices of ``count`` rows of ``points (n, 3)`` spread out greedily (starting nearest the centroid)."""
+    start = int(np.argmin(np.linalg.norm(points - points.mean(axis=0), axis=1)))
+    chosen = [start]
+    dist = np.linalg.norm(points - points[start], axis=1)
+    for _ in range(count - 1):
+        chosen.append(int(dist.argmax()))
+        dist = np.minimum(dist, np.linalg.norm(points - points[chosen[-1]], axis=1))
+    return np.array(chosen, dtype=np.int64)
 
 
 def group_vertices(mesh: PolyMesh, name: str) -> np.ndarray:

@@ -32,7 +32,7 @@ class Registration:
 
 def refine_similarity(surface: Surface, points: np.ndarray, initial: Similarity, ld: np.ndarray | None = None,
                       st: tuple[np.ndarray, np.ndarray] | None = None, st_weight: float = 1.0,
-                      clearance: float | None = None, contact: float = 0.5, iterations: int = 30,
+                      clearance: float | None = None, contact: float = 0.25, iterations: int = 30,
                       with_scale: bool | None = None) -> Similarity:
     """ICP-style refinement of a similarity transform that reduces the LD-to-skin error.
 
@@ -82,7 +82,7 @@ def refine_similarity(surface: Surface, points: np.ndarray, initial: Similarity,
 
 
 def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray, np.ndarray] | None = None,
-                       ld: np.ndarray | None = None, rule: str = "triangle", refine: bool = True,
+                       ld: np.ndarray | None = None, rule: str = "triangle", refine: bool | None = None,
                        ld_distance: float | None = None, clearance: float | None = None, ks: float = 0.1,
                        kb: float = 1.0) -> Registration:
     """Fit ``accessory`` onto ``face`` and bind it so that it can follow the face.
@@ -94,7 +94,11 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
         similarity starts from their Umeyama fit, else from the accessory's current placement.
     ld : optional LD vertex indices of the accessory; chosen by :func:`choose_ld_points` otherwise.
     rule : "triangle" (closest point, barycentric) or "vertex" (the paper's nearest face vertex).
-    refine : run :func:`refine_similarity` after the initial transform.
+    refine : run :func:`refine_similarity` after the initial transform. ``None`` (default): only
+        without ST pairs. Measured on the MakeHuman accessories (bench/accessory_truth.py), refining an
+        ST fit pulls the contact layer to a single clearance and loses accuracy (short02: 0.020 ->
+        0.024 dm mean), while from the current placement alone it is what brings the accessory down
+        onto the skin.
     ld_distance : LD-point distance from the skin for the automatic choice.
     clearance : height above the skin for the accessory's contact layer while refining (see
         :func:`refine_similarity` for the default).
@@ -111,6 +115,8 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
         ld = np.unique(np.asarray(ld, dtype=np.int64))
         if len(ld) == 0 or ld.min() < 0 or ld.max() >= accessory.n_vertices:
             raise InvalidInputError("LD point indices must be vertices of the accessory")
+    if refine is None:
+        refine = st is None
     sim = refine_similarity(surface, accessory.vertices, initial, ld, st, clearance=clearance) if refine else initial
     aligned = sim.apply(accessory.vertices)
     if ld is None:

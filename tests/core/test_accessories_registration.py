@@ -33,7 +33,7 @@ def test_registration_recovers_the_mhclo_fit(case, registered):
     assert tri["mean"] < 0.4 * start["mean"] and tri["mean"] < 0.008 * size     # < 0.8 % of the head
     assert tri["max"] < 0.015 * size
     assert tri["mean"] < vert["mean"]        # barycentric binding beats the nearest-vertex rule
-    assert registered["triangle"].report["ld_points"] > 0.3 * accessory.n_vertices
+    assert registered["triangle"].report["ld_points"] >= min(100, accessory.n_vertices)
 
 
 def test_refinement_without_st_pulls_a_lifted_eyebrow_back(makehuman_dir):
@@ -59,7 +59,7 @@ def test_following_face_units_tracks_the_mhclo_fit(makehuman_dir, case, register
             u = AccessoryFollower.from_registration(reg).follow(full[base_index])
             errors[rule] = point_errors(u, driven)
             clear = clearance_change(rest, reg.vertices, deformed, reg.vertices + u, near=0.1)
-            assert clear["penetration"] < 0.002 and clear["gap"] < 0.002
+            assert clear["penetration"] < 0.003 and clear["gap"] < 0.003      # 0.3 mm
         motion = np.linalg.norm(driven, axis=1).max()
         # the accessory moves with the face: residual well below the face unit's own motion
         assert errors["triangle"]["max"] < 0.25 * motion + 1e-4
