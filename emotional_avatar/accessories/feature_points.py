@@ -13,9 +13,10 @@ from .closest import Surface
 # the layer that touches the skin, whatever the mesh's units.
 LD_DISTANCE_EDGES = 1.5
 
-# At most this many automatic LD points: the accessory basis is dense (n_acc x LD), so its per-frame
-# cost grows with them; farther-apart points add little (the basis interpolates smoothly between them).
-MAX_LD_POINTS = 300
+# Optional cap on automatic LD points. None by default: thinning short02's 1339 near-skin points to 300
+# made it follow browInnerUp 4x worse (max 0.012 vs 0.003 dm), while the per-frame path through the
+# composed map (n_acc x face handles) does not depend on the LD count at all.
+MAX_LD_POINTS = None
 
 
 def mean_edge_length(V: np.ndarray, F: np.ndarray) -> float:
