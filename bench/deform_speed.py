@@ -158,6 +158,17 @@ def time_following(reps: int = 200):
             follower.follow(u_face)
             times.append(time.perf_counter() - t)
         ours_err = np.linalg.norm(ours - driven, axis=1)
+        # the live path: face handles -> accessory through the composed map B_acc S B_face (n_acc x 100)
+        V = head.vertices
+        front = np.flatnonzero(V[:, 2] > 0.55)
+        face_basis = DeformationBasis().fit(head, front[farthest_points(V[front], 100)], fixed_radius=1.5)
+        composed = follower.composed(face_basis)
+        u_h = np.ascontiguousarray(u_face[face_basis.handles_], dtype=np.float32)
+        composed_times = []
+        for _ in range(reps):
+            t = time.perf_counter()
+            composed @ u_h
+            composed_times.append(time.perf_counter() - t)
 
         bpy.ops.wm.read_factory_settings(use_empty=True)
         objects = {}
@@ -192,7 +203,8 @@ def time_following(reps: int = 200):
         acc.evaluated_get(depsgraph).data.vertices.foreach_get("co", co)
         blender_err = np.linalg.norm(co.reshape(-1, 3) - truth - driven, axis=1)
         rows.append((name, accessory.n_vertices, float(np.median(times)), ours_err, float(np.median(blender_times)),
-                     blender_err, bool(mod.is_bound), float(np.linalg.norm(driven, axis=1).max())))
+                     blender_err, bool(mod.is_bound), float(np.linalg.norm(driven, axis=1).max()),
+                     float(np.median(composed_times)), reg.report["ld_points"]))
     return rows
 
 
@@ -230,8 +242,9 @@ def main() -> None:
 def print_following() -> None:
     print("[follow] accessory on the 4.3k head cut, frame = 0.7 jawOpen + browInnerUp + 0.8 mouthSmileLeft/Right; "
           "error vs the mhclo-driven accessory")
-    for name, n, t, err, bt, berr, bound, motion in time_following():
-        print(f"  {name} ({n} vertices, max motion {motion:.4f}): ours {1e3 * t:.3f} ms, error mean {err.mean():.5f} "
+    for name, n, t, err, bt, berr, bound, motion, ct, ld in time_following():
+        print(f"  {name} ({n} vertices, {ld} LD, max motion {motion:.4f}): ours B_acc S u {1e3 * t:.3f} ms "
+              f"(composed map from 100 face handles {1e3 * ct:.3f} ms), error mean {err.mean():.5f} "
               f"max {err.max():.5f}; Blender Surface Deform (bound={bound}) {1e3 * bt:.2f} ms (depsgraph), "
               f"error mean {berr.mean():.5f} max {berr.max():.5f}")
 
