@@ -116,6 +116,45 @@ def run(seed: int = 0, accessories=ACCESSORIES, units=UNITS, rules=("vertex", "t
     return rows
 
 
+def run_defaults(seed: int = 0) -> list[dict]:
+    """The generated default accessories: registered back from a displaced start, then following face units."""
+    from emotional_avatar.accessories.default import DEFAULT_ACCESSORIES
+
+    rng = np.random.default_rng(seed)
+    base = read_obj(MAKEHUMAN / "base" / "base.obj")
+    head, base_index = head_cut(base)
+    tris = mesh_triangles(head)
+    rest = Surface(head.vertices, tris)
+    rows = []
+    for name, make in DEFAULT_ACCESSORIES.items():
+        t0 = time.perf_counter()
+        acc = make(head)
+        made = time.perf_counter() - t0
+        truth = acc.mesh.vertices
+        start = displaced_start(truth, rng, noise=0.0)          # no noise: ST points move exactly with it
+        # move the ST points with the accessory: the same similarity about the same centre
+        from emotional_avatar.accessories import umeyama
+        sim = umeyama(truth, start)
+        accessory = PolyMesh(start, acc.mesh.loop_starts, acc.mesh.loop_totals, acc.mesh.corner_verts)
+        t0 = time.perf_counter()
+        reg = register_accessory(head, accessory, st=(sim.apply(acc.st_accessory), acc.st_face), ld=acc.ld,
+                                 ks=acc.ks, kb=acc.kb)
+        seconds = time.perf_counter() - t0
+        err = point_errors(reg.vertices, truth)
+        follower = AccessoryFollower.from_registration(reg)
+        for unit in ("jawOpen", "mouthSmileLeft", "browInnerUp"):
+            full = unit_field(unit, base.n_vertices)[base_index]
+            u = follower.follow(full)
+            deformed = Surface(head.vertices + full, tris)
+            clear = clearance_change(rest, reg.vertices[acc.ld], deformed, reg.vertices[acc.ld] + u[acc.ld], 0.05)
+            rows.append({"accessory": name, "vertices": acc.mesh.n_vertices, "ld": len(acc.ld), "made": made,
+                         "face_motion": float(np.linalg.norm(full, axis=1).max()),
+                         "seconds": seconds, "start": point_errors(start, truth)["mean"], "mean": err["mean"],
+                         "max": err["max"], "unit": unit, "motion": float(np.linalg.norm(u, axis=1).max()),
+                         "gap": clear["gap"], "penetration": clear["penetration"]})
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=0)
@@ -141,6 +180,12 @@ def main() -> None:
             print(f"  {r['accessory']:11s} {r['rule']:8s} {r['unit']:16s} {r['unit_max']:.4f}  "
                   f"motion {r['mean']:.5f} / {r['max']:.5f}  abs {r['abs_max']:.4f}  gap {r['gap']:.5f} "
                   f"pen {r['penetration']:.5f}  (mhclo {r['mhclo_gap']:.5f}, {r['mhclo_penetration']:.5f})")
+    print("default accessories (generated): vertices, LD, made in s, start error -> fit error, following a unit: "
+          "max accessory motion, LD-point gap and penetration against the deformed skin")
+    for r in run_defaults(args.seed):
+        print(f"  {r['accessory']:9s} {r['vertices']:6d} v {r['ld']:5d} LD  made {r['made']:.2f} s  registered "
+              f"{r['seconds']:.2f} s  start {r['start']:.4f} -> mean {r['mean']:.5f} max {r['max']:.5f}  "
+              f"{r['unit']:15s} face max {r['face_motion']:.4f} accessory max {r['motion']:.4f} gap {r['gap']:.5f} pen {r['penetration']:.5f}")
 
 
 if __name__ == "__main__":

@@ -30,10 +30,18 @@ class DefaultAccessory:
     name: str
     mesh: PolyMesh
     ld: np.ndarray                         # (k,) int64 LD vertex indices
-    st_accessory: np.ndarray               # (g, 3) ST points on the accessory
-    st_face: np.ndarray                    # (g, 3) the face points they correspond to
+    # ST pairs: points in the accessory's frame (as generated; move them with the mesh) and the face
+    # points they belong on. Generated in place, the two coincide: registering the accessory on a
+    # changed face, or after moving it, brings these points back onto their face points.
+    st_accessory: np.ndarray               # (g, 3)
+    st_face: np.ndarray                    # (g, 3)
     colour: tuple = (0.09, 0.06, 0.04)     # linear RGB
     parts: dict = field(default_factory=dict)   # part name -> (first vertex, vertex count)
+    # thin-shell weights to register it with. Hair cards hang from single shell vertices: the
+    # bending term would swing them to cancel the shell's curvature at the root (seen: 4 cm swings
+    # for a 1.6 cm jaw opening), while the membrane term alone carries each card along with its root.
+    ks: float = 1.0
+    kb: float = 0.0
 
 
 def beard_region(V: np.ndarray, marks: FaceLandmarks) -> np.ndarray:
@@ -86,7 +94,7 @@ def _hairy(face: PolyMesh, name: str, region: np.ndarray, strands: int, length: 
     mesh, new_index = weld(merged, first, root)
     ld = np.arange(shell.n_vertices)
     st = farthest_point_sample(shell.vertices, min(8, shell.n_vertices))
-    return DefaultAccessory(name, mesh, ld, shell.vertices[st], face.vertices[source[st]], colour,
+    return DefaultAccessory(name, mesh, ld, face.vertices[source[st]], face.vertices[source[st]], colour,
                             {"shell": (0, shell.n_vertices), "cards": (shell.n_vertices, mesh.n_vertices - shell.n_vertices)})
 
 
@@ -118,8 +126,9 @@ def make_topknot(face: PolyMesh, seed: int = 2) -> DefaultAccessory:
     axis = surface.normals[anchor_vertex] + up
     axis /= np.linalg.norm(axis)
     radius, height = 0.42 * h, 0.32 * h
-    knot = bun(anchor + 0.75 * height * axis, axis, radius, height)
-    band = torus(anchor + 0.12 * height * axis, axis, 0.62 * radius, 0.09 * radius)
+    # the bun's underside touches the crown at the anchor; the band hugs the bun a quarter up
+    knot = bun(anchor + 1.02 * height * axis, axis, radius, height)
+    band = torus(anchor + 0.27 * height * axis, axis, 0.62 * radius, 0.09 * radius)
     mesh, (knot_start, band_start) = merge([knot, band])
     gap = np.abs(surface.closest(mesh.vertices).signed_distance)
     # LD: the bun's underside and the band's inner ring, the parts that rest on the scalp
@@ -130,7 +139,7 @@ def make_topknot(face: PolyMesh, seed: int = 2) -> DefaultAccessory:
             ld = np.append(ld, part[np.argmin(gap[part])])
     st_idx = ld[farthest_point_sample(mesh.vertices[ld], min(6, len(ld)))]
     st_face = surface.closest(mesh.vertices[st_idx]).point
-    return DefaultAccessory("topknot", mesh, np.unique(ld), mesh.vertices[st_idx], st_face, (0.06, 0.04, 0.03),
+    return DefaultAccessory("topknot", mesh, np.unique(ld), st_face, st_face, (0.06, 0.04, 0.03),
                             {"bun": (knot_start, knot.n_vertices), "band": (band_start, band.n_vertices)})
 
 
