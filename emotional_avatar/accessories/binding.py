@@ -49,6 +49,8 @@ class Binding:
     n_face_vertices: int
     face_topology: str
     n_accessory_vertices: int
+    ks: float = 0.1                   # the accessory basis' weights, to rebuild it after loading
+    kb: float = 1.0
 
     def targets(self, face_vertices: np.ndarray) -> np.ndarray:
         """Where the LD points belong ``(k, 3)`` on a face with positions ``face_vertices (n, 3)``."""
@@ -86,7 +88,7 @@ class Binding:
                 "n_accessory_vertices": int(self.n_accessory_vertices),
                 "accessory_vertices": self.accessory_vertices.tolist(),
                 "face_vertices": self.face_vertices.tolist(), "weights": self.weights.tolist(),
-                "offsets": self.offsets.tolist()}
+                "offsets": self.offsets.tolist(), "ks": float(self.ks), "kb": float(self.kb)}
 
     @classmethod
     def from_dict(cls, doc: dict) -> "Binding":
@@ -98,7 +100,8 @@ class Binding:
                           np.asarray(doc["face_vertices"], dtype=np.int64).reshape(-1, 3),
                           np.asarray(doc["weights"], dtype=np.float64).reshape(-1, 3),
                           np.asarray(doc["offsets"], dtype=np.float64).reshape(-1, 3),
-                          int(doc["n_face_vertices"]), str(doc["face_topology"]), int(doc["n_accessory_vertices"]))
+                          int(doc["n_face_vertices"]), str(doc["face_topology"]), int(doc["n_accessory_vertices"]),
+                          float(doc.get("ks", 0.1)), float(doc.get("kb", 1.0)))
         except (KeyError, TypeError, ValueError):
             raise InvalidInputError("accessory binding: a field is missing or malformed") from None
         binding.validate()
@@ -117,6 +120,8 @@ class Binding:
             raise InvalidInputError("accessory binding: an accessory vertex index is outside the accessory")
         if not (np.all(np.isfinite(self.weights)) and np.all(np.isfinite(self.offsets))):
             raise InvalidInputError("accessory binding: non-finite weights or offsets")
+        if not (self.ks >= 0 and self.kb >= 0 and self.ks + self.kb > 0):
+            raise InvalidInputError("accessory binding: ks and kb must be non-negative, not both zero")
 
     def save(self, path: str | os.PathLike) -> None:
         """Write as ``.json`` or ``.npz`` (chosen by the file name)."""

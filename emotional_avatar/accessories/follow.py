@@ -6,6 +6,7 @@ import numpy as np
 
 from ..deform import DeformationBasis
 from ..errors import InvalidInputError
+from ..mesh import PolyMesh
 from .binding import Binding
 
 
@@ -29,6 +30,16 @@ class AccessoryFollower:
     @classmethod
     def from_registration(cls, registration) -> "AccessoryFollower":
         return cls(registration.binding, registration.basis)
+
+    @classmethod
+    def from_binding(cls, binding: Binding, fitted: PolyMesh) -> "AccessoryFollower":
+        """Rebuild the follower from a saved binding and the fitted accessory (as written by ``register``).
+
+        The basis is recomputed (about a second for thousands of vertices) rather than stored.
+        """
+        binding.check_accessory(fitted)
+        basis = DeformationBasis(ks=binding.ks, kb=binding.kb).fit(fitted, binding.accessory_vertices)
+        return cls(binding, basis)
 
     def follow(self, face_displacements: np.ndarray) -> np.ndarray:
         """Accessory displacements ``(n_acc, 3) float32`` for face displacements ``(n_face, 3)``."""

@@ -122,6 +122,7 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
     if ld is None:
         ld = choose_ld_points(surface, accessory, aligned, ld_distance)
     binding = bind(face, surface, aligned[ld], ld, accessory.n_vertices, rule)
+    binding.ks, binding.kb = ks, kb
     pull = binding.targets(face.vertices) - aligned[ld]
     basis = DeformationBasis(ks=ks, kb=kb).fit((aligned, mesh_triangles(accessory)), ld)
     vertices = aligned + basis.apply(pull)

@@ -86,3 +86,16 @@ def test_follow_rejects_wrong_face(case, registered):
     follower = AccessoryFollower.from_registration(registered["triangle"])
     with pytest.raises(InvalidInputError):
         follower.follow(np.zeros((10, 3)))
+
+
+def test_follower_rebuilt_from_saved_binding(makehuman_dir, case, registered, tmp_path):
+    name, (head, base, base_index, fit, truth, accessory, st) = case
+    reg = registered["triangle"]
+    reg.binding.save(tmp_path / "b.npz")
+    fitted = PolyMesh(reg.vertices, accessory.loop_starts, accessory.loop_totals, accessory.corner_verts)
+    rebuilt = AccessoryFollower.from_binding(type(reg.binding).load(tmp_path / "b.npz"), fitted)
+    u_face = face_unit(makehuman_dir, "jawOpen", base.n_vertices)[base_index]
+    original = AccessoryFollower.from_registration(reg).follow(u_face)
+    np.testing.assert_allclose(rebuilt.follow(u_face), original, atol=1e-6)
+    with pytest.raises(InvalidInputError):
+        AccessoryFollower.from_binding(reg.binding, head)          # not the accessory
