@@ -185,7 +185,8 @@ def main() -> None:
     for r in run_defaults(args.seed):
         print(f"  {r['accessory']:9s} {r['vertices']:6d} v {r['ld']:5d} LD  made {r['made']:.2f} s  registered "
               f"{r['seconds']:.2f} s  start {r['start']:.4f} -> mean {r['mean']:.5f} max {r['max']:.5f}  "
-              f"{r['unit']:15s} face max {r['face_motion']:.4f} accessory max {r['motion']:.4f} gap {r['gap']:.5f} pen {r['penetration']:.5f}")
+              f"{r['unit']:15s} face max {r['face_motion']:.4f} accessory max {r['motion']:.4f}"
+              f" gap {r['gap']:.5f} pen {r['penetration']:.5f}")
 
 
 if __name__ == "__main__":

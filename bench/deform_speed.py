@@ -54,7 +54,8 @@ def problem(base, size: str, n_handles: int = 100):
     still = np.flatnonzero(V[:, 1] < V[:, 1].min() + 0.15)
     # a smooth, expression-like frame (neighbouring handles move alike), up to ~0.05 dm
     P = V[handles] - V[handles].mean(axis=0)
-    u_h = 0.05 * np.stack([np.sin(2 * P[:, 0] + 1), np.cos(1.5 * P[:, 1]) * np.sin(P[:, 0]), np.sin(2 * P[:, 2] + P[:, 0])], 1)
+    u_h = 0.05 * np.stack([np.sin(2 * P[:, 0] + 1), np.cos(1.5 * P[:, 1]) * np.sin(P[:, 0]),
+                           np.sin(2 * P[:, 2] + P[:, 0])], axis=1)
     return mesh, handles, still, u_h
 
 

@@ -57,7 +57,8 @@ class DeformationBasis:
     ``apply(u_H)`` is then one dense float32 product per frame.
 
     Rule for unconstrained parts: a connected part (joined by non-zero cotangent weights; a loose
-    vertex is a part of its own) that holds no handle and no fixed vertex has no defined deformation; its vertices are held still (added to the fixed set)
+    vertex is a part of its own) that holds no handle and no fixed vertex has no defined
+    deformation; its vertices are held still (added to the fixed set)
     and listed in ``unconstrained_``. Loose vertices thus get identity rows in the system: they stay
     where they are unless they are handles themselves.
 
@@ -87,6 +88,8 @@ class DeformationBasis:
         fixed_radius : optionally also hold still every vertex farther than this (geodesic) from
             all handles.
         """
+        if not (self.ks >= 0 and self.kb >= 0 and self.ks + self.kb > 0):
+            raise InvalidInputError("ks and kb must be non-negative and not both zero")
         V, F = _vertices_and_triangles(mesh)
         n = len(V)
         handles = _indices(handles, n, "handle")

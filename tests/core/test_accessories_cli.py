@@ -55,7 +55,6 @@ def test_st_groups_from_obj_groups(files, tmp_path, capsys):
     face = read_obj(d / "face.obj")
     # three ST groups, one polygon each: accessory polygons and the face polygons under their true places
     from emotional_avatar.accessories import Surface
-    from emotional_avatar.deform import mesh_triangles
     _, poly_of_tri = face.triangulate()
     surface = Surface(face.vertices, face.triangulate()[0])
     picks = [0, 40, 90]

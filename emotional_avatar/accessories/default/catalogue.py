@@ -95,7 +95,8 @@ def _hairy(face: PolyMesh, name: str, region: np.ndarray, strands: int, length: 
     ld = np.arange(shell.n_vertices)
     st = farthest_point_sample(shell.vertices, min(8, shell.n_vertices))
     return DefaultAccessory(name, mesh, ld, face.vertices[source[st]], face.vertices[source[st]], colour,
-                            {"shell": (0, shell.n_vertices), "cards": (shell.n_vertices, mesh.n_vertices - shell.n_vertices)})
+                            {"shell": (0, shell.n_vertices),
+                             "cards": (shell.n_vertices, mesh.n_vertices - shell.n_vertices)})
 
 
 def make_beard(face: PolyMesh, strands: int = 1000, seed: int = 0) -> DefaultAccessory:
