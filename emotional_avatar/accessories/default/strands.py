@@ -22,16 +22,6 @@ def region_shell(face: PolyMesh, tris: np.ndarray, vertex_mask: np.ndarray, lift
     return shell, source
 
 
-def sample_surface(V: np.ndarray, F: np.ndarray, count: int, rng) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``count`` points spread over triangles ``F`` by area: ``(triangle (c,), barycentric (c, 3), point (c, 3))``."""
-    area = 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
-    tri = rng.choice(len(F), size=count, p=area / area.sum())
-    r1, r2 = rng.random(count), rng.random(count)
-    s = np.sqrt(r1)
-    bary = np.stack([1 - s, s * (1 - r2), s * r2], axis=1)
-    return tri, bary, np.einsum("ij,ijd->id", bary, V[F[tri]])
-
-
 def hair_cards(roots: np.ndarray, normals: np.ndarray, directions: np.ndarray, lengths: np.ndarray,
                width: float, segments: int = 4, droop: float = 0.3) -> PolyMesh:
     """One tapering card (a strip of quads ending in a triangle) per root, grown along ``directions``.
