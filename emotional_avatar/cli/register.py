@@ -9,7 +9,10 @@ HELP = "fit an accessory mesh onto a face mesh (similarity + linear deformation)
 
 def add_arguments(parser):
     parser.add_argument("--face", required=True, help="face mesh (OBJ)")
-    parser.add_argument("--accessory", required=True, help="accessory mesh (OBJ), roughly placed or with ST groups")
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument("--accessory", help="accessory mesh (OBJ), roughly placed or with ST groups")
+    source.add_argument("--default", choices=("beard", "moustache", "topknot"),
+                        help="make one of the default accessories for the face (facing +Z, +Y up) instead")
     parser.add_argument("--out", required=True, help="where to write the fitted accessory (OBJ)")
     parser.add_argument("--binding", help="where to write the binding (.json or .npz)")
     parser.add_argument("--st-group", action="append", default=[], metavar="NAME",
@@ -19,7 +22,8 @@ def add_arguments(parser):
                         help="accessory group whose vertices are LD points (default: chosen by distance to the skin)")
     parser.add_argument("--rule", choices=("triangle", "vertex"), default="triangle",
                         help="binding rule: closest point on a triangle (default) or nearest face vertex (the paper's)")
-    parser.add_argument("--no-refine", action="store_true", help="skip the ICP refinement of the similarity")
+    parser.add_argument("--no-refine", action="store_true",
+                        help="skip the ICP refinement of the similarity (by default it runs when no ST points are given)")
     parser.add_argument("--reference", help="an OBJ of the accessory where it should end up (same vertex order): "
                                             "report the distance to it")
 
@@ -31,14 +35,24 @@ def run(args) -> int:
     from ..mesh import read_obj, write_obj
 
     face = read_obj(args.face)
-    accessory = read_obj(args.accessory)
-    st = None
+    weights = {}
+    st = ld = None
+    if args.default:
+        from ..accessories.default import DEFAULT_ACCESSORIES
+
+        made = DEFAULT_ACCESSORIES[args.default](face)
+        accessory, st, ld, weights = made.mesh, (made.st_accessory, made.st_face), made.ld, {"ks": made.ks,
+                                                                                            "kb": made.kb}
+    else:
+        accessory = read_obj(args.accessory)
     if args.st_group:
         if len(args.st_group) < 3:
             raise InvalidInputError("give at least 3 --st-group names (or none)")
         st = st_pairs_from_groups(face, accessory, args.st_group)
-    ld = np.unique(np.concatenate([group_vertices(accessory, n) for n in args.ld_group])) if args.ld_group else None
-    reg = register_accessory(face, accessory, st=st, ld=ld, rule=args.rule, refine=not args.no_refine)
+    if args.ld_group:
+        ld = np.unique(np.concatenate([group_vertices(accessory, n) for n in args.ld_group]))
+    refine = False if args.no_refine else None
+    reg = register_accessory(face, accessory, st=st, ld=ld, rule=args.rule, refine=refine, **weights)
     write_obj(args.out, accessory, reg.vertices)
     if args.binding:
         reg.binding.save(args.binding)

@@ -89,3 +89,14 @@ def _write_groups(path, mesh):
     lines.append("g rest")
     lines += ["f " + " ".join(str(v + 1) for v in poly) for i, poly in enumerate(polys) if i not in grouped]
     path.write_text("\n".join(lines) + "\n")
+
+
+def test_default_accessory_from_the_cli(files, tmp_path, capsys):
+    d, head, truth = files
+    out = tmp_path / "beard.obj"
+    assert main(["register", "--face", str(d / "face.obj"), "--default", "beard", "--out", str(out),
+                 "--binding", str(tmp_path / "beard.npz")]) == 0
+    beard = read_obj(out)
+    assert beard.n_vertices > 1000
+    Binding.load(tmp_path / "beard.npz").check_face(read_obj(d / "face.obj"))
+    assert "LD points" in capsys.readouterr().out

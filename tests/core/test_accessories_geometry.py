@@ -64,3 +64,20 @@ def test_umeyama_recovers_a_similarity():
 def test_umeyama_rejects_too_few_or_collinear(points):
     with pytest.raises(InvalidInputError):
         umeyama(points, points + 1)
+
+
+def test_closest_matches_brute_force_on_the_head(makehuman_dir):
+    _, head, _ = head_cut(makehuman_dir)
+    V, F = head.vertices, mesh_triangles(head)
+    surface = Surface(V, F)
+    rng = np.random.default_rng(7)
+    # points around the skin, from touching it to 1 dm away (hair, brims)
+    pick = rng.choice(head.n_vertices, 150, replace=False)
+    P = V[pick] + surface.normals[pick] * rng.uniform(-0.05, 1.0, size=(150, 1)) + rng.normal(scale=0.05, size=(150, 3))
+    hit = surface.closest(P)
+    brute = np.empty(len(P))
+    for i, p in enumerate(P):
+        q = np.repeat(p[None], len(F), axis=0)
+        bary = closest_on_triangles(q, V[F[:, 0]], V[F[:, 1]], V[F[:, 2]])
+        brute[i] = np.linalg.norm(np.einsum("ij,ijd->id", bary, V[F]) - q, axis=1).min()
+    np.testing.assert_allclose(np.abs(hit.signed_distance), brute, atol=1e-12)
