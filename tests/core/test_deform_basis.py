@@ -112,3 +112,32 @@ def test_wrong_handle_shape_raises(head):
     basis = DeformationBasis().fit(head, front_handles(head, 10))
     with pytest.raises(InvalidInputError):
         basis.apply(np.zeros((9, 3)))
+
+
+def test_fixed_region_is_geodesic(head):
+    from emotional_avatar.deform import fixed_by_distance
+
+    V, F = head.vertices, mesh_triangles(head)
+    H = front_handles(head, 20, seed=6)
+    radius = 0.4
+    fixed = fixed_by_distance(V, F, H, radius)
+    euclid = np.min(np.linalg.norm(V[:, None, :] - V[H][None, :, :], axis=2), axis=1)
+    is_fixed = np.zeros(len(V), bool)
+    is_fixed[fixed] = True
+    assert np.all(is_fixed[euclid > radius])          # geodesic distance is never shorter
+    assert np.any(is_fixed & (euclid < 0.8 * radius))  # across a fold (lips, nostrils, ears) it is longer
+    assert not np.any(is_fixed[H])
+
+
+@pytest.mark.parametrize("radius,compact", [(0.15, True), (5.0, False)])
+def test_rows_and_full_matrix_agree(head, radius, compact):
+    H = front_handles(head, 30, seed=8)
+    basis = DeformationBasis().fit(head, H, fixed_radius=radius)
+    # a large still region stores only the moving rows; a small one stores all (one product per frame)
+    assert (len(basis.stored_rows_) < head.n_vertices) == compact
+    full = basis.full_matrix()
+    assert full.shape == (head.n_vertices, 30) and np.all(full[basis.fixed_] == 0)
+    pick = np.concatenate([H[:5], basis.fixed_[:5], [0, 1, 2]]).astype(np.int64)
+    np.testing.assert_array_equal(basis.rows(pick), full[pick].astype(np.float64))
+    u_h = np.random.default_rng(9).normal(size=(30, 3)).astype(np.float32)
+    np.testing.assert_allclose(full @ u_h, basis.apply(u_h), atol=1e-6)
