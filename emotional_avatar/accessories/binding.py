@@ -149,10 +149,13 @@ class Binding:
 
 
 def bind(face: PolyMesh, surface: Surface, points: np.ndarray, accessory_vertices: np.ndarray,
-         n_accessory_vertices: int, rule: str = "triangle") -> Binding:
+         n_accessory_vertices: int, rule: str = "triangle", clearance: float | None = None) -> Binding:
     """Bind accessory points ``points (k, 3)`` (already aligned to the face) to ``face``.
 
     ``surface`` is the face's :class:`Surface` (built once by the caller and shared).
+    ``clearance=None`` keeps each point's own height above the skin (an accessory that already fits);
+    a number puts every bound point that high above the skin along the normal, so that an accessory
+    made for another face conforms to this one (the paper's "pulled to the face").
     """
     if rule not in RULES:
         raise InvalidInputError(f"unknown binding rule {rule!r} (choose from {', '.join(RULES)})")
@@ -162,6 +165,8 @@ def bind(face: PolyMesh, surface: Surface, points: np.ndarray, accessory_vertice
         vertex, _ = surface.nearest_vertex(points)
         normal = surface.normals[vertex]
         height = np.einsum("ij,ij->i", points - surface.V[vertex], normal)
+        if clearance is not None:
+            height = np.full(k, float(clearance))
         face_vertices = np.repeat(vertex[:, None], 3, axis=1)
         weights = np.tile([1.0, 0.0, 0.0], (k, 1))
         offsets = height[:, None] * normal
@@ -170,5 +175,9 @@ def bind(face: PolyMesh, surface: Surface, points: np.ndarray, accessory_vertice
         face_vertices = surface.F[hit.triangle]
         weights = hit.weights
         offsets = points - hit.point
+        if clearance is not None:
+            normal = np.einsum("ij,ijd->id", weights, surface.normals[face_vertices])
+            normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+            offsets = float(clearance) * normal
     return Binding(rule, np.asarray(accessory_vertices, dtype=np.int64), face_vertices, weights, offsets,
                    face.n_vertices, topology_hash(face), int(n_accessory_vertices))

@@ -83,8 +83,8 @@ def refine_similarity(surface: Surface, points: np.ndarray, initial: Similarity,
 
 def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray, np.ndarray] | None = None,
                        ld: np.ndarray | None = None, rule: str = "triangle", refine: bool | None = None,
-                       ld_distance: float | None = None, clearance: float | None = None, ks: float = 0.1,
-                       kb: float = 1.0) -> Registration:
+                       ld_distance: float | None = None, clearance: float | None = None,
+                       conform: float | None = None, ks: float = 0.1, kb: float = 1.0) -> Registration:
     """Fit ``accessory`` onto ``face`` and bind it so that it can follow the face.
 
     Parameters
@@ -102,6 +102,9 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
     ld_distance : LD-point distance from the skin for the automatic choice.
     clearance : height above the skin for the accessory's contact layer while refining (see
         :func:`refine_similarity` for the default).
+    conform : ``None`` keeps the LD points' heights above the skin after the similarity (right for
+        an accessory already shaped for this face); a height pulls every LD point to that height
+        above the skin, so that an accessory made for another face takes this one's shape.
     ks, kb : the accessory's thin-shell weights.
     """
     tris = mesh_triangles(face)
@@ -121,7 +124,7 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
     aligned = sim.apply(accessory.vertices)
     if ld is None:
         ld = choose_ld_points(surface, accessory, aligned, ld_distance)
-    binding = bind(face, surface, aligned[ld], ld, accessory.n_vertices, rule)
+    binding = bind(face, surface, aligned[ld], ld, accessory.n_vertices, rule, conform)
     binding.ks, binding.kb = ks, kb
     pull = binding.targets(face.vertices) - aligned[ld]
     basis = DeformationBasis(ks=ks, kb=kb).fit((aligned, mesh_triangles(accessory)), ld)

@@ -22,6 +22,9 @@ def add_arguments(parser):
                         help="accessory group whose vertices are LD points (default: chosen by distance to the skin)")
     parser.add_argument("--rule", choices=("triangle", "vertex"), default="triangle",
                         help="binding rule: closest point on a triangle (default) or nearest face vertex (the paper's)")
+    parser.add_argument("--conform", type=float, metavar="HEIGHT",
+                        help="pull every LD point to this height above the skin (an accessory made for another "
+                             "face); default: keep their heights")
     parser.add_argument("--no-refine", action="store_true",
                         help="skip the ICP refinement of the similarity (by default it runs when no ST points are given)")
     parser.add_argument("--reference", help="an OBJ of the accessory where it should end up (same vertex order): "
@@ -41,8 +44,8 @@ def run(args) -> int:
         from ..accessories.default import DEFAULT_ACCESSORIES
 
         made = DEFAULT_ACCESSORIES[args.default](face)
-        accessory, st, ld, weights = made.mesh, (made.st_accessory, made.st_face), made.ld, {"ks": made.ks,
-                                                                                            "kb": made.kb}
+        accessory, st, ld = made.mesh, (made.st_accessory, made.st_face), made.ld
+        weights = {"ks": made.ks, "kb": made.kb, "conform": made.clearance}
     else:
         accessory = read_obj(args.accessory)
     if args.st_group:
@@ -52,6 +55,8 @@ def run(args) -> int:
     if args.ld_group:
         ld = np.unique(np.concatenate([group_vertices(accessory, n) for n in args.ld_group]))
     refine = False if args.no_refine else None
+    if args.conform is not None:
+        weights["conform"] = args.conform
     reg = register_accessory(face, accessory, st=st, ld=ld, rule=args.rule, refine=refine, **weights)
     write_obj(args.out, accessory, reg.vertices)
     if args.binding:

@@ -91,3 +91,22 @@ def test_faces_that_are_not_faces_are_refused():
                                   [[0, 1, 2, 3], [4, 5, 6, 7], [0, 1, 5, 4], [2, 3, 7, 6], [1, 2, 6, 5], [0, 3, 7, 4]])
     with pytest.raises(InvalidInputError):
         DEFAULT_ACCESSORIES["beard"](cube)
+
+
+def test_beard_made_for_one_face_conforms_to_another(makehuman_dir, head, made):
+    """The paper's use: an accessory made for a generic face, fitted to a changed one. Open the jaw
+    and puff the cheeks: registered with ``conform``, the beard's shell lands back on the skin."""
+    base, face, base_index = head
+    acc = made["beard"]
+    changed = face.vertices + (face_unit(makehuman_dir, "jawOpen", base.n_vertices)
+                               + face_unit(makehuman_dir, "cheekPuff", base.n_vertices))[base_index]
+    other = PolyMesh(changed, face.loop_starts, face.loop_totals, face.corner_verts)
+    surface = Surface(changed, mesh_triangles(other))
+    before = surface.closest(acc.mesh.vertices[acc.ld]).signed_distance
+    assert np.abs(before - acc.clearance).max() > 0.1          # the unfitted beard floats in and out (1 cm+)
+    for rule in ("triangle", "vertex"):
+        reg = register_accessory(other, acc.mesh, st=(acc.st_accessory, acc.st_face), ld=acc.ld, rule=rule,
+                                 conform=acc.clearance, ks=acc.ks, kb=acc.kb)
+        after = surface.closest(reg.vertices[acc.ld]).signed_distance
+        assert np.percentile(np.abs(after - acc.clearance), 95) < 0.01, rule
+        assert np.all(np.isfinite(reg.vertices))

@@ -42,6 +42,8 @@ class DefaultAccessory:
     # for a 1.6 cm jaw opening), while the membrane term alone carries each card along with its root.
     ks: float = 1.0
     kb: float = 0.0
+    # height of the LD layer above the skin: pass as ``conform`` to fit it onto another face
+    clearance: float = 0.0
 
 
 def beard_region(V: np.ndarray, marks: FaceLandmarks) -> np.ndarray:
@@ -96,7 +98,7 @@ def _hairy(face: PolyMesh, name: str, region: np.ndarray, strands: int, length: 
     st = farthest_point_sample(shell.vertices, min(8, shell.n_vertices))
     return DefaultAccessory(name, mesh, ld, face.vertices[source[st]], face.vertices[source[st]], colour,
                             {"shell": (0, shell.n_vertices),
-                             "cards": (shell.n_vertices, mesh.n_vertices - shell.n_vertices)})
+                             "cards": (shell.n_vertices, mesh.n_vertices - shell.n_vertices)}, clearance=lift)
 
 
 def make_beard(face: PolyMesh, strands: int = 1000, seed: int = 0) -> DefaultAccessory:
