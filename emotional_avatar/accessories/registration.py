@@ -96,9 +96,10 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
     rule : "triangle" (closest point, barycentric) or "vertex" (the paper's nearest face vertex).
     refine : run :func:`refine_similarity` after the initial transform. ``None`` (default): only
         without ST pairs. Measured on the MakeHuman accessories (bench/accessory_truth.py), refining an
-        ST fit pulls the contact layer to a single clearance and loses accuracy (short02: 0.020 ->
-        0.024 dm mean), while from the current placement alone it is what brings the accessory down
-        onto the skin.
+        ST fit pulls the contact layer to a single clearance and mostly loses accuracy (mean error
+        short02 0.0199 -> 0.0225 dm, ponytail 0.044 -> 0.047, eyebrow 0.0072 -> 0.0068), while from
+        the current placement alone it is what brings the accessory down onto the skin (short02
+        0.057 -> 0.023, ponytail 0.096 -> 0.054, eyebrow 0.086 -> 0.063).
     ld_distance : LD-point distance from the skin for the automatic choice.
     clearance : height above the skin for the accessory's contact layer while refining (see
         :func:`refine_similarity` for the default).
