@@ -10,7 +10,7 @@ from emotional_avatar.errors import InvalidInputError
 from emotional_avatar.mesh import PolyMesh
 
 from makehuman_head import head_cut
-from test_deform_laplacian import bad_mesh
+from bad_meshes import bad_mesh
 
 
 @pytest.fixture(scope="module")

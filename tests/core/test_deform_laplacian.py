@@ -7,7 +7,8 @@ import scipy.sparse as sp
 
 from emotional_avatar.deform import cotangent_laplacian, mass_matrix, mesh_triangles, components
 from emotional_avatar.errors import InvalidInputError
-from emotional_avatar.mesh import PolyMesh
+
+from bad_meshes import bad_mesh
 
 
 def test_cotangent_matches_libigl_on_makehuman(base_mesh):
@@ -38,18 +39,6 @@ def test_identities_on_makehuman(base_mesh):
     # total Voronoi area equals the surface area
     area = 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1).sum()
     assert mass_matrix(V, F).diagonal().sum() == pytest.approx(area, rel=1e-12)
-
-
-def bad_mesh():
-    """A quad, a pentagon, a sliver, a needle, a zero-area triangle, a duplicated vertex, a repeated
-    index and a loose vertex, in two components."""
-    V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0.5, 1.5, 0],   # quad + pentagon cap
-                  [2, 0, 0], [3, 0, 0], [2.5, 1e-13, 0],                     # sliver
-                  [2, 0, 0],                                                  # duplicate of 5
-                  [4, 0, 0], [4, 0, 0], [4, 0, 0],                            # zero area
-                  [9, 9, 9]], dtype=float)                                    # loose
-    polys = [[0, 1, 2, 3], [3, 2, 4, 4, 3][:4] + [0], [5, 6, 7], [8, 6, 7], [9, 10, 11], [1, 5, 8], [2, 2, 1]]
-    return PolyMesh.from_polygons(V, polys)
 
 
 def test_bad_geometry_is_finite_and_psd():
