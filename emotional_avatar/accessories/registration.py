@@ -32,7 +32,7 @@ class Registration:
 
 def refine_similarity(surface: Surface, points: np.ndarray, initial: Similarity, ld: np.ndarray | None = None,
                       st: tuple[np.ndarray, np.ndarray] | None = None, st_weight: float = 1.0,
-                      clearance: float | None = None, contact: float = 0.5, iterations: int = 30,
+                      clearance: float | None = None, contact: float = 0.25, iterations: int = 30,
                       with_scale: bool | None = None) -> Similarity:
     """ICP-style refinement of a similarity transform that reduces the LD-to-skin error.
 
@@ -82,9 +82,9 @@ def refine_similarity(surface: Surface, points: np.ndarray, initial: Similarity,
 
 
 def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray, np.ndarray] | None = None,
-                       ld: np.ndarray | None = None, rule: str = "triangle", refine: bool = True,
-                       ld_distance: float | None = None, clearance: float | None = None, ks: float = 0.1,
-                       kb: float = 1.0) -> Registration:
+                       ld: np.ndarray | None = None, rule: str = "triangle", refine: bool | None = None,
+                       ld_distance: float | None = None, clearance: float | None = None,
+                       conform: float | None = None, ks: float = 0.1, kb: float = 1.0) -> Registration:
     """Fit ``accessory`` onto ``face`` and bind it so that it can follow the face.
 
     Parameters
@@ -94,10 +94,18 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
         similarity starts from their Umeyama fit, else from the accessory's current placement.
     ld : optional LD vertex indices of the accessory; chosen by :func:`choose_ld_points` otherwise.
     rule : "triangle" (closest point, barycentric) or "vertex" (the paper's nearest face vertex).
-    refine : run :func:`refine_similarity` after the initial transform.
+    refine : run :func:`refine_similarity` after the initial transform. ``None`` (default): only
+        without ST pairs. Measured on the MakeHuman accessories (bench/accessory_truth.py), refining an
+        ST fit pulls the contact layer to a single clearance and mostly loses accuracy (mean error
+        short02 0.0199 -> 0.0225 dm, ponytail 0.044 -> 0.047, eyebrow 0.0072 -> 0.0068), while from
+        the current placement alone it is what brings the accessory down onto the skin (short02
+        0.057 -> 0.023, ponytail 0.096 -> 0.054, eyebrow 0.086 -> 0.063).
     ld_distance : LD-point distance from the skin for the automatic choice.
     clearance : height above the skin for the accessory's contact layer while refining (see
         :func:`refine_similarity` for the default).
+    conform : ``None`` keeps the LD points' heights above the skin after the similarity (right for
+        an accessory already shaped for this face); a height pulls every LD point to that height
+        above the skin, so that an accessory made for another face takes this one's shape.
     ks, kb : the accessory's thin-shell weights.
     """
     tris = mesh_triangles(face)
@@ -111,11 +119,14 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
         ld = np.unique(np.asarray(ld, dtype=np.int64))
         if len(ld) == 0 or ld.min() < 0 or ld.max() >= accessory.n_vertices:
             raise InvalidInputError("LD point indices must be vertices of the accessory")
+    if refine is None:
+        refine = st is None
     sim = refine_similarity(surface, accessory.vertices, initial, ld, st, clearance=clearance) if refine else initial
     aligned = sim.apply(accessory.vertices)
     if ld is None:
         ld = choose_ld_points(surface, accessory, aligned, ld_distance)
-    binding = bind(face, surface, aligned[ld], ld, accessory.n_vertices, rule)
+    binding = bind(face, surface, aligned[ld], ld, accessory.n_vertices, rule, conform)
+    binding.ks, binding.kb = ks, kb
     pull = binding.targets(face.vertices) - aligned[ld]
     basis = DeformationBasis(ks=ks, kb=kb).fit((aligned, mesh_triangles(accessory)), ld)
     vertices = aligned + basis.apply(pull)

@@ -55,7 +55,6 @@ def test_st_groups_from_obj_groups(files, tmp_path, capsys):
     face = read_obj(d / "face.obj")
     # three ST groups, one polygon each: accessory polygons and the face polygons under their true places
     from emotional_avatar.accessories import Surface
-    from emotional_avatar.deform import mesh_triangles
     _, poly_of_tri = face.triangulate()
     surface = Surface(face.vertices, face.triangulate()[0])
     picks = [0, 40, 90]
@@ -90,3 +89,14 @@ def _write_groups(path, mesh):
     lines.append("g rest")
     lines += ["f " + " ".join(str(v + 1) for v in poly) for i, poly in enumerate(polys) if i not in grouped]
     path.write_text("\n".join(lines) + "\n")
+
+
+def test_default_accessory_from_the_cli(files, tmp_path, capsys):
+    d, head, truth = files
+    out = tmp_path / "beard.obj"
+    assert main(["register", "--face", str(d / "face.obj"), "--default", "beard", "--out", str(out),
+                 "--binding", str(tmp_path / "beard.npz")]) == 0
+    beard = read_obj(out)
+    assert beard.n_vertices > 1000
+    Binding.load(tmp_path / "beard.npz").check_face(read_obj(d / "face.obj"))
+    assert "LD points" in capsys.readouterr().out
