@@ -131,3 +131,21 @@ class FaceDetector:
             kps_px = kps * side - np.array([pad_x, pad_y])
             detections.append(Detection(box_px, kps_px, score))
         return detections
+
+    def detect_tiled(self, rgb: np.ndarray, tile: int) -> list[Detection]:
+        """Faces too small for the whole-image pass: detect on overlapping square tiles of ``tile`` pixels
+        (stride tile/2) and merge the results. Costs one pass per tile, so callers use it only as a fallback.
+        """
+        h, w = rgb.shape[:2]
+        stride = max(tile // 2, 1)
+        found = []
+        for y in range(0, max(h - tile, 0) + 1, stride):
+            for x in range(0, max(w - tile, 0) + 1, stride):
+                offset = np.array([x, y], dtype=np.float64)
+                for d in self.detect(np.ascontiguousarray(rgb[y:y + tile, x:x + tile])):
+                    found.append(Detection(d.box + np.tile(offset, 2), d.keypoints + offset, d.score))
+        if not found:
+            return []
+        merged = weighted_nms(np.array([d.box for d in found]), np.array([d.keypoints for d in found]),
+                              np.array([d.score for d in found]), self.nms_threshold)
+        return [Detection(box, kps, score) for box, kps, score in merged]

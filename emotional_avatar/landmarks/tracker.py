@@ -31,6 +31,10 @@ class TrackResult:
 
 #: detections checked with FaceMesh before a frame is declared faceless
 MAX_CANDIDATES = 3
+#: a detection is "confident" when it scores at least this share of the best detection in the frame
+CONFIDENT_SHARE = 0.75
+#: smallest tile side (pixels) of the fallback search for small faces in still images
+TILE_MIN = 192
 #: passes of "crop from the landmarks, run FaceMesh again" after a detection (the crop converges in ~2)
 REFINE_PASSES = 2
 
@@ -58,12 +62,20 @@ class FaceTracker:
 
     def _candidates(self, detections: list[Detection]) -> list[Detection]:
         """Detections in the order to try: largest first at start, nearest the last position later."""
+        if not detections:
+            return []
         if self._last_center is None:
-            return sorted(detections, key=lambda d: -d.area)
+            # largest first among the confident ones: a weak, large false box (a patch of clothing that
+            # BlazeFace scores ~0.5-0.7 next to a real face at 0.95) goes after every confident face
+            best = max(d.score for d in detections)
+            return sorted(detections, key=lambda d: (d.score < CONFIDENT_SHARE * best, -d.area))
         return sorted(detections, key=lambda d: float(np.linalg.norm(d.center - self._last_center)))
 
-    def _from_detection(self, rgb: np.ndarray) -> TrackResult:
+    def _from_detection(self, rgb: np.ndarray, tiled: bool = False) -> TrackResult:
         detections = self.detector.detect(rgb)
+        if not detections and tiled:
+            # the short-range model misses faces below ~1/10 of the image side (group photos): look in tiles
+            detections = self.detector.detect_tiled(rgb, max(TILE_MIN, min(rgb.shape[:2]) // 2))
         best_presence = 0.0
         # FaceMesh's presence score confirms a candidate: a false detection (a patch of background that
         # BlazeFace scores 0.6-0.7) must not win just for being the largest box
@@ -97,10 +109,13 @@ class FaceTracker:
         return self._from_detection(rgb)
 
     def process_image(self, rgb: np.ndarray) -> TrackResult:
-        """One still image: detect afresh (the largest face), without touching the track."""
+        """One still image: detect afresh (the largest face), without touching the track.
+
+        When the whole-image pass finds nothing, small faces are searched in tiles (slower; stills only).
+        """
         previous, center = self._previous, self._last_center
         self.reset()
         try:
-            return self._from_detection(rgb)
+            return self._from_detection(rgb, tiled=True)
         finally:
             self._previous, self._last_center = previous, center

@@ -113,3 +113,25 @@ def test_temporal_filter_removes_flicker_but_follows_real_changes():
     truth = np.array([CLASSES.index(v) if v in CLASSES else -1 for v in labels])
     valid = truth >= 0
     assert np.mean(smooth[valid] == truth[valid]) > 0.85     # still follows neutral -> happy -> neutral
+
+
+def test_analyzer_reports_frames_without_a_face():
+    from conftest import shared
+    from emotional_avatar.capture import VideoSource
+    from emotional_avatar.expression.analyzer import ExpressionAnalyzer
+    from trackdata import tracker
+
+    t = tracker()
+    t.reset()
+    analyzer = ExpressionAnalyzer(tracker=t)
+    frames = [f for _, f in zip(range(6), VideoSource(shared("video", SMILE)))]
+    out = []
+    for f in frames:
+        out.append(analyzer.analyze(f.rgb, f.time, f.index))
+        if f.index == 2:
+            out.append(analyzer.analyze(np.zeros_like(f.rgb), f.time + 0.01, 99))
+    blank = out[3]
+    assert not blank.face_found and blank.label is None and blank.probabilities is None
+    assert all(r.face_found and r.label == "neutral" for r in out if r.index != 99)
+    assert out[-1].head_euler.shape == (3,) and np.abs(out[-1].head_euler).max() < 10
+    t.reset()

@@ -79,9 +79,41 @@ def test_no_face_in_background_and_noise():
     assert t.detector.detect(flipped) == [] or not t.process_image(flipped).face_found
 
 
-def test_group_photo_and_grey_photo_do_not_crash():
+def test_group_photo_small_faces_are_found_by_the_tiled_search():
     t = tracker()
-    group = t.process_image(read_rgb(shared("faces", "unlabelled", "group_bbt1.jpg")))
-    assert group.landmarks is None or group.landmarks.shape == (468, 3)
+    group = read_rgb(shared("faces", "unlabelled", "group_bbt1.jpg"))
+    assert t.detector.detect(group) == []                 # too small for the whole-image pass
+    tiled = t.detector.detect_tiled(group, 384)
+    assert len(tiled) >= 3
+    result = t.process_image(group)
+    assert result.face_found and any(_inside(result.landmarks[[ix.NOSE_TIP]], d.box).all() for d in tiled)
+
+
+def test_tiny_face_keeps_its_geometry_and_a_grey_photo_works():
+    import cv2
+
+    t = tracker()
+    astronaut = read_rgb(shared("faces", "unlabelled", "astronaut.png"))
+    full = t.process_image(astronaut).landmarks
+    canvas = np.zeros((480, 640, 3), np.uint8)
+    small = cv2.resize(astronaut, None, fx=0.35, fy=0.35, interpolation=cv2.INTER_AREA)
+    canvas[: small.shape[0], : small.shape[1]] = small
+    tiny = t.process_image(canvas)
+    assert tiny.face_found
+    assert np.abs(tiny.landmarks[:, :2] - 0.35 * full[:, :2]).mean() < 2.0     # same points, 35% size
     grey = t.process_image(read_rgb(shared("faces", "labelled", "muxspace", "images", "Aaron_Eckhart_0001.jpg")))
     assert grey.face_found
+
+
+def test_rolled_face_is_cropped_upright():
+    import cv2
+
+    t = tracker()
+    face = read_rgb(shared("faces", "unlabelled", "single_face.jpg"))
+    centre = (face.shape[1] / 2, face.shape[0] / 2)
+    rolled = cv2.warpAffine(face, cv2.getRotationMatrix2D(centre, 90, 1.0), (face.shape[1], face.shape[0]))
+    result = t.process_image(rolled)
+    assert result.face_found
+    eye_line = result.landmarks[ix.LEFT_EYE_OUTER, :2] - result.landmarks[ix.RIGHT_EYE_OUTER, :2]
+    # rotated 90 degrees counter-clockwise: the eye line now points up the image
+    assert abs(np.degrees(np.arctan2(eye_line[1], eye_line[0])) + 90) < 15
