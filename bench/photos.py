@@ -5,8 +5,10 @@ neutral, the mean (aligned) landmarks of the neutral photos of all *other* peopl
 the photo's own subject never contributes). The rules (expression/prototypes.py) then classify the
 features. The photos are test data only: nothing here is fitted or shipped.
 
-Also printed, for comparison: a leave-one-subject-out SVC trained on the other muxspace photos (what a
-model trained on such data would reach; not shippable, as the photos may not ship).
+Also printed, for comparison only (neither is shipped: the photos are test data):
+- a leave-one-subject-out SVC trained on the other muxspace photos;
+- the same Gaussian-prototype classifier with its means and spreads fitted on half of the muxspace
+  subjects (dev) and scored on the other half (test), next to the FACS rules on that same test half.
 """
 
 from __future__ import annotations
@@ -85,6 +87,19 @@ def main():
         loso[k] = SVC(C=2.0, gamma=1.0).fit(X[train], labels[train]).predict(X[i:i + 1])[0]
     report("reference only (not shippable): SVC trained on the other muxspace people", labels[mux], loso,
            list(CLASSES))
+
+    people = sorted(set(subjects[mux]))
+    dev_people = set(people[0::2])
+    dev = mux[np.isin(subjects[mux], list(dev_people))]
+    test = mux[~np.isin(subjects[mux], list(dev_people))]
+    fitted = PrototypeClassifier()
+    fitted.means_ = np.array([X[dev][labels[dev] == c].mean(axis=0) for c in CLASSES])
+    pooled = np.sqrt(np.mean([X[dev][labels[dev] == c].var(axis=0) for c in CLASSES], axis=0))
+    fitted.sigmas_ = np.tile(pooled, (len(CLASSES), 1))
+    report(f"FACS rules on the test half of muxspace ({len(test)} photos)", labels[test], rules.predict(X[test]),
+           list(CLASSES))
+    report(f"reference only (not shippable): prototypes fitted on the dev half ({len(dev)} photos)", labels[test],
+           fitted.predict(X[test]), list(CLASSES))
 
 
 if __name__ == "__main__":
