@@ -18,7 +18,8 @@ def frames_640x480() -> list[np.ndarray]:
 
     from emotional_avatar.capture import VideoSource
 
-    return [cv2.copyMakeBorder(f.rgb, 60, 60, 0, 0, cv2.BORDER_CONSTANT) for f in VideoSource(SHARED / "video" / VIDEOS[0])]
+    video = VideoSource(SHARED / "video" / VIDEOS[0])
+    return [cv2.copyMakeBorder(f.rgb, 60, 60, 0, 0, cv2.BORDER_CONSTANT) for f in video]
 
 
 def timed(fn, frames, repeats=4) -> np.ndarray:
