@@ -60,7 +60,7 @@ def generic_neutral(marks, labels, subjects, found, subject):
 def main():
     one_thread()
     from emotional_avatar.expression import CLASSES
-    from emotional_avatar.expression.features import features
+    from emotional_avatar.expression.features import FEATURE_NAMES, features
     from emotional_avatar.expression.prototypes import PrototypeClassifier
     from emotional_avatar.landmarks import FaceTracker
 
@@ -68,7 +68,7 @@ def main():
     print(f"{len(labels)} photos; face found in {found.sum()} "
           f"(missed: {', '.join(subjects[~found]) or 'none'})")
     rules = PrototypeClassifier()
-    X = np.full((len(labels), 24), np.nan)
+    X = np.full((len(labels), len(FEATURE_NAMES)), np.nan)
     for i in np.where(found)[0]:
         X[i] = features(marks[i], generic_neutral(marks, labels, subjects, found, subjects[i]))[0]
     predicted = np.where(found, "neutral", "none").astype(object)

@@ -50,6 +50,7 @@ def main():
     show("detector only (BlazeFace + decode)", timed(tracker.detector.detect, frames))
     roi = roi_from_landmarks(tracker.process_image(frames[0]).landmarks)
     show("landmarks only (crop + FaceMesh)", timed(lambda f: tracker.mesh.run(f, roi), frames))
+    show("re-detection frame (detector + 3 FaceMesh passes)", timed(tracker.process_image, frames, repeats=2))
     analyzer = ExpressionAnalyzer(tracker=tracker)
     analyzer.analyze(frames[0])
     show("tracking + features + rules + filter", timed(analyzer.analyze, frames))

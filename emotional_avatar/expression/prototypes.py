@@ -1,13 +1,17 @@
-"""Person-independent expression classifier: FACS/EMFACS prototypes on the named features.
+"""Person-independent expression classifier: FACS/EMFACS prototypes on action-unit measures.
 
 Why rules and not a trained model: the only labelled faces at hand (../shared) are test data that may
 not ship, and no permissively licensed expression set is available to the build; the photos stay an
-honest test set this way. Each class is a prototype displacement from the neutral, built from the
-EMFACS action-unit combinations (happy AU6+12, surprise AU1+2+5+26, anger AU4+5+7+23, sadness
-AU1+4+15+17), with sizes in eye-span units guided by what renders and real faces show (DESIGN.md:
-smile corners ~+0.06, width ~+0.11; surprise opening ~+0.26; brows move less than the mouth). A frame
-is scored by a Gaussian distance to each prototype; features a class does not constrain get a wide
-tolerance for that class (a smile may be open or closed).
+honest test set this way.
+
+The named features are first pooled into one measure per action unit (left and right averaged, the
+inner/mid brow points together), so that an AU seen by six correlated points is not counted six times.
+Each class is a prototype of AU measures from the EMFACS combinations: happy AU6+12, surprise
+AU1+2+5+26, anger AU4+5+7 with the lips pressed (AU23/24) or open (shouting) left free, sadness
+AU1+4+15+17. Sizes are in eye-span units, guided by what real faces and the avatar's renders show
+(DESIGN.md: smile corners ~+0.06, width ~+0.11; surprise opening ~+0.26; brows move less than the
+mouth). A frame scores a Gaussian distance to each prototype; AUs a class leaves free get a wide
+tolerance for it (a smile may be open or closed).
 """
 
 from __future__ import annotations
@@ -17,53 +21,79 @@ import numpy as np
 from . import CLASSES
 from .features import FEATURE_NAMES
 
-# typical spread of a feature between people and frames (eye-span units): brows and lids move little,
-# the lips and the jaw a lot, so one tolerance for all would let the mouth drown the brows
-GROUP_SIGMA = (("brow", 0.015), ("eye_open", 0.012), ("lid", 0.02), ("cheek", 0.015), ("nose", 0.018),
-               ("lip_thickness", 0.006), ("upper_lip", 0.01), ("lip_corner", 0.028), ("mouth_width", 0.05),
-               ("mouth_open", 0.04), ("jaw", 0.035), ("chin", 0.03))
-FREE_FACTOR = 5.0     # a feature the class leaves free gets this many times its usual tolerance
+# AU measure -> the features averaged into it
+AU_MEASURES = {
+    "AU1_inner_brow": ("inner_brow_raise_r", "inner_brow_raise_l"),
+    "AU2_outer_brow": ("outer_brow_raise_r", "outer_brow_raise_l"),
+    "AU1+2/4_mid_brow": ("mid_brow_raise_r", "mid_brow_raise_l"),
+    "AU4_brow_gap": ("brow_gap",),
+    "AU5/7_eye_open": ("eye_open_r", "eye_open_l"),
+    "AU7_lower_lid": ("lower_lid_raise_r", "lower_lid_raise_l"),
+    "AU6_cheek": ("cheek_to_eye_r", "cheek_to_eye_l"),
+    "AU9_nose": ("nose_wing_to_eye_r", "nose_wing_to_eye_l"),
+    "AU10_upper_lip": ("upper_lip_to_nose",),
+    "AU12/15_lip_corner": ("lip_corner_up_r", "lip_corner_up_l"),
+    "AU20_mouth_width": ("mouth_width",),
+    "AU23/24_lip_thickness": ("lip_thickness_upper", "lip_thickness_lower"),
+    "AU25_mouth_open": ("mouth_open",),
+    "AU26_jaw": ("jaw_drop",),
+    "AU17_chin": ("chin_raise",),
+}
+AU_NAMES = tuple(AU_MEASURES)
 
-# class -> {feature: expected displacement}; features absent here are expected at 0 with SIGMA
+# spread of each AU measure between people at rest (eye-span units): brows and lids move little, the
+# lips and the jaw a lot, so one tolerance for all would let the mouth drown the brows
+SIGMA = {"AU1_inner_brow": 0.012, "AU2_outer_brow": 0.012, "AU1+2/4_mid_brow": 0.012, "AU4_brow_gap": 0.013,
+         "AU5/7_eye_open": 0.009, "AU7_lower_lid": 0.02, "AU6_cheek": 0.014, "AU9_nose": 0.017,
+         "AU10_upper_lip": 0.009, "AU12/15_lip_corner": 0.025, "AU20_mouth_width": 0.04,
+         "AU23/24_lip_thickness": 0.005, "AU25_mouth_open": 0.025, "AU26_jaw": 0.03, "AU17_chin": 0.025}
+FREE_FACTOR = 3.0     # an AU the class leaves free gets this many times its usual tolerance
+
+# class -> {AU measure: expected displacement}; AUs absent here are expected at 0
 PROTOTYPES = {
     "neutral": {},
-    "happy": {"lip_corner_up_r": 0.05, "lip_corner_up_l": 0.05, "mouth_width": 0.12,
-              "cheek_to_eye_r": -0.015, "cheek_to_eye_l": -0.015, "eye_open_r": -0.015, "eye_open_l": -0.015,
-              "nose_wing_to_eye_r": -0.02, "nose_wing_to_eye_l": -0.02},
-    "surprised": {"inner_brow_raise_r": 0.03, "inner_brow_raise_l": 0.03, "outer_brow_raise_r": 0.03,
-                  "outer_brow_raise_l": 0.03, "mid_brow_raise_r": 0.03, "mid_brow_raise_l": 0.03,
-                  "eye_open_r": 0.015, "eye_open_l": 0.015, "mouth_open": 0.12, "jaw_drop": 0.06,
-                  "chin_raise": -0.06, "mouth_width": -0.02},
-    "angry": {"brow_gap": -0.02, "inner_brow_raise_r": -0.02, "inner_brow_raise_l": -0.02,
-              "mid_brow_raise_r": -0.02, "mid_brow_raise_l": -0.02, "eye_open_r": -0.01, "eye_open_l": -0.01,
-              "lip_thickness_upper": -0.006, "lip_thickness_lower": -0.006, "chin_raise": -0.02},
-    "sad": {"inner_brow_raise_r": 0.015, "inner_brow_raise_l": 0.015, "brow_gap": -0.01,
-            "lip_corner_up_r": -0.025, "lip_corner_up_l": -0.025, "chin_raise": -0.02, "eye_open_r": -0.01,
-            "eye_open_l": -0.01},
+    "happy": {"AU12/15_lip_corner": 0.045, "AU20_mouth_width": 0.10, "AU6_cheek": -0.01,
+              "AU5/7_eye_open": -0.01, "AU9_nose": -0.015},
+    "surprised": {"AU1_inner_brow": 0.02, "AU2_outer_brow": 0.02, "AU1+2/4_mid_brow": 0.02,
+                  "AU5/7_eye_open": 0.008, "AU25_mouth_open": 0.09, "AU26_jaw": 0.05,
+                  # the jaw drop carries the lip corners down with it
+                  "AU12/15_lip_corner": -0.02},
+    "angry": {"AU4_brow_gap": -0.015, "AU1_inner_brow": -0.012, "AU1+2/4_mid_brow": -0.012,
+              "AU7_lower_lid": 0.01, "AU5/7_eye_open": -0.006},
+    "sad": {"AU1_inner_brow": 0.01, "AU2_outer_brow": -0.005, "AU4_brow_gap": -0.01,
+            "AU12/15_lip_corner": -0.02, "AU17_chin": -0.015},
 }
-# features each class leaves free (their value does not speak for or against it)
+# AUs each class leaves free (their value speaks neither for nor against it)
 FREE = {
     "neutral": (),
-    "happy": ("mouth_open", "jaw_drop", "upper_lip_to_nose", "lip_thickness_upper", "lip_thickness_lower",
-              "chin_raise", "lower_lid_raise_r", "lower_lid_raise_l"),
-    "surprised": ("lip_thickness_upper", "lip_thickness_lower", "chin_raise", "lip_corner_up_r", "lip_corner_up_l"),
-    "angry": ("mouth_open", "jaw_drop", "mouth_width", "nose_wing_to_eye_r", "nose_wing_to_eye_l", "upper_lip_to_nose",
-              "lower_lid_raise_r", "lower_lid_raise_l", "cheek_to_eye_r", "cheek_to_eye_l"),
-    "sad": ("mouth_width", "mouth_open", "jaw_drop", "lip_thickness_upper", "lip_thickness_lower",
-            "outer_brow_raise_r", "outer_brow_raise_l", "mid_brow_raise_r", "mid_brow_raise_l"),
+    # AU6 (orbicularis oculi) pulls the brows down a little: free
+    "happy": ("AU25_mouth_open", "AU26_jaw", "AU10_upper_lip", "AU23/24_lip_thickness", "AU17_chin",
+              "AU7_lower_lid", "AU1_inner_brow", "AU2_outer_brow", "AU1+2/4_mid_brow"),
+    "surprised": ("AU23/24_lip_thickness", "AU17_chin", "AU20_mouth_width", "AU10_upper_lip"),
+    "angry": ("AU25_mouth_open", "AU26_jaw", "AU20_mouth_width", "AU23/24_lip_thickness", "AU17_chin",
+              "AU10_upper_lip", "AU9_nose"),
+    "sad": ("AU20_mouth_width", "AU23/24_lip_thickness", "AU10_upper_lip"),
 }
+
+
+def au_matrix() -> np.ndarray:
+    """(n_features, n_au) averaging matrix from named features to AU measures."""
+    index = {name: i for i, name in enumerate(FEATURE_NAMES)}
+    m = np.zeros((len(FEATURE_NAMES), len(AU_NAMES)))
+    for j, au in enumerate(AU_NAMES):
+        for name in AU_MEASURES[au]:
+            m[index[name], j] = 1.0 / len(AU_MEASURES[au])
+    return m
 
 
 def _tables() -> tuple[np.ndarray, np.ndarray]:
-    index = {name: i for i, name in enumerate(FEATURE_NAMES)}
-    means = np.zeros((len(CLASSES), len(FEATURE_NAMES)))
-    sigma = np.array([next(v for key, v in GROUP_SIGMA if key in name) for name in FEATURE_NAMES])
-    sigmas = np.tile(sigma, (len(CLASSES), 1))
+    means = np.zeros((len(CLASSES), len(AU_NAMES)))
+    sigmas = np.tile([SIGMA[au] for au in AU_NAMES], (len(CLASSES), 1))
     for k, label in enumerate(CLASSES):
-        for name, value in PROTOTYPES[label].items():
-            means[k, index[name]] = value
-        for name in FREE[label]:
-            sigmas[k, index[name]] *= FREE_FACTOR
+        for au, value in PROTOTYPES[label].items():
+            means[k, AU_NAMES.index(au)] = value
+        for au in FREE[label]:
+            sigmas[k, AU_NAMES.index(au)] *= FREE_FACTOR
     return means, sigmas
 
 
@@ -77,15 +107,20 @@ class PrototypeClassifier:
 
     def __init__(self, temperature: float = 1.0):
         self.temperature = temperature
+        self.to_au_ = au_matrix()
         self.means_, self.sigmas_ = _tables()
+
+    def au(self, X: np.ndarray) -> np.ndarray:
+        """AU measures (n, n_au) in ``AU_NAMES`` order from features (n, n_features)."""
+        return np.atleast_2d(np.asarray(X, dtype=np.float64)) @ self.to_au_
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Class probabilities (n, 5) in ``CLASSES`` order for features X (n, n_features)."""
-        X = np.atleast_2d(np.asarray(X, dtype=np.float64))
-        z = (X[:, None, :] - self.means_[None]) / self.sigmas_[None]
-        # no Gaussian normalising constant: it would charge a class for every feature it leaves free,
-        # so that free features would count against it instead of not counting
-        log_like = (-0.5 * (z ** 2).sum(axis=2)) / self.temperature
+        A = self.au(X)
+        z = (A[:, None, :] - self.means_[None]) / self.sigmas_[None]
+        # no Gaussian normalising constant: it would charge a class for every AU it leaves free,
+        # so that free AUs would count against it instead of not counting
+        log_like = -0.5 * (z ** 2).sum(axis=2) / self.temperature
         log_like -= log_like.max(axis=1, keepdims=True)
         p = np.exp(log_like)
         return p / p.sum(axis=1, keepdims=True)

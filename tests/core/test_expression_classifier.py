@@ -109,7 +109,8 @@ def test_temporal_filter_removes_flicker_but_follows_real_changes():
     filt = ExpressionFilter()
     smooth = np.array([filt.update(q)[1] for q in noisy])
     changes = lambda s: int(np.sum(s[1:] != s[:-1]))       # noqa: E731
-    assert changes(smooth) < changes(raw) and changes(smooth) <= 3
+    # the truth changes twice (neutral -> happy -> neutral); allow one short real excursion on top
+    assert changes(smooth) <= 4 and 3 * changes(smooth) < changes(raw)
     truth = np.array([CLASSES.index(v) if v in CLASSES else -1 for v in labels])
     valid = truth >= 0
     assert np.mean(smooth[valid] == truth[valid]) > 0.85     # still follows neutral -> happy -> neutral
