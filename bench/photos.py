@@ -93,8 +93,9 @@ def main():
     dev = mux[np.isin(subjects[mux], list(dev_people))]
     test = mux[~np.isin(subjects[mux], list(dev_people))]
     fitted = PrototypeClassifier()
-    fitted.means_ = np.array([X[dev][labels[dev] == c].mean(axis=0) for c in CLASSES])
-    pooled = np.sqrt(np.mean([X[dev][labels[dev] == c].var(axis=0) for c in CLASSES], axis=0))
+    A = fitted.au(X[dev])                  # the same AU measures, with means and spreads from the dev half
+    fitted.means_ = np.array([A[labels[dev] == c].mean(axis=0) for c in CLASSES])
+    pooled = np.sqrt(np.mean([A[labels[dev] == c].var(axis=0) for c in CLASSES], axis=0))
     fitted.sigmas_ = np.tile(pooled, (len(CLASSES), 1))
     report(f"FACS rules on the test half of muxspace ({len(test)} photos)", labels[test], rules.predict(X[test]),
            list(CLASSES))
