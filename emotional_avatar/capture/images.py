@@ -56,6 +56,7 @@ class ImageFolderSource:
             yield frame
 
     def release(self) -> None:
+        """Stop: later reads return None."""
         self._next = len(self.files)
 
     def __enter__(self):

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import logging
 import threading
 
 from ..errors import InvalidInputError
 from .frame import Frame
+
+log = logging.getLogger(__name__)
 
 
 class LatestFrameCapture:
@@ -27,6 +30,7 @@ class LatestFrameCapture:
         self._thread = threading.Thread(target=self._run, name="emotional-avatar-capture", daemon=True)
 
     def start(self) -> "LatestFrameCapture":
+        """Start reading on the capture thread; returns self."""
         self._thread.start()
         return self
 
@@ -70,11 +74,19 @@ class LatestFrameCapture:
             return None
 
     def stop(self, timeout: float = 2.0) -> None:
-        """Stop the thread and release the source."""
+        """Stop the thread and release the source.
+
+        The thread releases the source itself on its way out; it is only released from here when the
+        thread never started, because releasing an OpenCV capture in the middle of a read can crash.
+        """
         self._stop.set()
         if self._thread.is_alive():
             self._thread.join(timeout)
-        self.source.release()
+            if self._thread.is_alive():
+                log.warning("capture thread did not stop within %.1f s; it releases the source when its read returns",
+                            timeout)
+        elif self._thread.ident is None:
+            self.source.release()
 
     def __enter__(self):
         return self.start()

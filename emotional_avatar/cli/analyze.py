@@ -8,7 +8,10 @@ HELP = "track the face in a video and write per-frame landmarks, AU features, pr
 
 
 def add_arguments(parser):
-    parser.add_argument("--video", required=True, help="video file (or image / folder of images)")
+    parser.add_argument("--video", required=True,
+                        help="video file, image, folder of images, or a camera index (0, 1, ...)")
+    parser.add_argument("--max-frames", type=int, default=0,
+                        help="stop after this many frames (0 = all; a camera runs until Ctrl-C without it)")
     parser.add_argument("--calibration", help="per-user calibration JSON (from 'calibrate'); "
                         "without it the person-independent rules run, with the first face as the neutral")
     parser.add_argument("--out", required=True, help="result JSON to write")
@@ -41,7 +44,7 @@ def _frame_json(result) -> dict:
 def run(args) -> int:
     import cv2
 
-    from ..capture import open_source
+    from ..capture import CameraSource, LatestFrameCapture, open_source
     from ..expression import CLASSES
     from ..expression.analyzer import ExpressionAnalyzer
     from ..expression.features import FEATURE_NAMES
@@ -54,18 +57,32 @@ def run(args) -> int:
     smoothing = OneEuroFilter(args.min_cutoff, args.beta) if args.smooth else None
     analyzer = ExpressionAnalyzer(classifier=classifier, smoothing=smoothing, neutral_frames=args.neutral_frames)
     source = open_source(args.video)
+    live = isinstance(source, CameraSource)
+    if live:
+        # live: analyse the newest frame, never a backlog, and free the camera however this ends
+        source = LatestFrameCapture(source).start()
+        read = source.latest
+        release = source.stop
+    else:
+        read, release = source.read, source.release
     frames, kept = [], []
     total = getattr(source, "frame_count", 0) or 0
     step = max(1, total // max(args.sheet_frames, 1)) if total else 1
     try:
-        while (frame := source.read()) is not None:
+        while (frame := read()) is not None:
             result = analyzer.analyze(frame.rgb, frame.time, frame.index)
             frames.append(_frame_json(result))
             if args.contact_sheet and frame.index % step == 0 and len(kept) < args.sheet_frames:
                 caption = f"{frame.index} {result.label or 'no face'}"
                 kept.append(draw(frame.rgb, result.landmarks, caption))
+            if args.max_frames and len(frames) >= args.max_frames:
+                break
+    except KeyboardInterrupt:
+        if not live:
+            raise
+        print("stopped: writing the frames analysed so far")     # Ctrl-C is how a live run ends
     finally:
-        source.release()
+        release()
     doc = {"schema": 1, "kind": "emotional_avatar.analysis", "source": str(args.video),
            "classifier": "user_svc" if classifier else "prototype_rules", "classes": list(CLASSES),
            "feature_names": list(FEATURE_NAMES), "frames": frames}

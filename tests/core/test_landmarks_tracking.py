@@ -39,3 +39,27 @@ def test_lost_face_is_reported_and_redetected():
     assert again.face_found and again.detected
     assert np.linalg.norm(again.landmarks[ix.NOSE_TIP] - first.landmarks[ix.NOSE_TIP]) < 20
     t.reset()
+
+
+def test_with_several_faces_the_followed_face_stays_followed():
+    from emotional_avatar.capture.images import read_rgb
+
+    t = tracker()
+    group = read_rgb(shared("faces", "unlabelled", "multi_face.jpg"))
+    faces = sorted(t.detector.detect(group), key=lambda d: d.area)
+    smaller, larger = faces[0], faces[-1]
+    # first frame: only the smaller face is visible (the rest of the picture blacked out)
+    only_small = np.zeros_like(group)
+    x0, y0, x1, y1 = (smaller.box + np.array([-40, -40, 40, 40])).astype(int).clip(0)
+    only_small[y0:y1, x0:x1] = group[y0:y1, x0:x1]
+    t.reset()
+    first = t.update(only_small)
+    lost = t.update(np.zeros_like(group))
+    again = t.update(group)                      # both faces now; the larger would win at a fresh start
+    assert first.face_found and not lost.face_found and again.face_found and again.detected
+    nose = again.landmarks[ix.NOSE_TIP, :2]
+    assert np.linalg.norm(nose - smaller.center) < np.linalg.norm(nose - larger.center)
+    t.reset()
+    assert np.linalg.norm(t.update(group).landmarks[ix.NOSE_TIP, :2] - larger.center) < 0.5 * (
+        larger.box[2] - larger.box[0])
+    t.reset()
