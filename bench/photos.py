@@ -60,7 +60,7 @@ def generic_neutral(marks, labels, subjects, found, subject):
 def main():
     one_thread()
     from emotional_avatar.expression import CLASSES
-    from emotional_avatar.expression.features import FEATURE_NAMES, features
+    from emotional_avatar.expression.features import FEATURE_NAMES, features, make_neutral
     from emotional_avatar.expression.prototypes import PrototypeClassifier
     from emotional_avatar.landmarks import FaceTracker
 
@@ -77,6 +77,16 @@ def main():
         keep = sets == name
         report(f"rules, generic neutral (leave-subject-out): {name}", labels[keep], predicted[keep], list(CLASSES))
     report("rules: all photos (a missed face counts as wrong)", labels, predicted, list(CLASSES))
+
+    # the product's own case: the person's own neutral photo as the reference (muxspace has 5 such people)
+    own = []
+    for i in np.where(found & (sets == "muxspace") & (labels != "neutral"))[0]:
+        ref = np.where(found & (subjects == subjects[i]) & (labels == "neutral"))[0]
+        if len(ref):
+            value = features(marks[i], make_neutral(marks[ref[0]]))[0]
+            own.append((subjects[i], labels[i], rules.predict(value[None])[0]))
+    print("\nrules with the person's own neutral photo: " +
+          ", ".join(f"{s} {t}->{p}" for s, t, p in own) + f"  ({sum(t == p for _, t, p in own)}/{len(own)})")
 
     from sklearn.svm import SVC
 
