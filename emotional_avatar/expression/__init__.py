@@ -1,10 +1,14 @@
 """Expression recognition from FaceMesh landmarks.
 
 - ``features.py``    named FACS-inspired distance features relative to the user's neutral.
+- ``units.py``       the features pooled into one measure per action unit (left/right averaged).
 - ``prototypes.py``  person-independent classifier: FACS/EMFACS prototype rules from one neutral frame.
 - ``calibration.py`` per-user SVC (libsvm) trained on the user's own frames; cross-validation report.
 - ``persist.py``     calibration as validated JSON (no pickle): stored features, retrained on load.
 - ``temporal.py``    HMM-style filter with hysteresis so the label does not flicker.
+- ``analyzer.py``    the per-frame pipeline: tracking -> head pose -> features -> probabilities -> label.
+- ``collect.py``     landmarks of a whole source, for calibration.
+- ``sheet.py``       contact sheets of annotated frames.
 """
 
 CLASSES = ("neutral", "happy", "angry", "surprised", "sad")

@@ -10,6 +10,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from . import CLASSES
 from .features import FEATURE_NAMES, Neutral
+from .units import to_au
 
 log = logging.getLogger(__name__)
 
@@ -17,7 +18,8 @@ log = logging.getLogger(__name__)
 WARN_RECALL = 0.90
 # C=2 as OpenSeeFace's expression SVM. No StandardScaler and a fixed gamma: every feature is already in one
 # physical unit (a fraction of the neutral's eye span), and per-feature scaling blew up features that only
-# carry noise for a given person (on the sad/happy video, held-out balanced accuracy 0.53 with scaling vs 0.83)
+# carry noise for a given person (on the sad/happy video, held-out balanced accuracy 0.53 with scaling vs 0.86).
+# The SVC sees the AU measures (left/right pooled, units.py): 0.89 instead of 0.86 on that split, same elsewhere.
 SVC_PARAMS = {"C": 2.0, "kernel": "rbf", "gamma": 1.0}
 
 
@@ -81,7 +83,7 @@ def cross_validate(X: np.ndarray, y: np.ndarray, folds: int = 5) -> CalibrationR
     classes = tuple(c for c in CLASSES if c in set(y))
     folds = int(min(folds, min(np.sum(y == c) for c in classes)))
     cv = StratifiedKFold(n_splits=folds, shuffle=True, random_state=0)
-    predicted = cross_val_predict(build_svc(), X, y, cv=cv)
+    predicted = cross_val_predict(build_svc(), to_au(X), y, cv=cv)
     confusion = confusion_matrix(y, predicted, labels=list(classes))
     recall = {c: float(confusion[i, i] / max(confusion[i].sum(), 1)) for i, c in enumerate(classes)}
     warnings = [f"'{c}' is recognised in only {r:.0%} of its frames (< {WARN_RECALL:.0%}); "
@@ -94,24 +96,24 @@ def cross_validate(X: np.ndarray, y: np.ndarray, folds: int = 5) -> CalibrationR
 class UserClassifier:
     """The per-user model: the neutral reference, the training features, and the SVC fitted on them.
 
-    ``X`` (n, n_features) and ``y`` (n,) are kept: they are what is saved (see ``persist.py``).
+    ``X`` (n, n_features) named features and ``y`` (n,) labels are kept: they are what is saved (see
+    ``persist.py``); the SVC itself sees their AU measures.
     """
 
     def __init__(self, neutral: Neutral, X: np.ndarray, y: np.ndarray):
         self.neutral = neutral
         self.X, self.y = _check(X, y)
-        self.model = build_svc().fit(self.X, self.y)
+        self.model = build_svc().fit(to_au(self.X), self.y)
         self.classes_ = tuple(self.model.classes_)
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Probabilities (n, 5) in ``CLASSES`` order; classes not calibrated get 0."""
-        X = np.atleast_2d(np.asarray(X, dtype=np.float64))
-        p = self.model.predict_proba(X)
-        out = np.zeros((len(X), len(CLASSES)))
+        p = self.model.predict_proba(to_au(X))
+        out = np.zeros((len(p), len(CLASSES)))
         for j, c in enumerate(self.classes_):
             out[:, CLASSES.index(c)] = p[:, j]
         return out
 
     def decision_function(self, X: np.ndarray) -> np.ndarray:
         """Raw SVC decision values (n, n_pairs): exact and deterministic, used to check reloads."""
-        return self.model.decision_function(np.atleast_2d(np.asarray(X, dtype=np.float64)))
+        return self.model.decision_function(to_au(X))

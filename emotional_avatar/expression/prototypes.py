@@ -4,9 +4,8 @@ Why rules and not a trained model: the only labelled faces at hand (../shared) a
 not ship, and no permissively licensed expression set is available to the build; the photos stay an
 honest test set this way.
 
-The named features are first pooled into one measure per action unit (left and right averaged, the
-inner/mid brow points together), so that an AU seen by six correlated points is not counted six times.
-Each class is a prototype of AU measures from the EMFACS combinations: happy AU6+12, surprise
+The named features are first pooled into one measure per action unit (``units.py``), so that an AU
+seen by six correlated points is not counted six times. Each class is a prototype of AU measures from the EMFACS combinations: happy AU6+12, surprise
 AU1+2+5+26, anger AU4+5+7 with the lips pressed (AU23/24) or open (shouting) left free, sadness
 AU1+4+15+17. Sizes are in eye-span units, guided by what real faces and the avatar's renders show
 (DESIGN.md: smile corners ~+0.06, width ~+0.11; surprise opening ~+0.26; brows move less than the
@@ -19,27 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import CLASSES
-from .features import FEATURE_NAMES
-
-# AU measure -> the features averaged into it
-AU_MEASURES = {
-    "AU1_inner_brow": ("inner_brow_raise_r", "inner_brow_raise_l"),
-    "AU2_outer_brow": ("outer_brow_raise_r", "outer_brow_raise_l"),
-    "AU1+2/4_mid_brow": ("mid_brow_raise_r", "mid_brow_raise_l"),
-    "AU4_brow_gap": ("brow_gap",),
-    "AU5/7_eye_open": ("eye_open_r", "eye_open_l"),
-    "AU7_lower_lid": ("lower_lid_raise_r", "lower_lid_raise_l"),
-    "AU6_cheek": ("cheek_to_eye_r", "cheek_to_eye_l"),
-    "AU9_nose": ("nose_wing_to_eye_r", "nose_wing_to_eye_l"),
-    "AU10_upper_lip": ("upper_lip_to_nose",),
-    "AU12/15_lip_corner": ("lip_corner_up_r", "lip_corner_up_l"),
-    "AU20_mouth_width": ("mouth_width",),
-    "AU23/24_lip_thickness": ("lip_thickness_upper", "lip_thickness_lower"),
-    "AU25_mouth_open": ("mouth_open",),
-    "AU26_jaw": ("jaw_drop",),
-    "AU17_chin": ("chin_raise",),
-}
-AU_NAMES = tuple(AU_MEASURES)
+from .units import AU_NAMES, to_au
 
 # spread of each AU measure between people at rest (eye-span units): brows and lids move little, the
 # lips and the jaw a lot, so one tolerance for all would let the mouth drown the brows
@@ -76,16 +55,6 @@ FREE = {
 }
 
 
-def au_matrix() -> np.ndarray:
-    """(n_features, n_au) averaging matrix from named features to AU measures."""
-    index = {name: i for i, name in enumerate(FEATURE_NAMES)}
-    m = np.zeros((len(FEATURE_NAMES), len(AU_NAMES)))
-    for j, au in enumerate(AU_NAMES):
-        for name in AU_MEASURES[au]:
-            m[index[name], j] = 1.0 / len(AU_MEASURES[au])
-    return m
-
-
 def _tables() -> tuple[np.ndarray, np.ndarray]:
     means = np.zeros((len(CLASSES), len(AU_NAMES)))
     sigmas = np.tile([SIGMA[au] for au in AU_NAMES], (len(CLASSES), 1))
@@ -107,12 +76,11 @@ class PrototypeClassifier:
 
     def __init__(self, temperature: float = 1.0):
         self.temperature = temperature
-        self.to_au_ = au_matrix()
         self.means_, self.sigmas_ = _tables()
 
     def au(self, X: np.ndarray) -> np.ndarray:
         """AU measures (n, n_au) in ``AU_NAMES`` order from features (n, n_features)."""
-        return np.atleast_2d(np.asarray(X, dtype=np.float64)) @ self.to_au_
+        return to_au(X)
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Class probabilities (n, 5) in ``CLASSES`` order for features X (n, n_features)."""
