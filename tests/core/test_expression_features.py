@@ -53,3 +53,17 @@ def test_bad_neutral_is_rejected():
         make_neutral(np.zeros((10, 3)))
     with pytest.raises(InvalidInputError):
         make_neutral(np.full((468, 3), np.nan))
+
+
+def test_action_unit_pooling_averages_each_side_once():
+    from emotional_avatar.expression.units import AU_MEASURES, AU_NAMES, au_matrix, to_au
+
+    m = au_matrix()
+    assert m.shape == (len(FEATURE_NAMES), len(AU_NAMES))
+    assert np.allclose(m.sum(axis=0), 1.0)                      # each AU is an average
+    used = {name for names in AU_MEASURES.values() for name in names}
+    assert used == set(FEATURE_NAMES)                             # every named feature feeds one AU
+    assert np.allclose(m.sum(axis=1), 1.0)
+    x = np.zeros(len(FEATURE_NAMES))
+    x[FEATURE_NAMES.index("lip_corner_up_r")], x[FEATURE_NAMES.index("lip_corner_up_l")] = 0.04, 0.02
+    assert to_au(x)[0, AU_NAMES.index("AU12/15_lip_corner")] == pytest.approx(0.03)
