@@ -63,7 +63,7 @@ def test_action_unit_pooling_averages_each_side_once():
     assert np.allclose(m.sum(axis=0), 1.0)                      # each AU is an average
     used = {name for names in AU_MEASURES.values() for name in names}
     assert used == set(FEATURE_NAMES)                             # every named feature feeds one AU
-    assert np.allclose(m.sum(axis=1), 1.0)
+    assert ((m > 0).sum(axis=1) == 1).all()
     x = np.zeros(len(FEATURE_NAMES))
     x[FEATURE_NAMES.index("lip_corner_up_r")], x[FEATURE_NAMES.index("lip_corner_up_l")] = 0.04, 0.02
     assert to_au(x)[0, AU_NAMES.index("AU12/15_lip_corner")] == pytest.approx(0.03)
