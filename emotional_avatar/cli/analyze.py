@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import json
 
+#: seconds to wait for a camera frame: some cameras (and macOS's permission prompt) take a while to start
+CAMERA_TIMEOUT = 10.0
+
 HELP = "track the face in a video and write per-frame landmarks, AU features, probabilities and labels"
 
 
@@ -60,9 +63,9 @@ def run(args) -> int:
     live = isinstance(source, CameraSource)
     if live:
         # live: analyse the newest frame, never a backlog, and free the camera however this ends
-        source = LatestFrameCapture(source).start()
-        read = source.latest
-        release = source.stop
+        capture = LatestFrameCapture(source).start()
+        read = lambda: capture.latest(timeout=CAMERA_TIMEOUT)     # noqa: E731
+        release = capture.stop
     else:
         read, release = source.read, source.release
     frames, kept = [], []
