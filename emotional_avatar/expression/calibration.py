@@ -63,11 +63,80 @@ def _check(X: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return X, y
 
 
-def build_svc(random_state: int = 0):
-    """The SVC (libsvm) with Platt probabilities; fixed seed so that refitting the same data gives the same model."""
-    from sklearn.svm import SVC
+def _estimator_bases():
+    # scikit-learn is imported lazily everywhere else; the estimator class needs its bases at definition
+    from sklearn.base import BaseEstimator, ClassifierMixin
 
-    return SVC(probability=True, random_state=random_state, **SVC_PARAMS)
+    return ClassifierMixin, BaseEstimator
+
+
+class ExpressionSVC(*_estimator_bases()):
+    """scikit-learn estimator: libsvm's SVC with Platt probabilities (the paper's LIBSVM classifier).
+
+    ``__init__`` only stores the hyper-parameters; ``fit`` validates and sets ``classes_`` and ``svm_``.
+    The fixed ``random_state`` makes the Platt fit, and so a refit on the same data, reproducible.
+    """
+
+    def __init__(self, C: float = 2.0, gamma: float = 1.0, random_state: int = 0):
+        self.C = C
+        self.gamma = gamma
+        self.random_state = random_state
+
+    def fit(self, X, y):
+        """Fit on X (n, n_features) and labels y (n,); returns self."""
+        from sklearn.svm import SVC
+        from sklearn.utils.multiclass import check_classification_targets
+        from sklearn.utils.validation import check_X_y
+
+        X, y = check_X_y(X, y)
+        check_classification_targets(y)
+        self.svm_ = SVC(C=self.C, kernel="rbf", gamma=self.gamma, probability=True,
+                        random_state=self.random_state).fit(X, y)
+        self.classes_ = self.svm_.classes_
+        self.n_features_in_ = X.shape[1]
+        return self
+
+    def _checked(self, X):
+        from sklearn.utils.validation import check_array, check_is_fitted
+
+        check_is_fitted(self)
+        checked = check_array(X, dtype=np.float64, order="C")
+        if not checked.flags.writeable:
+            checked = checked.copy()          # libsvm's prediction takes writable buffers only
+        if checked.shape[1] != self.n_features_in_:
+            raise ValueError(f"X has {checked.shape[1]} features, but ExpressionSVC is expecting "
+                             f"{self.n_features_in_} features as input")
+        return checked
+
+    def predict_proba(self, X):
+        """Probabilities (n, n_classes) in ``classes_`` order."""
+        X = self._checked(X)
+        return self.svm_.predict_proba(X)
+
+    def predict(self, X):
+        """Labels (n,): the most probable class.
+
+        The argmax of the Platt probabilities, not libsvm's vote: the two can disagree near a boundary,
+        and the probabilities are what the temporal filter and the label use.
+        """
+        probabilities = self.predict_proba(X)
+        return self.classes_[probabilities.argmax(axis=1)]
+
+    def decision_function(self, X):
+        """Log-probabilities (n, n_classes), or the log-odds of ``classes_[1]`` (n,) for two classes.
+
+        Derived from the probabilities rather than libsvm's one-vs-one votes, so that predict,
+        predict_proba and decision_function always agree on the winning class.
+        """
+        log_p = np.log(np.clip(self.predict_proba(X), 1e-300, None))
+        if log_p.shape[1] == 2:
+            return log_p[:, 1] - log_p[:, 0]
+        return log_p
+
+
+def build_svc() -> ExpressionSVC:
+    """The per-user classifier with the project's hyper-parameters."""
+    return ExpressionSVC(C=SVC_PARAMS["C"], gamma=SVC_PARAMS["gamma"])
 
 
 def cross_validate(X: np.ndarray, y: np.ndarray, folds: int = 5) -> CalibrationReport:
@@ -115,5 +184,5 @@ class UserClassifier:
         return out
 
     def decision_function(self, X: np.ndarray) -> np.ndarray:
-        """Raw SVC decision values (n, n_pairs): exact and deterministic, used to check reloads."""
+        """The SVC's decision values (deterministic for a given fit), used to check reloads."""
         return self.model.decision_function(to_au(X))
