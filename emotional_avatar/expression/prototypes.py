@@ -5,12 +5,13 @@ not ship, and no permissively licensed expression set is available to the build;
 honest test set this way.
 
 The named features are first pooled into one measure per action unit (``units.py``), so that an AU
-seen by six correlated points is not counted six times. Each class is a prototype of AU measures from the EMFACS combinations: happy AU6+12, surprise
-AU1+2+5+26, anger AU4+5+7 with the lips pressed (AU23/24) or open (shouting) left free, sadness
-AU1+4+15+17. Sizes are in eye-span units, guided by what real faces and the avatar's renders show
-(DESIGN.md: smile corners ~+0.06, width ~+0.11; surprise opening ~+0.26; brows move less than the
-mouth). A frame scores a Gaussian distance to each prototype; AUs a class leaves free get a wide
-tolerance for it (a smile may be open or closed).
+seen by six correlated points is not counted six times. Each class is a prototype of AU measures from
+the EMFACS combinations: happy AU6+12, surprise AU1+2+5+26, anger AU4+5+7 with the lips pressed
+(AU23/24) or open (shouting) left free, sadness AU1+4+15+17. Sizes are in eye-span units, guided by
+what real faces and the avatar's renders show (DESIGN.md: smile corners ~+0.06, width ~+0.11; surprise
+opening ~+0.26; brows move less than the mouth) and adjusted on the dev half of the muxspace photos and
+the two videos (bench/NOTES.md). A frame scores a Gaussian distance to each prototype; AUs a class
+leaves free get a wide tolerance for it (a smile may be open or closed).
 """
 
 from __future__ import annotations
