@@ -5,8 +5,10 @@ neutral, the mean (aligned) landmarks of the neutral photos of all *other* peopl
 the photo's own subject never contributes). The rules (expression/prototypes.py) then classify the
 features. The photos are test data only: nothing here is fitted or shipped.
 
-Also printed, for comparison: a leave-one-subject-out SVC trained on the other muxspace photos (what a
-model trained on such data would reach; not shippable, as the photos may not ship).
+Also printed, for comparison only (neither is shipped: the photos are test data):
+- a leave-one-subject-out SVC trained on the other muxspace photos;
+- the same Gaussian-prototype classifier with its means and spreads fitted on half of the muxspace
+  subjects (dev) and scored on the other half (test), next to the FACS rules on that same test half.
 """
 
 from __future__ import annotations
@@ -58,7 +60,7 @@ def generic_neutral(marks, labels, subjects, found, subject):
 def main():
     one_thread()
     from emotional_avatar.expression import CLASSES
-    from emotional_avatar.expression.features import features
+    from emotional_avatar.expression.features import FEATURE_NAMES, features, make_neutral
     from emotional_avatar.expression.prototypes import PrototypeClassifier
     from emotional_avatar.landmarks import FaceTracker
 
@@ -66,7 +68,7 @@ def main():
     print(f"{len(labels)} photos; face found in {found.sum()} "
           f"(missed: {', '.join(subjects[~found]) or 'none'})")
     rules = PrototypeClassifier()
-    X = np.full((len(labels), 24), np.nan)
+    X = np.full((len(labels), len(FEATURE_NAMES)), np.nan)
     for i in np.where(found)[0]:
         X[i] = features(marks[i], generic_neutral(marks, labels, subjects, found, subjects[i]))[0]
     predicted = np.where(found, "neutral", "none").astype(object)
@@ -75,6 +77,16 @@ def main():
         keep = sets == name
         report(f"rules, generic neutral (leave-subject-out): {name}", labels[keep], predicted[keep], list(CLASSES))
     report("rules: all photos (a missed face counts as wrong)", labels, predicted, list(CLASSES))
+
+    # the product's own case: the person's own neutral photo as the reference (muxspace has 5 such people)
+    own = []
+    for i in np.where(found & (sets == "muxspace") & (labels != "neutral"))[0]:
+        ref = np.where(found & (subjects == subjects[i]) & (labels == "neutral"))[0]
+        if len(ref):
+            value = features(marks[i], make_neutral(marks[ref[0]]))[0]
+            own.append((subjects[i], labels[i], rules.predict(value[None])[0]))
+    print("\nrules with the person's own neutral photo: " +
+          ", ".join(f"{s} {t}->{p}" for s, t, p in own) + f"  ({sum(t == p for _, t, p in own)}/{len(own)})")
 
     from sklearn.svm import SVC
 
@@ -85,6 +97,20 @@ def main():
         loso[k] = SVC(C=2.0, gamma=1.0).fit(X[train], labels[train]).predict(X[i:i + 1])[0]
     report("reference only (not shippable): SVC trained on the other muxspace people", labels[mux], loso,
            list(CLASSES))
+
+    people = sorted(set(subjects[mux]))
+    dev_people = set(people[0::2])
+    dev = mux[np.isin(subjects[mux], list(dev_people))]
+    test = mux[~np.isin(subjects[mux], list(dev_people))]
+    fitted = PrototypeClassifier()
+    A = fitted.au(X[dev])                  # the same AU measures, with means and spreads from the dev half
+    fitted.means_ = np.array([A[labels[dev] == c].mean(axis=0) for c in CLASSES])
+    pooled = np.sqrt(np.mean([A[labels[dev] == c].var(axis=0) for c in CLASSES], axis=0))
+    fitted.sigmas_ = np.tile(pooled, (len(CLASSES), 1))
+    report(f"FACS rules on the test half of muxspace ({len(test)} photos)", labels[test], rules.predict(X[test]),
+           list(CLASSES))
+    report(f"reference only (not shippable): prototypes fitted on the dev half ({len(dev)} photos)", labels[test],
+           fitted.predict(X[test]), list(CLASSES))
 
 
 if __name__ == "__main__":

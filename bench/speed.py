@@ -18,7 +18,8 @@ def frames_640x480() -> list[np.ndarray]:
 
     from emotional_avatar.capture import VideoSource
 
-    return [cv2.copyMakeBorder(f.rgb, 60, 60, 0, 0, cv2.BORDER_CONSTANT) for f in VideoSource(SHARED / "video" / VIDEOS[0])]
+    video = VideoSource(SHARED / "video" / VIDEOS[0])
+    return [cv2.copyMakeBorder(f.rgb, 60, 60, 0, 0, cv2.BORDER_CONSTANT) for f in video]
 
 
 def timed(fn, frames, repeats=4) -> np.ndarray:
@@ -49,6 +50,7 @@ def main():
     show("detector only (BlazeFace + decode)", timed(tracker.detector.detect, frames))
     roi = roi_from_landmarks(tracker.process_image(frames[0]).landmarks)
     show("landmarks only (crop + FaceMesh)", timed(lambda f: tracker.mesh.run(f, roi), frames))
+    show("re-detection frame (detector + 3 FaceMesh passes)", timed(tracker.process_image, frames, repeats=2))
     analyzer = ExpressionAnalyzer(tracker=tracker)
     analyzer.analyze(frames[0])
     show("tracking + features + rules + filter", timed(analyzer.analyze, frames))

@@ -10,6 +10,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from . import CLASSES
 from .features import FEATURE_NAMES, Neutral
+from .units import to_au
 
 log = logging.getLogger(__name__)
 
@@ -17,7 +18,8 @@ log = logging.getLogger(__name__)
 WARN_RECALL = 0.90
 # C=2 as OpenSeeFace's expression SVM. No StandardScaler and a fixed gamma: every feature is already in one
 # physical unit (a fraction of the neutral's eye span), and per-feature scaling blew up features that only
-# carry noise for a given person (on the sad/happy video, held-out balanced accuracy 0.53 with scaling vs 0.83)
+# carry noise for a given person (on the sad/happy video, held-out balanced accuracy 0.53 with scaling vs 0.86).
+# The SVC sees the AU measures (left/right pooled, units.py): 0.89 instead of 0.86 on that split, same elsewhere.
 SVC_PARAMS = {"C": 2.0, "kernel": "rbf", "gamma": 1.0}
 
 
@@ -61,11 +63,80 @@ def _check(X: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return X, y
 
 
-def build_svc(random_state: int = 0):
-    """The SVC (libsvm) with Platt probabilities; fixed seed so that refitting the same data gives the same model."""
-    from sklearn.svm import SVC
+def _estimator_bases():
+    # scikit-learn is imported lazily everywhere else; the estimator class needs its bases at definition
+    from sklearn.base import BaseEstimator, ClassifierMixin
 
-    return SVC(probability=True, random_state=random_state, **SVC_PARAMS)
+    return ClassifierMixin, BaseEstimator
+
+
+class ExpressionSVC(*_estimator_bases()):
+    """scikit-learn estimator: libsvm's SVC with Platt probabilities (the paper's LIBSVM classifier).
+
+    ``__init__`` only stores the hyper-parameters; ``fit`` validates and sets ``classes_`` and ``svm_``.
+    The fixed ``random_state`` makes the Platt fit, and so a refit on the same data, reproducible.
+    """
+
+    def __init__(self, C: float = 2.0, gamma: float = 1.0, random_state: int = 0):
+        self.C = C
+        self.gamma = gamma
+        self.random_state = random_state
+
+    def fit(self, X, y):
+        """Fit on X (n, n_features) and labels y (n,); returns self."""
+        from sklearn.svm import SVC
+        from sklearn.utils.multiclass import check_classification_targets
+        from sklearn.utils.validation import check_X_y
+
+        X, y = check_X_y(X, y)
+        check_classification_targets(y)
+        self.svm_ = SVC(C=self.C, kernel="rbf", gamma=self.gamma, probability=True,
+                        random_state=self.random_state).fit(X, y)
+        self.classes_ = self.svm_.classes_
+        self.n_features_in_ = X.shape[1]
+        return self
+
+    def _checked(self, X):
+        from sklearn.utils.validation import check_array, check_is_fitted
+
+        check_is_fitted(self)
+        checked = check_array(X, dtype=np.float64, order="C")
+        if not checked.flags.writeable:
+            checked = checked.copy()          # libsvm's prediction takes writable buffers only
+        if checked.shape[1] != self.n_features_in_:
+            raise ValueError(f"X has {checked.shape[1]} features, but ExpressionSVC is expecting "
+                             f"{self.n_features_in_} features as input")
+        return checked
+
+    def predict_proba(self, X):
+        """Probabilities (n, n_classes) in ``classes_`` order."""
+        X = self._checked(X)
+        return self.svm_.predict_proba(X)
+
+    def predict(self, X):
+        """Labels (n,): the most probable class.
+
+        The argmax of the Platt probabilities, not libsvm's vote: the two can disagree near a boundary,
+        and the probabilities are what the temporal filter and the label use.
+        """
+        probabilities = self.predict_proba(X)
+        return self.classes_[probabilities.argmax(axis=1)]
+
+    def decision_function(self, X):
+        """Log-probabilities (n, n_classes), or the log-odds of ``classes_[1]`` (n,) for two classes.
+
+        Derived from the probabilities rather than libsvm's one-vs-one votes, so that predict,
+        predict_proba and decision_function always agree on the winning class.
+        """
+        log_p = np.log(np.clip(self.predict_proba(X), 1e-300, None))
+        if log_p.shape[1] == 2:
+            return log_p[:, 1] - log_p[:, 0]
+        return log_p
+
+
+def build_svc() -> ExpressionSVC:
+    """The per-user classifier with the project's hyper-parameters."""
+    return ExpressionSVC(C=SVC_PARAMS["C"], gamma=SVC_PARAMS["gamma"])
 
 
 def cross_validate(X: np.ndarray, y: np.ndarray, folds: int = 5) -> CalibrationReport:
@@ -81,7 +152,7 @@ def cross_validate(X: np.ndarray, y: np.ndarray, folds: int = 5) -> CalibrationR
     classes = tuple(c for c in CLASSES if c in set(y))
     folds = int(min(folds, min(np.sum(y == c) for c in classes)))
     cv = StratifiedKFold(n_splits=folds, shuffle=True, random_state=0)
-    predicted = cross_val_predict(build_svc(), X, y, cv=cv)
+    predicted = cross_val_predict(build_svc(), to_au(X), y, cv=cv)
     confusion = confusion_matrix(y, predicted, labels=list(classes))
     recall = {c: float(confusion[i, i] / max(confusion[i].sum(), 1)) for i, c in enumerate(classes)}
     warnings = [f"'{c}' is recognised in only {r:.0%} of its frames (< {WARN_RECALL:.0%}); "
@@ -94,24 +165,24 @@ def cross_validate(X: np.ndarray, y: np.ndarray, folds: int = 5) -> CalibrationR
 class UserClassifier:
     """The per-user model: the neutral reference, the training features, and the SVC fitted on them.
 
-    ``X`` (n, n_features) and ``y`` (n,) are kept: they are what is saved (see ``persist.py``).
+    ``X`` (n, n_features) named features and ``y`` (n,) labels are kept: they are what is saved (see
+    ``persist.py``); the SVC itself sees their AU measures.
     """
 
     def __init__(self, neutral: Neutral, X: np.ndarray, y: np.ndarray):
         self.neutral = neutral
         self.X, self.y = _check(X, y)
-        self.model = build_svc().fit(self.X, self.y)
+        self.model = build_svc().fit(to_au(self.X), self.y)
         self.classes_ = tuple(self.model.classes_)
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Probabilities (n, 5) in ``CLASSES`` order; classes not calibrated get 0."""
-        X = np.atleast_2d(np.asarray(X, dtype=np.float64))
-        p = self.model.predict_proba(X)
-        out = np.zeros((len(X), len(CLASSES)))
+        p = self.model.predict_proba(to_au(X))
+        out = np.zeros((len(p), len(CLASSES)))
         for j, c in enumerate(self.classes_):
             out[:, CLASSES.index(c)] = p[:, j]
         return out
 
     def decision_function(self, X: np.ndarray) -> np.ndarray:
-        """Raw SVC decision values (n, n_pairs): exact and deterministic, used to check reloads."""
-        return self.model.decision_function(np.atleast_2d(np.asarray(X, dtype=np.float64)))
+        """The SVC's decision values (deterministic for a given fit), used to check reloads."""
+        return self.model.decision_function(to_au(X))
