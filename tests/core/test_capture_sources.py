@@ -11,7 +11,7 @@ import pytest
 from emotional_avatar.capture import ImageFolderSource, LatestFrameCapture, VideoSource, open_source
 from emotional_avatar.capture.camera import CameraSource, backend_order
 from emotional_avatar.errors import InvalidInputError
-from conftest import shared
+from testdata import shared
 
 
 def test_video_yields_every_frame_in_order_with_times():

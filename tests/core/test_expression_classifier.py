@@ -117,7 +117,7 @@ def test_temporal_filter_removes_flicker_but_follows_real_changes():
 
 
 def test_analyzer_reports_frames_without_a_face():
-    from conftest import shared
+    from testdata import shared
     from emotional_avatar.capture import VideoSource
     from emotional_avatar.expression.analyzer import ExpressionAnalyzer
     from trackdata import tracker

@@ -10,7 +10,7 @@ import sys
 import cv2
 import numpy as np
 
-from conftest import shared
+from testdata import shared
 from emotional_avatar.cli import main
 from emotional_avatar.expression import CLASSES
 from emotional_avatar.expression.features import FEATURE_NAMES

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import shared
+from testdata import shared
 from emotional_avatar.capture.images import read_rgb
 from emotional_avatar.landmarks import indices as ix
 from emotional_avatar.landmarks.detector import N_ANCHORS, make_anchors

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from conftest import shared
+from testdata import shared
 from emotional_avatar.capture import VideoSource
 from emotional_avatar.landmarks import indices as ix
 from trackdata import SAD, SMILE, track, tracker

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import shared
+from testdata import shared
 
 ROOT = Path(__file__).resolve().parents[2]
 SEGMENTS = ROOT / "bench" / "labels" / "video_segments.csv"
