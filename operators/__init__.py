@@ -28,9 +28,11 @@ class AVATAR_OT_add_default_avatar(AvatarOperator):
         return {'FINISHED'}
 
 
-from .setup import AVATAR_OT_bake_video, AVATAR_OT_setup_avatar  # noqa: E402
+from .setup import (AVATAR_OT_add_default_accessories, AVATAR_OT_bake_video,  # noqa: E402
+                    AVATAR_OT_register_accessory, AVATAR_OT_setup_avatar)
 
-classes = (AVATAR_OT_add_default_avatar, AVATAR_OT_setup_avatar, AVATAR_OT_bake_video)
+classes = (AVATAR_OT_add_default_avatar, AVATAR_OT_add_default_accessories, AVATAR_OT_register_accessory,
+           AVATAR_OT_setup_avatar, AVATAR_OT_bake_video)
 
 
 def register():

@@ -39,6 +39,9 @@ class LiveAvatar:
         self.rest = mesh.vertices.astype(np.float32)
         self._live = np.empty_like(self.rest)
         self.rest_matrix = obj.matrix_world.copy()
+        from .accessories import LiveAccessory, accessories_of
+
+        self.accessories = [LiveAccessory(a, self.basis, self.keys) for a in accessories_of(obj)]
         p = Vector(self.rig.pivot)
         self._to_pivot, self._from_pivot = Matrix.Translation(p), Matrix.Translation(-p)
 
@@ -55,14 +58,17 @@ class LiveAvatar:
             np.add(self.rest, self.basis.apply(frame.live_handles), out=self._live)
             self.keys[LIVE_KEY].points.foreach_set("co", self._live.ravel())
             self.obj.data.update()
+        for accessory in self.accessories:
+            accessory.apply(frame.values, frame.live_handles, LIVE_KEY)
         if frame.head_quaternion is not None and self.driver.settings.head_rotation:
             self.obj.matrix_world = self.head_matrix(frame.head_quaternion)
 
     def restore(self) -> None:
         """Back to the rest transform and neutral values (end of a live session)."""
         self.obj.matrix_world = self.rest_matrix
-        for key in self.keys.values():
-            key.value = 0.0
+        for keys in [self.keys] + [a.keys for a in self.accessories]:
+            for key in keys.values():
+                key.value = 0.0
 
 
 @dataclass
@@ -150,20 +156,24 @@ def _write_bake(obj, avatar: LiveAvatar, frame_start: int, times, values, live, 
     scene = bpy.context.scene
     fps = scene.render.fps / scene.render.fps_base
     frames = frame_start + times * fps
-    keys = obj.data.shape_keys
     names = [n for n in values[0] if n != LIVE_KEY]
     mix = avatar.driver.settings.mirror_mix
-    for name in names:
-        write_keys(keys, f'key_blocks["{name}"].value', frames, np.array([v[name] for v in values]))
-    write_keys(keys, f'key_blocks["{LIVE_KEY}"].value', frames, np.zeros(len(frames)))
+    channels = {name: np.array([v[name] for v in values]) for name in names}
+    channels[LIVE_KEY] = np.zeros(len(frames))        # baked mirror motion lives in the "EA mirror" keys
+    targets = [(obj, avatar.rest, lambda mode: avatar.basis.apply(mode))]
+    targets += [(a.obj, a.rest, lambda mode, a=a: a.composed @ mode) for a in avatar.accessories]
     if mix > 0:
         modes, coefficients = _mirror_modes(live)
         for k, mode in enumerate(modes):
             name = f"{MIRROR_KEY_PREFIX}{k + 1:02d}"
-            key = keys.key_blocks.get(name) or obj.shape_key_add(name=name, from_mix=False)
-            key.slider_min, key.slider_max = -10.0, 10.0
-            key.points.foreach_set("co", (avatar.rest + avatar.basis.apply(mode)).ravel())
-            write_keys(keys, f'key_blocks["{name}"].value', frames, mix * coefficients[:, k])
+            channels[name] = mix * coefficients[:, k]
+            for target, rest, spread in targets:
+                key = target.data.shape_keys.key_blocks.get(name) or target.shape_key_add(name=name, from_mix=False)
+                key.slider_min, key.slider_max = -10.0, 10.0
+                key.points.foreach_set("co", (rest + spread(mode.astype(np.float32))).ravel())
+    for target, _, _ in targets:
+        for name, channel in channels.items():
+            write_keys(target.data.shape_keys, f'key_blocks["{name}"].value', frames, channel)
     if avatar.driver.settings.head_rotation:
         obj.rotation_mode = 'QUATERNION'
         matrices = [avatar.head_matrix(q) for q in quats]

@@ -76,6 +76,31 @@ def write_setup(obj: bpy.types.Object, rig: AvatarRig, basis, offsets: dict, mes
     obj[RIG_PROP] = rig.to_json()
     obj.data.update()
     _basis_cache[(obj.data.name, rig.mesh_fingerprint)] = basis
+    write_accessory_keys_for(obj)
+
+
+def face_key_offsets(obj: bpy.types.Object) -> dict[str, np.ndarray]:
+    """Offsets (n, 3) of every face shape key from the rest shape (Basis excluded)."""
+    keys = obj.data.shape_keys.key_blocks if obj.data.shape_keys else []
+    n = len(obj.data.vertices)
+    rest = np.empty(n * 3, dtype=np.float32)
+    obj.data.vertices.foreach_get("co", rest)
+    out, co = {}, np.empty(n * 3, dtype=np.float32)
+    for key in list(keys)[1:]:
+        key.points.foreach_get("co", co)
+        out[key.name] = (co - rest).reshape(-1, 3)
+    return out
+
+
+def write_accessory_keys_for(obj: bpy.types.Object) -> None:
+    """Give every registered accessory of ``obj`` the exact counterpart of each face shape key."""
+    from .accessories import accessories_of, follower_for, write_accessory_keys
+
+    accessories = accessories_of(obj)
+    if accessories:
+        offsets = face_key_offsets(obj)
+        for accessory in accessories:
+            write_accessory_keys(accessory, follower_for(accessory), offsets)
 
 
 def basis_for(obj: bpy.types.Object):

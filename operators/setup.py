@@ -84,3 +84,69 @@ class AVATAR_OT_bake_video(AvatarOperator):
         self.report({'INFO'}, f"Baked {report.frames} frames ({report.faces} with a face) "
                               f"at {report.fps:.0f} frames/s")
         return {'FINISHED'}
+
+
+def _face_of(context):
+    """The face: the active object, or the parent of an active accessory."""
+    obj = context.active_object
+    if obj is not None and obj.parent is not None and "emotional_avatar_binding" in obj:
+        return obj.parent
+    return obj
+
+
+class AVATAR_OT_add_default_accessories(AvatarOperator):
+    """Make the default beard, moustache and topknot for the active face and bind them to it"""
+
+    bl_idname = "avatar.add_default_accessories"
+    bl_label = "Add Default Accessories"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    beard: BoolProperty(name="Beard", default=True)
+    moustache: BoolProperty(name="Moustache", default=True)
+    topknot: BoolProperty(name="Topknot", default=True)
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        return obj is not None and obj.type == 'MESH'
+
+    def run(self, context):
+        from .accessories import add_default_accessories
+        from .rig import write_accessory_keys_for
+
+        face = _face_of(context)
+        names = [n for n in ("beard", "moustache", "topknot") if getattr(self, n)]
+        made = add_default_accessories(face, names)
+        if face.data.shape_keys is not None:
+            write_accessory_keys_for(face)
+        self.report({'INFO'}, f"Added {', '.join(o.name for o in made)}")
+        return {'FINISHED'}
+
+
+class AVATAR_OT_register_accessory(AvatarOperator):
+    """Fit the selected accessory mesh onto the active face (similarity + linear deformation) and bind it"""
+
+    bl_idname = "avatar.register_accessory"
+    bl_label = "Register Accessory"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    rule: bpy.props.EnumProperty(name="Binding", items=(
+        ('triangle', "Closest Point", "Bind each LD point to the closest point on a face triangle (more accurate)"),
+        ('vertex', "Nearest Vertex", "Bind each LD point to its nearest face vertex (the paper's rule)")))
+
+    @classmethod
+    def poll(cls, context):
+        return context.active_object is not None and len(context.selected_objects) == 2
+
+    def run(self, context):
+        from .accessories import register_existing
+        from .rig import write_accessory_keys_for
+
+        face = context.active_object
+        accessory = next(o for o in context.selected_objects if o is not face)
+        report = register_existing(face, accessory, self.rule)
+        if face.data.shape_keys is not None:
+            write_accessory_keys_for(face)
+        self.report({'INFO'}, f"Registered '{accessory.name}' with {report['ld_points']} LD points "
+                              f"(mean pull {report['ld_pull_mean']:.4f})")
+        return {'FINISHED'}

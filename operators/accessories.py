@@ -1,0 +1,133 @@
+"""Accessories in Blender: register them on the face, store their binding, give them the face's keys.
+
+An accessory is a mesh object parented to the face with its binding (JSON) in a custom property.
+Everything after the handles is linear, so every face shape key has an exact accessory shape key
+``B_acc S (face key)``; per frame the live key goes through the composed map ``B_acc S B``.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import bpy
+from mathutils import Matrix
+
+from ..emotional_avatar.accessories import AccessoryFollower, register_accessory
+from ..emotional_avatar.accessories.binding import Binding
+from ..emotional_avatar.errors import AvatarError
+from ..emotional_avatar.mesh import PolyMesh
+from .meshes import mesh_from_polymesh, polymesh_from_mesh
+
+BINDING_PROP = "emotional_avatar_binding"
+DEFAULT_ACCESSORY_NAMES = ("beard", "moustache", "topknot")
+
+
+def accessories_of(face: bpy.types.Object) -> list[bpy.types.Object]:
+    """Registered accessories of ``face`` (children carrying a binding)."""
+    return [c for c in face.children if c.type == 'MESH' and BINDING_PROP in c]
+
+
+def _hair_material(name: str, colour) -> bpy.types.Material:
+    from .materials import _new_node_material, _principled, _set_input
+
+    mat = _new_node_material(name)
+    bsdf = _principled(mat.node_tree)
+    bsdf.inputs["Base Color"].default_value = (*colour, 1.0)
+    _set_input(bsdf, ("Roughness",), 0.55)
+    _set_input(bsdf, ("Sheen Weight", "Sheen"), 0.4)
+    mat.diffuse_color = (*colour, 1.0)
+    return mat
+
+
+def _store(face: bpy.types.Object, name: str, vertices: np.ndarray, mesh: PolyMesh, binding: Binding,
+           colour) -> bpy.types.Object:
+    fitted = PolyMesh(vertices, mesh.loop_starts, mesh.loop_totals, mesh.corner_verts, mesh.corner_uvs)
+    obj = bpy.data.objects.new(name, mesh_from_polymesh(name, fitted))
+    obj.data.materials.append(_hair_material(f"{name} Hair", colour))
+    obj.parent = face
+    obj.matrix_parent_inverse = Matrix.Identity(4)
+    obj[BINDING_PROP] = json.dumps(binding.to_dict())
+    for collection in face.users_collection:
+        collection.objects.link(obj)
+    return obj
+
+
+def add_default_accessories(face: bpy.types.Object, names=DEFAULT_ACCESSORY_NAMES) -> list[bpy.types.Object]:
+    """Make the default beard / moustache / topknot for ``face``, register and bind them."""
+    from ..emotional_avatar.accessories.default import DEFAULT_ACCESSORIES
+
+    face_mesh = polymesh_from_mesh(face.data)
+    made = []
+    for name in names:                      # compute everything first: a failure adds nothing
+        accessory = DEFAULT_ACCESSORIES[name](face_mesh)
+        reg = register_accessory(face_mesh, accessory.mesh, st=(accessory.st_accessory, accessory.st_face),
+                                 ld=accessory.ld, ks=accessory.ks, kb=accessory.kb)
+        made.append((accessory, reg))
+    return [_store(face, f"{face.name} {a.name.title()}", reg.vertices, a.mesh, reg.binding, a.colour)
+            for a, reg in made]
+
+
+def register_existing(face: bpy.types.Object, obj: bpy.types.Object, rule: str = "triangle") -> dict:
+    """Register a user's accessory object on ``face`` from its current placement (ICP + LD points)."""
+    if obj.type != 'MESH' or obj is face:
+        raise AvatarError("pick a mesh object other than the face as the accessory")
+    face_mesh = polymesh_from_mesh(face.data)
+    acc = polymesh_from_mesh(obj.data)
+    to_face = np.array(face.matrix_world.inverted() @ obj.matrix_world)
+    acc_in_face = PolyMesh(acc.vertices @ to_face[:3, :3].T + to_face[:3, 3], acc.loop_starts, acc.loop_totals,
+                           acc.corner_verts, acc.corner_uvs)
+    reg = register_accessory(face_mesh, acc_in_face, rule=rule)
+    obj.parent = face
+    obj.matrix_parent_inverse = Matrix.Identity(4)
+    obj.matrix_basis = Matrix.Identity(4)                     # its vertices are now in the face's frame
+    obj.data.vertices.foreach_set("co", reg.vertices.astype(np.float32).ravel())
+    obj.data.update()
+    obj[BINDING_PROP] = json.dumps(reg.binding.to_dict())
+    return reg.report
+
+
+def follower_for(obj: bpy.types.Object) -> AccessoryFollower:
+    """The follower of a registered accessory (its basis is recomputed from the stored binding)."""
+    try:
+        binding = Binding.from_dict(json.loads(obj[BINDING_PROP]))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise AvatarError(f"'{obj.name}' has no valid binding ({exc}): register it again") from None
+    return AccessoryFollower.from_binding(binding, polymesh_from_mesh(obj.data))
+
+
+def write_accessory_keys(obj: bpy.types.Object, follower: AccessoryFollower, face_offsets: dict) -> None:
+    """One accessory key per face key, ``follow(face offsets)``; the accessory's other keys stay."""
+    if obj.data.shape_keys is None:
+        obj.shape_key_add(name="Basis", from_mix=False)
+    rest = polymesh_from_mesh(obj.data).vertices.astype(np.float32)
+    keys = obj.data.shape_keys.key_blocks
+    for name, offset in face_offsets.items():
+        key = keys.get(name) or obj.shape_key_add(name=name, from_mix=False)
+        key.points.foreach_set("co", (rest + follower.shape_key(offset)).ravel())
+        key.slider_min, key.slider_max, key.value = -10.0, 10.0, 0.0
+    obj.data.update()
+
+
+class LiveAccessory:
+    """Per-frame state of one accessory: its keys, rest shape and composed live map ``B_acc S B``."""
+
+    def __init__(self, obj: bpy.types.Object, face_basis, key_names):
+        follower = follower_for(obj)
+        self.obj = obj
+        self.composed = follower.composed(face_basis)            # (n_acc, 100) float32
+        self.rest = polymesh_from_mesh(obj.data).vertices.astype(np.float32)
+        self._live = np.empty_like(self.rest)
+        keys = obj.data.shape_keys.key_blocks if obj.data.shape_keys else {}
+        missing = [k for k in key_names if k not in keys]
+        if missing:
+            raise AvatarError(f"accessory '{obj.name}' lacks the keys {missing}: run Avatar Set-up again")
+        self.keys = {name: keys[name] for name in key_names}
+
+    def apply(self, values: dict, live_handles, live_key: str) -> None:
+        for name, value in values.items():
+            self.keys[name].value = value
+        if live_handles is not None:
+            np.add(self.rest, self.composed @ live_handles, out=self._live)
+            self.keys[live_key].points.foreach_set("co", self._live.ravel())
+            self.obj.data.update()
