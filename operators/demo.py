@@ -7,18 +7,21 @@ from pathlib import Path
 
 import bpy
 
-from .avatar import add_default_avatar
+from .jobs import default_scene
 from .preview import add_camera_and_lights, configure_render, render_png
 
 
-def run_demo(out_dir: Path, engine: str = "cycles", samples: int = 24,
-             resolution=(640, 640), log=print) -> tuple[Path, Path]:
-    """Build the demo scene from scratch, save ``avatar.blend`` and render ``avatar.png``."""
+def run_demo(out_dir: Path, engine: str = "cycles", samples: int = 24, resolution=(640, 640),
+             accessories: bool = True, log=print) -> tuple[Path, Path]:
+    """Build the demo scene from scratch (default avatar, accessories, set-up), save ``avatar.blend``
+    and render ``avatar.png``."""
     out_dir = Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
-    bpy.ops.wm.read_factory_settings(use_empty=True)
+    start = time.perf_counter()
+    head = default_scene(accessories)
+    log(f"avatar set up ({time.perf_counter() - start:.1f} s): {len(head.children)} parts, "
+        f"{len(head.data.shape_keys.key_blocks) - 1} shape keys")
     scene = bpy.context.scene
-    head = add_default_avatar(scene.collection)
     add_camera_and_lights(scene, head)
     configure_render(scene, engine, resolution, samples)
     blend_path, png_path = out_dir / "avatar.blend", out_dir / "avatar.png"

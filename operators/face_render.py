@@ -73,8 +73,3 @@ def render_rest_shape(obj: bpy.types.Object, target: Vector, height: float,
             collection.remove(block)
         bpy.data.scenes.remove(scene)
 
-
-def world_bounds(obj: bpy.types.Object) -> tuple[Vector, Vector]:
-    corners = [obj.matrix_world @ Vector(c) for c in obj.bound_box]
-    return (Vector([min(c[i] for c in corners) for i in range(3)]),
-            Vector([max(c[i] for c in corners) for i in range(3)]))

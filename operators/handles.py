@@ -8,7 +8,8 @@ from mathutils import Vector
 
 from ..emotional_avatar.errors import AvatarError
 from ..emotional_avatar.handles import HandlePlacement, place_handles, raycast
-from .face_render import render_rest_shape, world_bounds
+from .face_render import render_rest_shape
+from .preview import world_bounds
 
 FACE_MARGIN = 1.8          # second render frames the face's height times this
 
@@ -32,7 +33,7 @@ def _triangles(obj: bpy.types.Object) -> tuple[np.ndarray, np.ndarray]:
 
 def find_face(obj: bpy.types.Object) -> tuple[np.ndarray, object]:
     """Landmarks (468x3 px) on a face-framed render of ``obj`` and that render's camera (obj frame)."""
-    low, high = world_bounds(obj)
+    low, high = world_bounds(obj, children=False)
     first, camera = render_rest_shape(obj, (low + high) / 2, max(high.z - low.z, high.x - low.x))
     landmarks = _detect(first, obj.name)
     # zoom on the face: its centre on the surface and its height, from the first view

@@ -11,8 +11,10 @@ ENGINES = {"cycles": ("CYCLES",), "eevee": ("BLENDER_EEVEE_NEXT", "BLENDER_EEVEE
            "workbench": ("BLENDER_WORKBENCH",)}
 
 
-def world_bounds(obj: bpy.types.Object) -> tuple[Vector, Vector]:
-    corners = [obj.matrix_world @ Vector(c) for c in obj.bound_box]
+def world_bounds(obj: bpy.types.Object, children: bool = True) -> tuple[Vector, Vector]:
+    """Bounding box of ``obj`` (and its mesh children: eyes, accessories) in world space."""
+    parts = [obj] + ([c for c in obj.children if c.type == 'MESH'] if children else [])
+    corners = [p.matrix_world @ Vector(c) for p in parts for c in p.bound_box]
     low = Vector(tuple(min(c[i] for c in corners) for i in range(3)))
     high = Vector(tuple(max(c[i] for c in corners) for i in range(3)))
     return low, high

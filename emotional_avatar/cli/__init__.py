@@ -14,7 +14,7 @@ import sys
 
 from ..errors import AvatarError
 
-COMMANDS = ["setup", "info", "demo", "analyze", "calibrate", "register"]
+COMMANDS = ["setup", "info", "demo", "analyze", "calibrate", "register", "bake"]
 
 
 def build_parser() -> argparse.ArgumentParser:

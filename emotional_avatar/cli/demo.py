@@ -4,7 +4,7 @@ from pathlib import Path
 
 from ..errors import InvalidInputError
 
-HELP = "build a .blend with the default avatar and render a preview PNG (needs Blender / bpy)"
+HELP = "build a .blend with the default avatar (accessories, set-up) and render a preview PNG (needs Blender)"
 
 
 def add_arguments(parser):
@@ -14,6 +14,7 @@ def add_arguments(parser):
                         help="render engine (default: cycles, CPU)")
     parser.add_argument("--samples", type=int, default=24, help="render samples (cycles/eevee)")
     parser.add_argument("--resolution", type=int, nargs=2, default=(640, 640), metavar=("W", "H"))
+    parser.add_argument("--no-accessories", action="store_true", help="without the default beard, moustache, topknot")
 
 
 def run(args) -> int:
@@ -27,5 +28,5 @@ def run(args) -> int:
 
     load_default_avatar()                      # fail early, with the set-up hint, before Blender work
     demo = import_blender_module("operators.demo")
-    demo.run_demo(args.out, args.engine, args.samples, tuple(args.resolution))
+    demo.run_demo(args.out, args.engine, args.samples, tuple(args.resolution), not args.no_accessories)
     return 0

@@ -41,9 +41,11 @@ def test_demo_blend_reloads_with_the_avatar(tmp_path):
     _check_outputs(tmp_path)
     check = ("import bpy, sys; bpy.ops.wm.open_mainfile(filepath=sys.argv[1]); "
              "h = bpy.data.objects['Avatar Head']; "
-             "print(len(h.data.vertices), len(h.data.shape_keys.key_blocks), 'emotional_avatar' in h)")
+             "names = set(h.data.shape_keys.key_blocks.keys()); "
+             "print(len(h.data.vertices), len(names), 'emotional_avatar_rig' in h, "
+             "'EA happy' in names and 'jawOpen' in names, sum('Beard' in c.name for c in h.children))")
     reopened = subprocess.run([sys.executable, "-c", check, str(tmp_path / "avatar.blend")],
                               capture_output=True, text=True, timeout=300)
     assert reopened.returncode == 0, reopened.stderr[-2000:]
-    count, keys, tagged = reopened.stdout.split()[-3:]
-    assert int(count) > 3000 and int(keys) == 53 and tagged == "True"
+    count, keys, rigged, named, beards = reopened.stdout.split()[-5:]
+    assert int(count) > 3000 and int(keys) == 60 and rigged == "True" and named == "True" and beards == "1"

@@ -1,0 +1,81 @@
+"""Batch jobs for the command line (no UI): bake a video onto an avatar, headless."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import bpy
+
+from ..emotional_avatar.errors import AvatarError, InvalidInputError
+from .rig import RIG_PROP
+
+
+def _find_avatar(name: str | None) -> bpy.types.Object:
+    if name:
+        obj = bpy.data.objects.get(name)
+        if obj is None:
+            raise InvalidInputError(f"no object named '{name}' in the file")
+        return obj
+    rigged = [o for o in bpy.data.objects if RIG_PROP in o]
+    if len(rigged) != 1:
+        raise InvalidInputError(f"{len(rigged)} set-up avatars in the file: name one with --object")
+    return rigged[0]
+
+
+def default_scene(accessories: bool = True) -> bpy.types.Object:
+    """A new scene with the default avatar (and its default accessories), set up."""
+    from ..emotional_avatar.animation.defaults import load_default_sets
+    from .accessories import add_default_accessories
+    from .avatar import add_default_avatar
+    from .rig import compute_setup, write_setup
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    head = add_default_avatar(bpy.context.scene.collection)
+    if accessories:
+        add_default_accessories(head)
+    sets, details = load_default_sets()
+    write_setup(head, *compute_setup(head, sets, details))
+    return head
+
+
+def _match_frame_rate(scene: bpy.types.Scene, fps: float | None) -> None:
+    """A new scene takes the video's rate (29.97 -> 30/1.001), so each video frame is one scene frame."""
+    if not fps:
+        return
+    whole = round(fps)
+    base = whole / fps
+    scene.render.fps, scene.render.fps_base = (whole, base) if abs(base - 1.001) < 5e-4 else (whole, 1.0)
+
+
+def run_bake(video: Path, out: Path, blend: Path | None = None, object_name: str | None = None,
+             calibration: Path | None = None, settings=None, frame_start: int = 1,
+             accessories: bool = True, log=print):
+    """Bake ``video`` onto an avatar (from ``blend`` or the default one) and save ``out``."""
+    from ..emotional_avatar.capture import open_source
+    from ..emotional_avatar.expression.analyzer import ExpressionAnalyzer
+    from ..emotional_avatar.expression.persist import load
+    from .drive import bake_video
+
+    classifier = load(calibration) if calibration else None      # fail on a bad file before any work
+    source = open_source(str(video))
+    try:
+        if blend is not None:
+            if not Path(blend).is_file():
+                raise InvalidInputError(f"no such .blend file: {blend}")
+            bpy.ops.wm.open_mainfile(filepath=str(blend))
+            obj = _find_avatar(object_name)
+        else:
+            obj = default_scene(accessories)
+            _match_frame_rate(bpy.context.scene, getattr(source, "fps", None))
+    except AvatarError:
+        source.release()
+        raise
+    report = bake_video(obj, source, ExpressionAnalyzer(classifier=classifier), settings, frame_start)
+    out = Path(out).resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    bpy.ops.wm.save_as_mainfile(filepath=str(out))
+    log(f"baked {report.frames} frames ({report.faces} with a face) onto '{obj.name}' at {report.fps:.0f} frames/s")
+    log("stages: " + ", ".join(f"{k} {v:.2f} s" for k, v in report.stage_seconds.items()))
+    log("labels: " + ", ".join(f"{k} {v}" for k, v in sorted(report.labels.items(), key=lambda kv: -kv[1])))
+    log(f"saved {out}")
+    return report

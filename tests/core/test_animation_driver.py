@@ -1,0 +1,114 @@
+"""The per-frame step and the pipelined analysis on a real video."""
+
+import threading
+
+import numpy as np
+import pytest
+
+from emotional_avatar.animation.defaults import DEFAULT_SETS_PATH, load_default_sets
+from emotional_avatar.animation.displacements import read_document
+from emotional_avatar.animation.driver import AvatarDriver, DriveSettings
+from emotional_avatar.animation.pipeline import analyze_stream
+from emotional_avatar.avatar import load_default_avatar
+from emotional_avatar.capture import open_source
+from emotional_avatar.errors import AvatarError
+from emotional_avatar.expression.analyzer import ExpressionAnalyzer
+from testdata import shared
+
+SMILE = ("video", "smile_neutral_640x360.mp4")
+
+
+@pytest.fixture(scope="module")
+def smile_analyses():
+    """(frame index, analysis, analyzer neutral landmarks) for every frame of the smile video."""
+    analyzer = ExpressionAnalyzer()
+    out = [(f.index, a) for f, a in analyze_stream(open_source(str(shared(*SMILE))), analyzer)]
+    return out, analyzer.neutral.landmarks
+
+
+def _driver(settings=None):
+    head = load_default_avatar().head
+    handles = np.array(read_document(DEFAULT_SETS_PATH)["provenance"]["handle_vertices"])
+    _, details = load_default_sets()
+    return AvatarDriver(head.vertices[handles], details, settings)
+
+
+def test_stream_keeps_order_and_every_frame(smile_analyses):
+    frames, _ = smile_analyses
+    assert [i for i, _ in frames] == list(range(72))
+    assert all(a.face_found for _, a in frames)
+
+
+def test_happy_key_follows_the_smile(smile_analyses):
+    frames, neutral = smile_analyses
+    driver = _driver(DriveSettings(smoothing=0.3))
+    driver.set_user_neutral(neutral)
+    happy = np.array([driver.step(a).values["EA happy"] for _, a in frames])
+    # the man smiles in the middle of the clip (frames ~25-50, labelled in bench/labels) and not at the start
+    assert happy[:10].max() < 0.2
+    assert happy[30:45].mean() > 0.5
+    assert happy[30:45].mean() > 3 * happy[:10].mean() + 0.3
+
+
+def test_live_motion_and_details(smile_analyses):
+    frames, neutral = smile_analyses
+    driver = _driver(DriveSettings(mirror_mix=1.0))
+    driver.set_user_neutral(neutral)
+    outputs = [driver.step(a) for _, a in frames]
+    motion = np.array([np.linalg.norm(o.live_handles, axis=1).mean() for o in outputs])
+    assert motion[0] < 1e-6                                   # frame 0 is the neutral itself
+    assert motion[30:45].mean() > 3 * motion[1:10].mean()    # the smile moves the handles
+    # mirror only: the emphasised keys are silent and the live key is fully on
+    assert all(o.values["EA happy"] == 0 and o.values["EA live"] == 1.0 for o in outputs)
+    quats = np.array([o.head_quaternion for o in outputs])
+    assert np.allclose(np.linalg.norm(quats, axis=1), 1) and quats[:, 0].min() > np.cos(np.radians(15) / 2)
+
+
+def test_no_face_relaxes_to_neutral(smile_analyses):
+    frames, neutral = smile_analyses
+    driver = _driver(DriveSettings(smoothing=0.5))
+    driver.set_user_neutral(neutral)
+    for _, a in frames[30:40]:
+        driver.step(a)
+    before = driver.step(frames[40][1]).values["EA happy"]
+    blank = ExpressionAnalyzer().analyze(np.zeros((360, 640, 3), np.uint8))
+    assert not blank.face_found
+    for _ in range(10):
+        out = driver.step(blank)
+    assert out.live_handles is None and out.head_quaternion is None and not out.face_found
+    assert out.values["EA happy"] < 0.01 * before + 1e-6
+
+
+def test_stream_errors_reach_the_caller_and_release_the_source(tmp_path):
+    class Failing:
+        released = False
+
+        def __init__(self):
+            self.n = 0
+
+        def read(self):
+            self.n += 1
+            if self.n > 3:
+                raise OSError("camera unplugged")
+            from emotional_avatar.capture import Frame
+            return Frame(np.zeros((32, 32, 3), np.uint8), self.n / 30, self.n)
+
+        def release(self):
+            Failing.released = True
+
+    class Echo:
+        def analyze(self, rgb, time, index):
+            return index
+
+    source = Failing()
+    with pytest.raises(AvatarError, match="camera unplugged"):
+        list(analyze_stream(source, Echo()))
+    assert Failing.released
+    # cancelling stops the worker; the generator ends without hanging
+    cancel = threading.Event()
+    source = Failing()
+    stream = analyze_stream(source, Echo(), cancel)
+    next(stream)
+    cancel.set()
+    stream.close()
+    assert Failing.released
