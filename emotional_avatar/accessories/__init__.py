@@ -6,7 +6,7 @@ from .feature_points import choose_ld_points, group_vertices, st_pairs_from_grou
 from .follow import AccessoryFollower
 from .mhclo import MhcloFit, read_mhclo
 from .registration import Registration, refine_similarity, register_accessory
-from .similarity import Similarity, umeyama
+from ..geometry.similarity import Similarity, umeyama
 
 __all__ = ["Binding", "bind", "topology_hash", "Surface", "vertex_normals", "choose_ld_points", "group_vertices",
            "st_pairs_from_groups", "AccessoryFollower", "MhcloFit", "read_mhclo", "Registration",

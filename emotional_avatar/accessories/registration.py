@@ -13,7 +13,7 @@ from ..mesh import PolyMesh
 from .binding import Binding, bind
 from .closest import Surface
 from .feature_points import choose_ld_points
-from .similarity import Similarity, umeyama
+from ..geometry.similarity import Similarity, umeyama
 
 log = logging.getLogger(__name__)
 

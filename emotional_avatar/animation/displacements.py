@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..handles.layout import HANDLE_LANDMARKS
-from ..landmarks.pose import umeyama
+from ..geometry.similarity import umeyama
 from . import EXPRESSIONS
 
 FORMAT = "emotional_avatar.displacement_sets"

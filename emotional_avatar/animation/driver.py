@@ -18,7 +18,8 @@ import numpy as np
 
 from ..expression import CLASSES
 from ..handles.layout import HANDLE_LANDMARKS
-from ..landmarks.pose import align_to_neutral, to_quaternion, umeyama
+from ..geometry.similarity import umeyama
+from ..landmarks.pose import align_to_neutral, to_quaternion
 from . import EXPRESSIONS
 from .patterns import DETAIL_KEYS, LIVE_KEY, expression_key
 

@@ -2,39 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
+from ..geometry.similarity import Similarity, umeyama  # noqa: F401  (re-exported)
 from . import indices as ix
 
 RIGID = np.array(ix.RIGID)
-
-
-@dataclass(frozen=True)
-class Similarity:
-    """x_ref ≈ scale * R @ x + t.  rotation (3, 3), scale float, translation (3,)."""
-
-    rotation: np.ndarray
-    scale: float
-    translation: np.ndarray
-
-    def apply(self, points: np.ndarray) -> np.ndarray:
-        """Transform points (n, 3)."""
-        return self.scale * points @ self.rotation.T + self.translation
-
-
-def umeyama(source: np.ndarray, target: np.ndarray) -> Similarity:
-    """Least-squares similarity taking ``source`` (n, 3) onto ``target`` (n, 3) (Umeyama 1991)."""
-    mu_s, mu_t = source.mean(axis=0), target.mean(axis=0)
-    s, t = source - mu_s, target - mu_t
-    u, sigma, vt = np.linalg.svd(t.T @ s / len(source))
-    d = np.ones(3)
-    if np.linalg.det(u) * np.linalg.det(vt) < 0:
-        d[-1] = -1.0                                  # a reflection is never a head pose
-    rotation = u @ np.diag(d) @ vt
-    scale = float((sigma * d).sum() / (s ** 2).sum(axis=1).mean())
-    return Similarity(rotation, scale, mu_t - scale * rotation @ mu_s)
 
 
 def align_to_neutral(landmarks: np.ndarray, neutral: np.ndarray) -> tuple[np.ndarray, Similarity]:
