@@ -46,14 +46,14 @@ def main() -> int:
     avatar_ops = import_blender_module("operators.avatar")
     rig_ops = import_blender_module("operators.rig")
     drive = import_blender_module("operators.drive")
-    from emotional_avatar.animation.defaults import load_default_sets
+    from emotional_avatar.animation.defaults import expression_library
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
     head = avatar_ops.add_default_avatar(bpy.context.scene.collection)
     accessories.add_default_accessories(head, ("beard", "topknot"))
     t0 = time.perf_counter()
-    sets, details = load_default_sets()
-    rig_ops.write_setup(head, *rig_ops.compute_setup(head, sets, details))
+    library = expression_library()
+    rig_ops.write_setup(head, *rig_ops.compute_setup(head, library))
     print(f"avatar: {len(head.data.vertices)} face vertices, accessories "
           + ", ".join(f"{c.name} {len(c.data.vertices)}" for c in accessories.accessories_of(head))
           + f"; set-up {time.perf_counter() - t0:.2f} s (render, detect, raycast, basis, keys)")

@@ -29,10 +29,12 @@ class AVATAR_OT_add_default_avatar(AvatarOperator):
 
 
 from .setup import (AVATAR_OT_add_default_accessories, AVATAR_OT_bake_video,  # noqa: E402
-                    AVATAR_OT_register_accessory, AVATAR_OT_setup_avatar)
+                    AVATAR_OT_register_accessory, AVATAR_OT_resnap_handles, AVATAR_OT_setup_avatar,
+                    AVATAR_OT_show_handle_markers)
 
 classes = (AVATAR_OT_add_default_avatar, AVATAR_OT_add_default_accessories, AVATAR_OT_register_accessory,
-           AVATAR_OT_setup_avatar, AVATAR_OT_bake_video)
+           AVATAR_OT_setup_avatar, AVATAR_OT_show_handle_markers, AVATAR_OT_resnap_handles,
+           AVATAR_OT_bake_video)
 
 
 def register():

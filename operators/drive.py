@@ -9,7 +9,7 @@ import numpy as np
 import bpy
 from mathutils import Matrix, Quaternion, Vector
 
-from ..emotional_avatar.animation.defaults import load_default_sets
+from ..emotional_avatar.animation.defaults import expression_library
 from ..emotional_avatar.animation.driver import AvatarDriver, DriveSettings
 from ..emotional_avatar.animation.patterns import DETAIL_KEYS, LIVE_KEY, avatar_patterns
 from ..emotional_avatar.errors import AvatarError
@@ -20,13 +20,11 @@ from .rig import basis_for
 class LiveAvatar:
     """A set-up avatar ready for per-frame updates: basis, rest shape and rest transform cached."""
 
-    def __init__(self, obj: bpy.types.Object, settings: DriveSettings | None = None, sets=None, details=None):
+    def __init__(self, obj: bpy.types.Object, settings: DriveSettings | None = None, library=None):
         self.obj = obj
         self.rig, self.basis = basis_for(obj)
         mesh = polymesh_from_mesh(obj.data)
-        if sets is None:
-            sets, details = load_default_sets()
-        patterns = avatar_patterns(sets, details, self.rig.handle_positions(mesh))
+        patterns = avatar_patterns(library or expression_library(), self.rig.handle_positions(mesh))
         detail_of_key = {key: name for name, key in DETAIL_KEYS.items()}
         self.driver = AvatarDriver(self.rig.handle_positions(mesh),
                                    {detail_of_key[k]: p for k, p in patterns.items() if k in detail_of_key},

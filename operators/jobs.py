@@ -24,7 +24,7 @@ def _find_avatar(name: str | None) -> bpy.types.Object:
 
 def default_scene(accessories: bool = True) -> bpy.types.Object:
     """A new scene with the default avatar (and its default accessories), set up."""
-    from ..emotional_avatar.animation.defaults import load_default_sets
+    from ..emotional_avatar.animation.defaults import expression_library
     from .accessories import add_default_accessories
     from .avatar import add_default_avatar
     from .rig import compute_setup, write_setup
@@ -33,8 +33,8 @@ def default_scene(accessories: bool = True) -> bpy.types.Object:
     head = add_default_avatar(bpy.context.scene.collection)
     if accessories:
         add_default_accessories(head)
-    sets, details = load_default_sets()
-    write_setup(head, *compute_setup(head, sets, details))
+    library = expression_library()
+    write_setup(head, *compute_setup(head, library))
     return head
 
 

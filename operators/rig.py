@@ -42,7 +42,7 @@ def _auto_fixed(mesh, handles: np.ndarray) -> np.ndarray:
     return fixed_by_distance(mesh.vertices, triangles, handles, FIXED_RADIUS * face_height)
 
 
-def compute_setup(obj: bpy.types.Object, sets, details, handle_vertices=None):
+def compute_setup(obj: bpy.types.Object, library, handle_vertices=None):
     """Everything set-up writes, computed without touching ``obj``: (rig, basis, key offsets, fixed)."""
     from .handles import place_avatar_handles
 
@@ -56,7 +56,7 @@ def compute_setup(obj: bpy.types.Object, sets, details, handle_vertices=None):
         fixed = _auto_fixed(mesh, handle_vertices)
     rig = AvatarRig.create(mesh, handle_vertices, np.setdiff1d(fixed, handle_vertices))
     basis = rig.fit_basis(mesh)
-    offsets = shape_key_offsets(basis, avatar_patterns(sets, details, rig.handle_positions(mesh)))
+    offsets = shape_key_offsets(basis, avatar_patterns(library, rig.handle_positions(mesh)))
     return rig, basis, offsets, mesh
 
 

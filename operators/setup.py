@@ -7,6 +7,8 @@ from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 
 from .base import AvatarOperator
 
+SETS_PROP = "emotional_avatar_sets"     # the displacement-set file the face was set up with ("" = defaults)
+
 
 class AVATAR_OT_setup_avatar(AvatarOperator):
     """Find the face (render, detect, ray-cast), place 100 handles, build the deformation basis
@@ -16,24 +18,31 @@ class AVATAR_OT_setup_avatar(AvatarOperator):
     bl_label = "Avatar Set-up"
     bl_options = {'REGISTER', 'UNDO'}
 
+    displacement_sets: StringProperty(
+        name="Displacement Sets", subtype='FILE_PATH',
+        description="Expressions recorded with 'python -m emotional_avatar record' (JSON); "
+                    "empty: the defaults that ship with the extension")
+
     @classmethod
     def poll(cls, context):
         obj = context.active_object
         return obj is not None and obj.type == 'MESH'
 
     def run(self, context):
-        from ..emotional_avatar.animation.defaults import load_default_sets
+        from ..emotional_avatar.animation.defaults import expression_library
         from .rig import compute_setup, write_setup
 
         obj = context.active_object
         wm = context.window_manager
         wm.progress_begin(0, 3)
         try:
-            sets, details = load_default_sets()
+            sets_path = bpy.path.abspath(self.displacement_sets) if self.displacement_sets else ""
+            library = expression_library(sets_path or None)
             wm.progress_update(1)
-            rig, basis, offsets, mesh = compute_setup(obj, sets, details)
+            rig, basis, offsets, mesh = compute_setup(obj, library)
             wm.progress_update(2)
             write_setup(obj, rig, basis, offsets, mesh)
+            obj[SETS_PROP] = sets_path
         finally:
             wm.progress_end()
         self.report({'INFO'}, f"Set up '{obj.name}': {len(rig.handle_vertices)} handles, "
@@ -149,4 +158,58 @@ class AVATAR_OT_register_accessory(AvatarOperator):
             write_accessory_keys_for(face)
         self.report({'INFO'}, f"Registered '{accessory.name}' with {report['ld_points']} LD points "
                               f"(mean pull {report['ld_pull_mean']:.4f})")
+        return {'FINISHED'}
+
+
+class AVATAR_OT_show_handle_markers(AvatarOperator):
+    """Show one marker per handle on the set-up face; move markers, then Re-snap Handles"""
+
+    bl_idname = "avatar.show_handle_markers"
+    bl_label = "Show Handle Markers"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        return obj is not None and "emotional_avatar_rig" in obj
+
+    def run(self, context):
+        from .handle_markers import show_markers
+
+        markers = show_markers(context.active_object, context.scene)
+        self.report({'INFO'}, f"{len(markers)} handle markers: move any, then Re-snap Handles")
+        return {'FINISHED'}
+
+
+class AVATAR_OT_resnap_handles(AvatarOperator):
+    """Snap every handle marker to its nearest free vertex and rebuild the basis and expression keys"""
+
+    bl_idname = "avatar.resnap_handles"
+    bl_label = "Re-snap Handles"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    remove_markers: BoolProperty(name="Remove Markers", default=True)
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        return obj is not None and "emotional_avatar_rig" in obj
+
+    def run(self, context):
+        from ..emotional_avatar.animation.defaults import expression_library
+        from ..emotional_avatar.handles.placement import snap_unique
+        from .handle_markers import marker_positions, remove_markers
+        from .meshes import polymesh_from_mesh
+        from .rig import compute_setup, read_rig, write_setup
+
+        face = context.active_object
+        old = read_rig(face)
+        handles = snap_unique(marker_positions(face), polymesh_from_mesh(face.data).vertices)
+        library = expression_library(face.get(SETS_PROP) or None)
+        rig, basis, offsets, mesh = compute_setup(face, library, handle_vertices=handles)
+        write_setup(face, rig, basis, offsets, mesh)
+        if self.remove_markers:
+            remove_markers(face)
+        moved = int((old.handle_vertices != rig.handle_vertices).sum()) if old is not None else len(handles)
+        self.report({'INFO'}, f"Re-snapped: {moved} handles moved to other vertices")
         return {'FINISHED'}

@@ -9,6 +9,7 @@ show only happiness and sadness and may not be shipped, so every default is auth
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -54,3 +55,25 @@ def author_default_sets(avatar, handle_vertices: np.ndarray) -> tuple[dict[str, 
 def load_default_sets() -> tuple[dict[str, DisplacementSet], dict[str, np.ndarray]]:
     """The shipped default sets and detail patterns."""
     return load_sets(DEFAULT_SETS_PATH)
+
+
+@dataclass(frozen=True)
+class ExpressionLibrary:
+    """The displacement sets an avatar is set up with, and the user-detail patterns.
+
+    ``details_neutral`` is the neutral the detail patterns were measured on (the default avatar's).
+    """
+
+    sets: dict[str, DisplacementSet]
+    details: dict[str, np.ndarray]
+    details_neutral: np.ndarray
+
+
+def expression_library(custom_path=None) -> ExpressionLibrary:
+    """The defaults, with the expressions of ``custom_path`` (recorded by the user) taking their place."""
+    sets, details = load_default_sets()
+    neutral = next(iter(sets.values())).neutral
+    if custom_path:
+        custom, _ = load_sets(custom_path)
+        sets = {**sets, **custom}
+    return ExpressionLibrary(sets, details, neutral)

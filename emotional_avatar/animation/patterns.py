@@ -20,16 +20,18 @@ def expression_key(expression: str) -> str:
     return KEY_PREFIX + expression
 
 
-def avatar_patterns(sets: dict[str, DisplacementSet], details: dict[str, np.ndarray],
-                    avatar_handles: np.ndarray) -> dict[str, np.ndarray]:
-    """Shape-key name -> handle pattern (100, 3) on the avatar whose handle points are ``avatar_handles``."""
+def avatar_patterns(library, avatar_handles: np.ndarray) -> dict[str, np.ndarray]:
+    """Shape-key name -> handle pattern (100, 3) on the avatar whose handle points are ``avatar_handles``.
+
+    ``library`` is an ``ExpressionLibrary``: each set and the detail patterns are moved onto the
+    avatar by the similarity between the neutral they were measured on and the avatar's handles.
+    """
     patterns = {}
     for name in EXPRESSIONS:
-        if name in sets:
-            patterns[expression_key(name)] = to_avatar(sets[name], avatar_handles).peak
-    reference = next(iter(sets.values()))
-    for name, pattern in details.items():
-        moved = to_avatar(DisplacementSet(name, reference.neutral, pattern[None], "detail"), avatar_handles)
+        if name in library.sets:
+            patterns[expression_key(name)] = to_avatar(library.sets[name], avatar_handles).peak
+    for name, pattern in library.details.items():
+        moved = to_avatar(DisplacementSet(name, library.details_neutral, pattern[None], "detail"), avatar_handles)
         patterns[DETAIL_KEYS[name]] = moved.peak
     return patterns
 

@@ -14,7 +14,7 @@ import sys
 
 from ..errors import AvatarError
 
-COMMANDS = ["setup", "info", "demo", "analyze", "calibrate", "register", "bake"]
+COMMANDS = ["setup", "info", "demo", "analyze", "calibrate", "register", "bake", "record"]
 
 
 def build_parser() -> argparse.ArgumentParser:

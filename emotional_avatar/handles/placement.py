@@ -56,7 +56,7 @@ def place_handles(landmarks_px: np.ndarray, camera: PinholeCamera, vertices: np.
                           "not found on it (is the face towards the camera?)")
     hits = np.einsum("rk,rkj->rj", bary, vertices[triangles[np.maximum(tri, 0)]])
     hits[missed] = _closest_to_rays(origins[missed], directions[missed], vertices)
-    chosen = _snap_unique(hits, vertices)
+    chosen = snap_unique(hits, vertices)
     return HandlePlacement(chosen, hits, np.linalg.norm(vertices[chosen] - hits, axis=1), missed)
 
 
@@ -71,8 +71,11 @@ def _closest_to_rays(origins: np.ndarray, directions: np.ndarray, vertices: np.n
     return out
 
 
-def _snap_unique(points: np.ndarray, vertices: np.ndarray) -> np.ndarray:
-    """Nearest vertex to each point, no vertex used twice (closest claims first)."""
+def snap_unique(points: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """Nearest vertex to each point, no vertex used twice (closest claims first).
+
+    Also the manual correction path: handle markers the user moved are re-snapped with it.
+    """
     tree = cKDTree(vertices)
     dist, cand = tree.query(points, k=SNAP_CANDIDATES)
     chosen = np.full(len(points), -1, dtype=np.int64)

@@ -7,7 +7,7 @@ from emotional_avatar.animation.rig import AvatarRig, MeshChangedError
 from emotional_avatar.animation.defaults import DEFAULT_SETS_PATH
 from emotional_avatar.animation.displacements import read_document
 from emotional_avatar.animation.patterns import avatar_patterns, shape_key_offsets
-from emotional_avatar.animation.defaults import load_default_sets
+from emotional_avatar.animation.defaults import expression_library, load_default_sets
 from emotional_avatar.avatar import load_default_avatar
 from emotional_avatar.errors import InvalidInputError
 from emotional_avatar.mesh import PolyMesh
@@ -57,7 +57,7 @@ def test_shape_keys_are_the_basis_applied_to_the_retargeted_peaks(head_and_rig):
     head, rig = head_and_rig
     sets, details = load_default_sets()
     basis = rig.fit_basis(head)
-    patterns = avatar_patterns(sets, details, rig.handle_positions(head))
+    patterns = avatar_patterns(expression_library(), rig.handle_positions(head))
     offsets = shape_key_offsets(basis, patterns)
     assert set(offsets) == {"EA happy", "EA angry", "EA surprised", "EA sad",
                             "EA detail brow narrow", "EA detail mouth open"}
