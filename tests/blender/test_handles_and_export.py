@@ -42,13 +42,13 @@ def test_set_up_with_recorded_sets(ext, empty_scene, tmp_path):
     save_sets(path, {"happy": doubled})
     bpy.ops.avatar.add_default_avatar()
     head = bpy.context.active_object
+    keys = lambda: head.data.shape_keys.key_blocks                 # noqa: E731
+    offset = lambda k: np.array([v.co[:] for v in keys()[k].data]) - np.array([v.co[:] for v in keys()["Basis"].data])  # noqa: E731,E501
+    assert bpy.ops.avatar.setup_avatar() == {'FINISHED'}
+    default_happy, default_sad = offset("EA happy"), offset("EA sad")
     assert bpy.ops.avatar.setup_avatar(displacement_sets=str(path)) == {'FINISHED'}
-    keys = head.data.shape_keys.key_blocks
-    rig = AvatarRig.from_json(head["emotional_avatar_rig"])
-    co = lambda k: np.array([v.co[:] for v in keys[k].data])      # noqa: E731
-    happy = (co("EA happy") - co("Basis"))[rig.handle_vertices]
-    # placement on the same avatar finds (nearly) the same handles: twice the default peak at the handles
-    assert np.median(np.linalg.norm(happy - 2 * sets["happy"].peak, axis=1)) < 1e-3
+    assert np.allclose(offset("EA happy"), 2 * default_happy, atol=1e-4)      # the recorded set is used ...
+    assert np.allclose(offset("EA sad"), default_sad, atol=1e-6)              # ... the defaults fill the rest
     assert head["emotional_avatar_sets"] == str(path)
 
 
