@@ -29,13 +29,13 @@ def accessories_of(face: bpy.types.Object) -> list[bpy.types.Object]:
 
 
 def _hair_material(name: str, colour) -> bpy.types.Material:
-    from .materials import _new_node_material, _principled, _set_input
+    from .materials import new_node_material, principled_node, set_input
 
-    mat = _new_node_material(name)
-    bsdf = _principled(mat.node_tree)
+    mat = new_node_material(name)
+    bsdf = principled_node(mat.node_tree)
     bsdf.inputs["Base Color"].default_value = (*colour, 1.0)
-    _set_input(bsdf, ("Roughness",), 0.55)
-    _set_input(bsdf, ("Sheen Weight", "Sheen"), 0.4)
+    set_input(bsdf, ("Roughness",), 0.55)
+    set_input(bsdf, ("Sheen Weight", "Sheen"), 0.4)
     mat.diffuse_color = (*colour, 1.0)
     return mat
 

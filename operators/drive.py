@@ -121,7 +121,7 @@ def bake_video(obj: bpy.types.Object, source, analyzer, settings: DriveSettings 
     last_quat = np.array([1.0, 0.0, 0.0, 0.0])
     for frame, analysis in analyze_stream(source, analyzer, cancel):
         s0 = time.perf_counter()
-        if driver._neutral is None and getattr(analyzer, "neutral", None) is not None:
+        if not driver.has_neutral and getattr(analyzer, "neutral", None) is not None:
             driver.set_user_neutral(analyzer.neutral.landmarks)
         drive = driver.step(analysis)
         last_live = drive.live_handles if drive.live_handles is not None else last_live

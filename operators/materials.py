@@ -5,7 +5,7 @@ from __future__ import annotations
 import bpy
 
 
-def _new_node_material(name: str) -> bpy.types.Material:
+def new_node_material(name: str) -> bpy.types.Material:
     """A material with its default node tree (Blender 5 always has one; 4.x needs use_nodes)."""
     mat = bpy.data.materials.new(name)
     if bpy.app.version < (5, 0, 0):
@@ -13,11 +13,11 @@ def _new_node_material(name: str) -> bpy.types.Material:
     return mat
 
 
-def _principled(tree) -> bpy.types.Node:
+def principled_node(tree) -> bpy.types.Node:
     return next(n for n in tree.nodes if n.type == 'BSDF_PRINCIPLED')
 
 
-def _set_input(node, names: tuple[str, ...], value) -> None:
+def set_input(node, names: tuple[str, ...], value) -> None:
     """Set the first input that exists: socket names moved between Blender versions."""
     for name in names:
         if name in node.inputs:
@@ -27,9 +27,9 @@ def _set_input(node, names: tuple[str, ...], value) -> None:
 
 def make_skin_material(name: str = "Avatar Skin") -> bpy.types.Material:
     """Principled skin: two tones mixed by fine noise (mottling), subsurface scattering, soft gloss."""
-    mat = _new_node_material(name)
+    mat = new_node_material(name)
     tree = mat.node_tree
-    bsdf = _principled(tree)
+    bsdf = principled_node(tree)
     coords = tree.nodes.new("ShaderNodeTexCoord")
     noise = tree.nodes.new("ShaderNodeTexNoise")
     noise.inputs["Scale"].default_value = 45.0
@@ -47,20 +47,20 @@ def make_skin_material(name: str = "Avatar Skin") -> bpy.types.Material:
     links.new(tones.outputs["Color"], bsdf.inputs["Base Color"])
     links.new(noise.outputs["Fac"], bump.inputs["Height"])
     links.new(bump.outputs["Normal"], bsdf.inputs["Normal"])
-    _set_input(bsdf, ("Roughness",), 0.48)
-    _set_input(bsdf, ("Subsurface Weight", "Subsurface"), 0.25)
-    _set_input(bsdf, ("Subsurface Radius",), (1.0, 0.35, 0.2))
-    _set_input(bsdf, ("Subsurface Scale",), 0.05)
-    _set_input(bsdf, ("Specular IOR Level", "Specular"), 0.4)
+    set_input(bsdf, ("Roughness",), 0.48)
+    set_input(bsdf, ("Subsurface Weight", "Subsurface"), 0.25)
+    set_input(bsdf, ("Subsurface Radius",), (1.0, 0.35, 0.2))
+    set_input(bsdf, ("Subsurface Scale",), 0.05)
+    set_input(bsdf, ("Specular IOR Level", "Specular"), 0.4)
     mat.diffuse_color = (0.78, 0.55, 0.45, 1.0)          # Workbench / viewport colour
     return mat
 
 
 def make_eye_material(name: str = "Avatar Eye") -> bpy.types.Material:
     """Sclera, iris and pupil by angle from the eyeball's +Z pole (object coordinates)."""
-    mat = _new_node_material(name)
+    mat = new_node_material(name)
     tree = mat.node_tree
-    bsdf = _principled(tree)
+    bsdf = principled_node(tree)
     coords = tree.nodes.new("ShaderNodeTexCoord")
     normalize = tree.nodes.new("ShaderNodeVectorMath")
     normalize.operation = 'NORMALIZE'
@@ -79,7 +79,7 @@ def make_eye_material(name: str = "Avatar Eye") -> bpy.types.Material:
     links.new(normalize.outputs["Vector"], split.inputs["Vector"])
     links.new(split.outputs["Z"], ramp.inputs["Fac"])
     links.new(ramp.outputs["Color"], bsdf.inputs["Base Color"])
-    _set_input(bsdf, ("Roughness",), 0.08)
-    _set_input(bsdf, ("Coat Weight", "Clearcoat"), 0.6)
+    set_input(bsdf, ("Roughness",), 0.08)
+    set_input(bsdf, ("Coat Weight", "Clearcoat"), 0.6)
     mat.diffuse_color = (0.9, 0.9, 0.9, 1.0)
     return mat

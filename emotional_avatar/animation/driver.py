@@ -71,6 +71,11 @@ class AvatarDriver:
         self._rotation_frame = fit.rotation
         self._weights[:] = 0.0
 
+    @property
+    def has_neutral(self) -> bool:
+        """Whether ``set_user_neutral`` has been called (live motion needs it)."""
+        return self._neutral is not None
+
     # -- per frame ------------------------------------------------------------------------------
     def step(self, analysis) -> DriveFrame:
         """One frame. Without a face the emotion weights relax towards neutral, ``live_handles`` is None

@@ -44,3 +44,24 @@ def test_demo_without_setup_is_one_clear_line(tmp_path):
 def test_demo_rejects_bad_options(tmp_path):
     result = run_cli("demo", "--out", str(tmp_path), "--samples", "0")
     assert result.returncode == 2 and "--samples" in result.stderr
+
+
+def test_bake_and_record_refuse_bad_input_in_one_line(tmp_path):
+    from testdata import shared
+
+    video = shared("video", "smile_neutral_640x360.mp4")
+    broken = tmp_path / "broken.mp4"
+    broken.write_bytes(video.read_bytes()[:20_000])                 # a truncated, undecodable copy
+    cases = [
+        ("bake", "--video", str(tmp_path / "missing.mp4"), "--out", str(tmp_path / "o.blend")),
+        ("bake", "--video", str(video), "--out", str(tmp_path / "o.txt")),
+        ("bake", "--video", str(broken), "--out", str(tmp_path / "o.blend")),
+        ("bake", "--video", str(video), "--blend", str(tmp_path / "none.blend"), "--out", str(tmp_path / "o.blend")),
+        ("record", "--expression", "happy", "--video", str(broken), "--out", str(tmp_path / "s.json")),
+    ]
+    for args in cases:
+        result = run_cli(*args)
+        lines = result.stderr.strip().splitlines()
+        assert result.returncode == 2, (args, result.stderr[-800:])
+        assert lines[-1].startswith("error: "), (args, lines[-3:])
+    assert not (tmp_path / "o.blend").exists() and not (tmp_path / "s.json").exists()
