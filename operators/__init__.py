@@ -34,6 +34,10 @@ from .setup import (AVATAR_OT_add_default_accessories, AVATAR_OT_bake_video,  # 
 classes = (AVATAR_OT_add_default_avatar, AVATAR_OT_add_default_accessories, AVATAR_OT_register_accessory,
            AVATAR_OT_setup_avatar, AVATAR_OT_bake_video)
 
+from .templates import classes as template_classes  # noqa: E402
+
+classes += template_classes
+
 
 def register():
     for cls in classes:

@@ -42,6 +42,9 @@ class LiveAvatar:
         from .accessories import LiveAccessory, accessories_of
 
         self.accessories = [LiveAccessory(a, self.basis, self.keys) for a in accessories_of(obj)]
+        from .templates import TemplateChannels
+
+        self.templates = TemplateChannels(obj)        # emotional templates' mix factors (may be empty)
         p = Vector(self.rig.pivot)
         self._to_pivot, self._from_pivot = Matrix.Translation(p), Matrix.Translation(-p)
 
@@ -60,6 +63,7 @@ class LiveAvatar:
             self.obj.data.update()
         for accessory in self.accessories:
             accessory.apply(frame.values, frame.live_handles, LIVE_KEY)
+        self.templates.set(frame.values)
         if frame.head_quaternion is not None and self.driver.settings.head_rotation:
             self.obj.matrix_world = self.head_matrix(frame.head_quaternion)
 
@@ -69,6 +73,7 @@ class LiveAvatar:
         for keys in [self.keys] + [a.keys for a in self.accessories]:
             for key in keys.values():
                 key.value = 0.0
+        self.templates.set({name: 0.0 for name in self.keys})
 
 
 @dataclass
@@ -174,6 +179,7 @@ def _write_bake(obj, avatar: LiveAvatar, frame_start: int, times, values, live, 
     for target, _, _ in targets:
         for name, channel in channels.items():
             write_keys(target.data.shape_keys, f'key_blocks["{name}"].value', frames, channel)
+    avatar.templates.write_keys(frames, channels)     # template mix factors, on the material's node tree
     if avatar.driver.settings.head_rotation:
         obj.rotation_mode = 'QUATERNION'
         matrices = [avatar.head_matrix(q) for q in quats]

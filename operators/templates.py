@@ -311,3 +311,96 @@ class TemplateChannels:
                 index = next(i for i, s in enumerate(node.inputs) if s.name == INPUTS[emotion])
                 write_keys(tree, f'nodes["{node.name}"].inputs[{index}].default_value', frames,
                            np.clip(np.asarray(values, np.float64), 0.0, 1.0))
+
+
+# -- operators ------------------------------------------------------------------------------------
+from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty  # noqa: E402
+
+from .base import AvatarOperator  # noqa: E402
+
+
+def _template_items(emotion: str):
+    from ..emotional_avatar.templates.builtin import BUILTIN_DRAWINGS
+
+    items = [('NONE', "None", f"No template for {emotion}")]
+    items += [(name.replace(" ", "_").upper(), name.title(), f"Built-in '{name}' (drawn for {made_for})")
+              for name, (made_for, _) in BUILTIN_DRAWINGS.items()]
+    items.append(('FILE', "Image File", "Your own RGBA image with a JSON of feature points beside it"))
+    return items
+
+
+def _choice_props(emotion: str, default: str):
+    return (EnumProperty(name=INPUTS[emotion], items=_template_items(emotion), default=default),
+            StringProperty(name=f"{INPUTS[emotion]} Image", subtype='FILE_PATH',
+                           description="RGBA image (alpha = paint); feature points in <image>.json"))
+
+
+class AVATAR_OT_apply_templates(AvatarOperator):
+    """Align an emotional template per emotion to the active avatar's UVs and mix them into its skin"""
+
+    bl_idname = "avatar.apply_templates"
+    bl_label = "Apply Templates"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    happy, happy_image = _choice_props("happy", 'BLUSH')
+    angry, angry_image = _choice_props("angry", 'KUMADORI')
+    surprised, surprised_image = _choice_props("surprised", 'EYE_RINGS')
+    sad, sad_image = _choice_props("sad", 'TEARS')
+    roughness: BoolProperty(name="Glossy Paint", default=True,
+                            description="The paint also lowers the skin's roughness where it covers it")
+    size: IntProperty(name="Texture Size", default=TEXTURE_SIZE, min=128, max=4096,
+                      description="Pixels along the longer side of the face's UV box")
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        return obj is not None and obj.type == 'MESH'
+
+    def chosen(self) -> dict:
+        """emotion -> core Template, from the operator's settings."""
+        from ..emotional_avatar.templates import builtin_template, load_user_template
+        from ..emotional_avatar.templates.builtin import BUILTIN_DRAWINGS
+
+        by_id = {name.replace(" ", "_").upper(): name for name in BUILTIN_DRAWINGS}
+        out = {}
+        for emotion in EXPRESSIONS:
+            choice = getattr(self, emotion)
+            if choice == 'FILE':
+                path = getattr(self, f"{emotion}_image")
+                if not path:
+                    raise AvatarError(f"choose an image file for {emotion}")
+                out[emotion] = load_user_template(bpy.path.abspath(path))
+            elif choice != 'NONE':
+                out[emotion] = builtin_template(by_id[choice])
+        return out
+
+    def run(self, context):
+        report = apply_templates(context.active_object, self.chosen(), self.roughness, self.size)
+        parts = [f"{e} {r['points_used']} points" for e, r in report["templates"].items()]
+        self.report({'INFO'}, f"Templates in '{report['material']}': {', '.join(parts)} "
+                              f"({report['seconds']:.1f} s)")
+        return {'FINISHED'}
+
+
+class AVATAR_OT_remove_templates(AvatarOperator):
+    """Take the emotional templates out of the active avatar's material, restoring it as it was"""
+
+    bl_idname = "avatar.remove_templates"
+    bl_label = "Remove Templates"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        return obj is not None and obj.type == 'MESH'
+
+    def run(self, context):
+        count = remove_templates(context.active_object)
+        if not count:
+            self.report({'INFO'}, "No templates to remove")
+            return {'CANCELLED'}
+        self.report({'INFO'}, f"Removed the templates from {count} material(s)")
+        return {'FINISHED'}
+
+
+classes = (AVATAR_OT_apply_templates, AVATAR_OT_remove_templates)

@@ -1,10 +1,13 @@
 """Warp a template into an avatar's UV layout: its feature points land on the UVs of the matching handles.
 
-The warp is a thin-plate spline (scipy's RBFInterpolator) from the avatar's UV pixels back to the
-template's pixels, evaluated on a coarse grid and upsampled (the spline is smooth), then applied with
-``cv2.remap`` on premultiplied colour (no dark fringes at the paint's edges). The output covers only the
-face's UV box (the handles' box plus a margin) — the shader maps that box back onto the UVs — so a 1024 px texture spends its
-pixels on the face; paint is masked to the face island, so other islands sharing the box stay clean.
+The warp goes through the surface, so UV seams, islands and the unwrap's distortion do not bend the
+paint: (1) a frontal frame of the face from its handles (eye line, eyes-to-mouth) projects every vertex to
+2D; (2) a thin-plate spline (scipy's RBFInterpolator) maps the handles' frontal positions to the template's
+feature points, and so gives every vertex its template pixel; (3) the front-facing triangles are
+rasterised in UV space with those template pixels interpolated barycentrically, which is the texel ->
+template lookup ``cv2.remap`` applies (on premultiplied colour, so paint edges have no dark fringes).
+The output covers only the face's UV box (the handles' box on the face island plus a margin); the
+shader maps that box back onto the UVs, so a 1024 px texture spends its pixels on the face.
 """
 
 from __future__ import annotations
@@ -15,13 +18,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InvalidInputError
-from ..handles.layout import HANDLE_LANDMARKS
+from ..handles.layout import HANDLE_LANDMARKS, HANDLE_PARTS
 from ..mesh import PolyMesh
 from .template import Template
-from .uv import handle_uvs, island_triangles_uv
+from .uv import handle_uvs
 
-GRID_STEP = 8              # px between exact spline evaluations
-MASK_DILATE = 3            # px the island mask grows by (texture filtering across the seam)
+MASK_DILATE = 3            # px the painted texels grow by (texture filtering across seams)
+MIN_FACING = 0.05          # cosine between a painted triangle's normal and the face's forward axis
+FRONT_DEPTH = 0.35         # triangles deeper than this x face height behind the face oval get no paint
 
 
 @dataclass
@@ -65,13 +69,64 @@ def _tps(src: np.ndarray, dst: np.ndarray, smoothing: float = 0.0):
     return RBFInterpolator(src, dst, kernel="thin_plate_spline", smoothing=smoothing, degree=1)
 
 
-def holdout_error(template_px: np.ndarray, uv_px: np.ndarray) -> np.ndarray:
-    """Leave-one-out error (k,) in output px: how far each feature lands when the warp is fit without it."""
-    errors = np.empty(len(uv_px))
-    for i in range(len(uv_px)):
-        keep = np.arange(len(uv_px)) != i
-        errors[i] = np.linalg.norm(_tps(template_px[keep], uv_px[keep])(template_px[i:i + 1])[0] - uv_px[i])
+def face_frame(handle_positions: np.ndarray) -> np.ndarray:
+    """(3, 3) rows x (towards the face's left), y (up), z (out of the face) from the 100 handle positions."""
+    part = {}
+    start = 0
+    for name, ids in HANDLE_PARTS.items():
+        part[name] = handle_positions[start:start + len(ids)].mean(axis=0)
+        start += len(ids)
+    x = part["left_eye"] - part["right_eye"]
+    x /= np.linalg.norm(x)
+    up = (part["left_eye"] + part["right_eye"]) / 2 - part["outer_lips"]
+    up -= x * (up @ x)
+    up /= np.linalg.norm(up)
+    return np.stack([x, up, np.cross(x, up)])
+
+
+def holdout_error(frontal: np.ndarray, template_px: np.ndarray) -> np.ndarray:
+    """Leave-one-out error (k,) in template px: where each feature lands when the warp is fit without it."""
+    errors = np.empty(len(frontal))
+    for i in range(len(frontal)):
+        keep = np.arange(len(frontal)) != i
+        errors[i] = np.linalg.norm(_tps(frontal[keep], template_px[keep])(frontal[i:i + 1])[0] - template_px[i])
     return errors
+
+
+def _triangles(mesh: PolyMesh) -> tuple[np.ndarray, np.ndarray]:
+    """Fan triangles as corner indices (m, 3) and their polygon (m,)."""
+    poly = np.repeat(np.arange(mesh.n_polygons), mesh.loop_totals - 2)
+    first = np.concatenate([[0], np.cumsum(mesh.loop_totals - 2)[:-1]])
+    k = np.arange(len(poly)) - first[poly]
+    base = mesh.loop_starts[poly]
+    return np.stack([base, base + k + 1, base + k + 2], axis=1), poly
+
+
+def _rasterise(tri_px: np.ndarray, tri_values: np.ndarray, w: int, h: int) -> tuple[np.ndarray, np.ndarray]:
+    """Barycentric interpolation of per-corner values (m, 3, 2) over triangles (m, 3, 2) px: (h, w, 2), mask."""
+    import cv2
+
+    ids = np.zeros((h, w), np.int32)
+    pts = np.round(tri_px * 16).astype(np.int32)
+    for t in range(len(pts)):
+        cv2.fillConvexPoly(ids, pts[t], t + 1, lineType=cv2.LINE_8, shift=4)
+    ys, xs = np.nonzero(ids)
+    tri = ids[ys, xs] - 1
+    p = np.stack([xs + 0.5, ys + 0.5], axis=1)
+    a, b, c = tri_px[tri, 0], tri_px[tri, 1], tri_px[tri, 2]
+    v0, v1, v2 = b - a, c - a, p - a
+    den = v0[:, 0] * v1[:, 1] - v1[:, 0] * v0[:, 1]
+    den = np.where(np.abs(den) < 1e-12, 1e-12, den)
+    wb = (v2[:, 0] * v1[:, 1] - v1[:, 0] * v2[:, 1]) / den
+    wc = (v0[:, 0] * v2[:, 1] - v2[:, 0] * v0[:, 1]) / den
+    wb, wc = np.clip(wb, 0, 1), np.clip(wc, 0, 1)
+    scale = np.maximum(wb + wc, 1.0)
+    wb, wc = wb / scale, wc / scale
+    wa = 1 - wb - wc
+    values = tri_values[tri]
+    out = np.zeros((h, w, 2), np.float32)
+    out[ys, xs] = wa[:, None] * values[:, 0] + wb[:, None] * values[:, 1] + wc[:, None] * values[:, 2]
+    return out, ids > 0
 
 
 def align_template(template: Template, mesh: PolyMesh, handle_vertices, size: int = 1024,
@@ -83,12 +138,12 @@ def align_template(template: Template, mesh: PolyMesh, handle_vertices, size: in
     template : the template (image + landmark pixels).
     mesh : PolyMesh with ``corner_uvs``.
     handle_vertices : (100,) int64 vertex index of each handle landmark.
-    size : pixels along the longer side of the face island's UV box.
-    margin : border around the handles' UV box, as a fraction of its size (paint outside it is cut off;
-        the box never leaves the face island's own box).
-    holdout : also compute the leave-one-out landing error of the feature points (report["holdout_px"]).
+    size : pixels along the longer side of the face's UV box.
+    margin : border around the handles' UV box, as a fraction of its size (paint outside it is cut off).
+    holdout : also compute the leave-one-out landing error of the feature points (report["holdout_px_*"]).
     """
     import cv2
+    from scipy.ndimage import distance_transform_edt
 
     t0 = time.perf_counter()
     handle_vertices = np.asarray(handle_vertices, dtype=np.int64)
@@ -96,60 +151,80 @@ def align_template(template: Template, mesh: PolyMesh, handle_vertices, size: in
         raise InvalidInputError(f"expected {len(HANDLE_LANDMARKS)} handle vertices, got {len(handle_vertices)}")
     handles = handle_uvs(mesh, handle_vertices)
     index_of = {int(lm): k for k, lm in enumerate(HANDLE_LANDMARKS)}
-    landmarks = [int(lm) for lm in template.landmarks if handles.on_island[index_of[int(lm)]]]
-    if len(landmarks) < 6:
-        raise InvalidInputError(f"only {len(landmarks)} of the template's feature points lie on the face's UV island: "
-                                "the face must be unwrapped as one island")
-    uv = handles.uv[[index_of[lm] for lm in landmarks]]
+    landmarks = [int(lm) for lm in template.landmarks]
     src = template.pixels(landmarks)
 
-    triangles = island_triangles_uv(mesh, handles.islands, handles.island)
+    # every vertex's template pixel, through the face's frontal plane
+    positions = mesh.vertices[handle_vertices]
+    frame = face_frame(positions)
+    centre = positions.mean(axis=0)
+    local = (mesh.vertices - centre) @ frame.T
+    frontal = local[:, :2] * [1.0, -1.0]                          # image convention: y down
+    used = np.array([index_of[lm] for lm in landmarks])
+    vertex_px = _tps(frontal[handle_vertices[used]], src)(frontal)
+
+    # the face's UV box: the handles on the face island, plus a margin
     on = handles.uv[handles.on_island]
     pad = margin * np.ptp(on, axis=0)
-    corners = triangles.reshape(-1, 2)
-    low = np.maximum(on.min(0) - pad, corners.min(0))
-    high = np.minimum(on.max(0) + pad, corners.max(0))
+    low, high = on.min(0) - pad, on.max(0) + pad
     extent = high - low
     w, h = (size, max(16, int(round(size * extent[1] / extent[0])))) if extent[0] >= extent[1] else \
         (max(16, int(round(size * extent[0] / extent[1]))), size)
     aligned = AlignedTemplate(template.name, template.emotion, np.zeros((h, w, 4), np.uint8),
                               (float(low[0]), float(low[1]), float(high[0]), float(high[1])), {})
-    dst = aligned.uv_to_pixel(uv)
-    aligned.points = {lm: p for lm, p in zip(landmarks, dst)}
+    aligned.points = {int(lm): p for lm, p, ok in zip(HANDLE_LANDMARKS, aligned.uv_to_pixel(handles.uv),
+                                                      handles.on_island) if ok}
 
-    # inverse warp: output pixel -> template pixel, exact on a coarse grid, bilinear in between
-    inverse = _tps(dst, src)
-    gx = np.arange(0, w + GRID_STEP, GRID_STEP, dtype=np.float64)
-    gy = np.arange(0, h + GRID_STEP, GRID_STEP, dtype=np.float64)
-    grid = np.stack(np.meshgrid(gx, gy), axis=-1).reshape(-1, 2)
-    coarse = inverse(grid).reshape(len(gy), len(gx), 2).astype(np.float32)
-    centres = np.stack(np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5), axis=-1).astype(np.float32) / GRID_STEP
-    maps = cv2.remap(coarse, centres[..., 0], centres[..., 1], cv2.INTER_LINEAR)   # (h, w, 2) template px
+    # front-facing triangles whose UVs reach into the box
+    corners, poly_of_tri = _triangles(mesh)
+    tri_verts = mesh.corner_verts[corners]
+    face_height = np.ptp(local[handle_vertices, 1])
+    front = (local[tri_verts, 2] > local[handle_vertices, 2].min() - FRONT_DEPTH * face_height).all(axis=1)
+    # ... and facing the front: surfaces under the chin or the nose share the frontal position of the
+    # skin in front of them and must not take its paint
+    p0, p1, p2 = local[tri_verts[:, 0]], local[tri_verts[:, 1]], local[tri_verts[:, 2]]
+    normal = np.cross(p1 - p0, p2 - p0)
+    facing = normal[:, 2] / np.maximum(np.linalg.norm(normal, axis=1), 1e-12)
+    facing *= np.sign(np.median(facing[front])) or 1.0         # either winding
+    front &= facing > MIN_FACING
+    tri_px = aligned.uv_to_pixel(mesh.corner_uvs[corners].reshape(-1, 2)).reshape(-1, 3, 2)
+    inside = (tri_px.max(axis=1) >= 0).all(axis=1) & (tri_px.min(axis=1) <= [w, h]).all(axis=1)
+    keep = np.flatnonzero(front & inside)
+    # where triangles overlap in UV (folds of a projected unwrap, other islands in the box), the face
+    # island wins, then the surface nearest the viewer: painter's order, drawn back to front
+    on_face = handles.islands[poly_of_tri[keep]] == handles.island
+    keep = keep[np.lexsort((local[tri_verts[keep], 2].mean(axis=1), on_face))]
+    maps, covered = _rasterise(tri_px[keep], vertex_px[tri_verts[keep]].astype(np.float32), w, h)
+    if MASK_DILATE:                                    # texels just outside the triangles copy their nearest
+        distance, (iy, ix) = distance_transform_edt(~covered, return_indices=True)
+        grow = (distance <= MASK_DILATE) & ~covered
+        maps[grow] = maps[iy[grow], ix[grow]]
+        covered = covered | grow
+
     image = template.image.astype(np.float32) / 255.0
     image[..., :3] *= image[..., 3:]
     warped = cv2.remap(image, maps[..., 0] - 0.5, maps[..., 1] - 0.5, cv2.INTER_LINEAR,
                        borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0, 0))
-
-    mask = np.zeros((h, w), np.uint8)
-    polys = np.round(aligned.uv_to_pixel(triangles.reshape(-1, 2)).reshape(-1, 3, 2) * 4).astype(np.int32)
-    cv2.fillPoly(mask, list(polys), 255, lineType=cv2.LINE_8, shift=2)
-    if MASK_DILATE:
-        mask = cv2.dilate(mask, np.ones((2 * MASK_DILATE + 1,) * 2, np.uint8))
-    alpha = warped[..., 3] * (mask > 0)
+    alpha = warped[..., 3] * covered
     rgb = np.where(alpha[..., None] > 1e-4, warped[..., :3] / np.maximum(warped[..., 3:], 1e-4), 0.0)
     aligned.image = np.round(np.clip(np.concatenate([rgb, alpha[..., None]], axis=2), 0, 1) * 255).astype(np.uint8)
 
-    # where the feature points actually land: template px the final map gives at each handle's pixel,
-    # converted to output px by the local scale of the warp
-    at = cv2.remap(maps, dst[:, :1].astype(np.float32) - 0.5, dst[:, 1:].astype(np.float32) - 0.5,
-                   cv2.INTER_LINEAR).reshape(-1, 2)
-    scale = np.sqrt(np.abs(np.linalg.det(np.cov(src.T))) / max(np.abs(np.linalg.det(np.cov(dst.T))), 1e-12)) ** 0.5
-    aligned.report = {"points_used": len(landmarks), "points_template": len(template.points),
-                      "handles_off_island": int((~handles.on_island).sum()),
+    # where the feature points land: the template pixel the texel of each handle (face island) looks up
+    px_per_template = np.sqrt(np.abs(np.linalg.det(np.cov(np.array(list(aligned.points.values())).T)))
+                              / max(np.abs(np.linalg.det(np.cov(src.T))), 1e-12)) ** 0.5
+    errors = []
+    for lm, p in aligned.points.items():
+        if lm in template.points:
+            x, y = np.clip(p.astype(int), 0, [w - 1, h - 1])
+            if covered[y, x]:
+                errors.append(np.linalg.norm(maps[y, x] - template.points[lm]))
+    aligned.report = {"points_used": len(landmarks), "points_on_face_island": len(aligned.points),
                       "handles_on_several_islands": int(handles.multi_island.sum()),
-                      "size": (w, h), "feature_error_px": float(np.abs(at - src).max() / scale),
+                      "size": (w, h), "triangles": len(keep),
+                      "feature_error_px": float(np.median(errors) * px_per_template) if errors else float("nan"),
+                      "feature_error_px_max": float(np.max(errors) * px_per_template) if errors else float("nan"),
                       "seconds": time.perf_counter() - t0}
     if holdout:
-        errors = holdout_error(src, dst)
-        aligned.report.update(holdout_px_mean=float(errors.mean()), holdout_px_max=float(errors.max()))
+        loo = holdout_error(frontal[handle_vertices[used]], src) * px_per_template
+        aligned.report.update(holdout_px_mean=float(loo.mean()), holdout_px_max=float(loo.max()))
     return aligned
