@@ -329,10 +329,13 @@ def _template_items(emotion: str):
     return items
 
 
-def _choice_props(emotion: str, default: str):
-    return (EnumProperty(name=INPUTS[emotion], items=_template_items(emotion), default=default),
-            StringProperty(name=f"{INPUTS[emotion]} Image", subtype='FILE_PATH',
-                           description="RGBA image (alpha = paint); feature points in <image>.json"))
+def _choice(emotion: str, default: str):
+    return EnumProperty(name=INPUTS[emotion], items=_template_items(emotion), default=default)
+
+
+def _image(emotion: str):
+    return StringProperty(name=f"{INPUTS[emotion]} Image", subtype='FILE_PATH',
+                          description="RGBA image (alpha = paint); feature points in <image>.json")
 
 
 class AVATAR_OT_apply_templates(AvatarOperator):
@@ -342,10 +345,14 @@ class AVATAR_OT_apply_templates(AvatarOperator):
     bl_label = "Apply Templates"
     bl_options = {'REGISTER', 'UNDO'}
 
-    happy, happy_image = _choice_props("happy", 'BLUSH')
-    angry, angry_image = _choice_props("angry", 'KUMADORI')
-    surprised, surprised_image = _choice_props("surprised", 'EYE_RINGS')
-    sad, sad_image = _choice_props("sad", 'TEARS')
+    happy: _choice("happy", 'BLUSH')
+    happy_image: _image("happy")
+    angry: _choice("angry", 'KUMADORI')
+    angry_image: _image("angry")
+    surprised: _choice("surprised", 'EYE_RINGS')
+    surprised_image: _image("surprised")
+    sad: _choice("sad", 'TEARS')
+    sad_image: _image("sad")
     roughness: BoolProperty(name="Glossy Paint", default=True,
                             description="The paint also lowers the skin's roughness where it covers it")
     size: IntProperty(name="Texture Size", default=TEXTURE_SIZE, min=128, max=4096,
