@@ -38,6 +38,7 @@ def add_shape_keys(obj: bpy.types.Object, offsets: dict[str, tuple[np.ndarray, n
         co[idx] += delta.astype(np.float32)
         key.points.foreach_set("co", co.ravel())
         key.slider_min, key.slider_max = 0.0, 1.0
+        key.value = 0.0                          # Blender 5.x starts new keys at 1.0
 
 
 def polymesh_from_mesh(mesh: bpy.types.Mesh):

@@ -174,6 +174,7 @@ def _ops_mesh(obj):
 
 def test_renders_show_the_kumadori_in_its_place_and_leave_the_skin(ext, head, empty_scene, tmp_path):
     tp = _ops(ext, "templates")
+    assert all(k.value == 0.0 for k in head.data.shape_keys.key_blocks), "the avatar starts neutral"
     report = tp.apply_templates(head, {"angry": builtin_template("kumadori"), "sad": builtin_template("tears")})
     _setup_render(ext, empty_scene, head)
     channels = tp.TemplateChannels(head)
