@@ -82,7 +82,10 @@ def build_group(aligned: dict, uv_map: str, roughness: float | None) -> tuple[bp
     for emotion in EXPRESSIONS:
         s = iface.new_socket(INPUTS[emotion], in_out='INPUT', socket_type='NodeSocketFloat')
         s.default_value, s.min_value, s.max_value = 0.0, 0.0, 1.0
-        s.subtype = 'FACTOR'
+        try:
+            s.subtype = 'FACTOR'                        # a slider in the UI (settable from Blender 4.2 on)
+        except (AttributeError, TypeError):
+            pass
     iface.new_socket("Color", in_out='OUTPUT', socket_type='NodeSocketColor')
     iface.new_socket("Roughness", in_out='OUTPUT', socket_type='NodeSocketFloat')
     nodes, links = group.nodes, group.links

@@ -228,3 +228,61 @@ def align_template(template: Template, mesh: PolyMesh, handle_vertices, size: in
         loo = holdout_error(frontal[handle_vertices[used]], src) * px_per_template
         aligned.report.update(holdout_px_mean=float(loo.mean()), holdout_px_max=float(loo.max()))
     return aligned
+
+
+def template_from_texture(image: np.ndarray, mesh: PolyMesh, handle_vertices, name: str = "painted",
+                          uv_box=(0.0, 0.0, 1.0, 1.0), emotion: str | None = None) -> Template:
+    """Turn paint made in one mesh's UV space into a portable template on the canonical face.
+
+    The inverse of :func:`align_template`: every canonical pixel finds the point of ``mesh``'s face in front
+    of it (same frontal frame and spline, from the handles to the canonical landmarks) and takes the paint
+    at that point's UV. The template then aligns to any other mesh like a built-in one.
+
+    Parameters
+    ----------
+    image : (h, w, 4) uint8 RGBA texture whose row 0 is the top (v = uv_box's v1), straight alpha.
+    mesh, handle_vertices : the mesh it was painted on and its 100 handle vertices.
+    uv_box : (u0, v0, u1, v1) part of the UV map the image covers (the whole map by default).
+    """
+    import cv2
+
+    from .canonical import CANVAS, canonical_points
+
+    handle_vertices = np.asarray(handle_vertices, dtype=np.int64)
+    if mesh.corner_uvs is None:
+        raise InvalidInputError("the mesh has no UV map: unwrap it (or add a UV map) first")
+    image = np.asarray(image)
+    if image.ndim != 3 or image.shape[2] != 4 or image.dtype != np.uint8:
+        raise InvalidInputError(f"the painted texture must be 8-bit RGBA, got {image.dtype} {image.shape}")
+    points = canonical_points()
+    target = np.array([points[int(lm)] for lm in HANDLE_LANDMARKS])
+    positions = mesh.vertices[handle_vertices]
+    frame = face_frame(positions)
+    local = (mesh.vertices - positions.mean(axis=0)) @ frame.T
+    frontal = local[:, :2] * [1.0, -1.0]
+    vertex_px = _tps(frontal[handle_vertices], target)(frontal)
+    corners, _ = _triangles(mesh)
+    tri_verts = mesh.corner_verts[corners]
+    face_height = np.ptp(local[handle_vertices, 1])
+    p0, p1, p2 = local[tri_verts[:, 0]], local[tri_verts[:, 1]], local[tri_verts[:, 2]]
+    normal = np.cross(p1 - p0, p2 - p0)
+    facing = normal[:, 2] / np.maximum(np.linalg.norm(normal, axis=1), 1e-12)
+    front = (local[tri_verts, 2] > local[handle_vertices, 2].min() - FRONT_DEPTH * face_height).all(axis=1)
+    facing *= np.sign(np.median(facing[front])) or 1.0
+    keep = np.flatnonzero(front & (facing > MIN_FACING))
+    keep = keep[np.argsort(local[tri_verts[keep], 2].mean(axis=1))]       # nearest surface drawn last
+    h, w = image.shape[:2]
+    u0, v0, u1, v1 = uv_box
+    uv = mesh.corner_uvs[corners[keep]]
+    texel = np.stack([(uv[..., 0] - u0) / (u1 - u0) * w, (v1 - uv[..., 1]) / (v1 - v0) * h], axis=-1)
+    maps, covered = _rasterise(vertex_px[tri_verts[keep]], texel.astype(np.float32), CANVAS, CANVAS)
+    colour = image.astype(np.float32) / 255.0
+    colour[..., :3] *= colour[..., 3:]
+    warped = cv2.remap(colour, maps[..., 0] - 0.5, maps[..., 1] - 0.5, cv2.INTER_LINEAR,
+                       borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0, 0))
+    alpha = warped[..., 3] * covered
+    rgb = np.where(alpha[..., None] > 1e-4, warped[..., :3] / np.maximum(warped[..., 3:], 1e-4), 0.0)
+    out = np.round(np.clip(np.concatenate([rgb, alpha[..., None]], axis=2), 0, 1) * 255).astype(np.uint8)
+    if not out[..., 3].any():
+        raise InvalidInputError("the texture has no paint on the face")
+    return Template(name, out, {int(lm): points[int(lm)] for lm in HANDLE_LANDMARKS}, emotion)
