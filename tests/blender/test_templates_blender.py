@@ -174,7 +174,7 @@ def _ops_mesh(obj):
 
 def test_renders_show_the_kumadori_in_its_place_and_leave_the_skin(ext, head, empty_scene, tmp_path):
     tp = _ops(ext, "templates")
-    assert all(k.value == 0.0 for k in head.data.shape_keys.key_blocks), "the avatar starts neutral"
+    assert all(k.value == 0.0 for k in list(head.data.shape_keys.key_blocks)[1:]), "the avatar starts neutral"
     report = tp.apply_templates(head, {"angry": builtin_template("kumadori"), "sad": builtin_template("tears")})
     _setup_render(ext, empty_scene, head)
     channels = tp.TemplateChannels(head)
@@ -192,9 +192,11 @@ def test_renders_show_the_kumadori_in_its_place_and_leave_the_skin(ext, head, em
         return (rgb[:, 0] - rgb[:, 1]).mean()
 
     neutral, half, full = (redness(renders[w], paint_px) for w in (0.0, 0.5, 1.0))
+    print(f"redness (R-G) under the strokes: {neutral:.1f} / {half:.1f} / {full:.1f} at 0 / 50 / 100 %")
     assert full - neutral > 60, (neutral, half, full)                 # crimson where the strokes are
     assert 0.25 < (half - neutral) / (full - neutral) < 0.8            # a smooth intermediate state
     skin_change = np.abs(renders[1.0] - renders[0.0])[skin_px[:, 1], skin_px[:, 0]].mean()
+    print(f"skin away from the paint: mean |change| {skin_change:.3f} over {len(skin_px)} vertices")
     assert skin_change < 1.0, skin_change                               # the skin elsewhere is unchanged
     # and sadness at zero weight changed nothing: its streaks would be blue
     blue = renders[1.0][paint_px[:, 1], paint_px[:, 0], 2].mean() - renders[0.0][paint_px[:, 1], paint_px[:, 0], 2].mean()
@@ -228,6 +230,7 @@ def test_a_second_differently_unwrapped_mesh_gets_the_same_paint(ext, head, empt
         masks.append(np.abs(painted - base).sum(axis=2) > 40)
     a, b = masks
     iou = (a & b).sum() / (a | b).sum()
+    print(f"painted pixels: {a.sum()} (MakeHuman UVs) / {b.sum()} (cylindrical UVs), IoU {iou:.3f}")
     assert a.sum() > 300 and iou > 0.75, (a.sum(), b.sum(), iou)
 
 
