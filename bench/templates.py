@@ -23,12 +23,12 @@ def main() -> int:
     from emotional_avatar.templates import BUILTIN_DRAWINGS, align_template, builtin_template
     from emotional_avatar.templates.avatar import default_handle_vertices
     from emotional_avatar.templates.builtin import FEATURE_LANDMARKS
-    from templatedata import cylindrical_copy
+    from templatedata import cylindrical_copy, reshaped_copy
     from test_templates import _agreement, _dots_template
 
     head = load_default_avatar().head
     handles = default_handle_vertices(head.n_vertices)
-    layouts = {"makehuman": head, "cylindrical": cylindrical_copy(head)}
+    layouts = {"makehuman": head, "cylindrical": cylindrical_copy(head), "reshaped": reshaped_copy(head)}
     for name in BUILTIN_DRAWINGS:
         t0 = time.perf_counter()
         builtin_template(name)
@@ -50,13 +50,15 @@ def main() -> int:
         print(f"{layout:11s} texture {r['size'][0]}x{r['size'][1]}, align {np.mean(times):.2f} s/template; "
               f"dot landing error median {np.median(errors):.2f} px, p90 {np.percentile(errors, 90):.2f} px "
               f"({len(errors)} dots); leave-one-out {r['holdout_px_mean']:.1f} px mean, {r['holdout_px_max']:.1f} max")
+    for layout in ("cylindrical", "reshaped"):
+        other = layouts[layout]
+        for name in BUILTIN_DRAWINGS:
+            n, a, b = _agreement(head, align_template(builtin_template(name), head, handles), other,
+                                 align_template(builtin_template(name), other, handles), handles)
+            pa, pb = a[:, 3] > 0.5, b[:, 3] > 0.5
+            print(f"makehuman vs {layout}, {name:10s}: {n} face vertices, painted IoU "
+                  f"{(pa & pb).sum() / max((pa | pb).sum(), 1):.3f}, alpha corr {np.corrcoef(a[:, 3], b[:, 3])[0, 1]:.3f}")
     other = layouts["cylindrical"]
-    for name in BUILTIN_DRAWINGS:
-        n, a, b = _agreement(head, align_template(builtin_template(name), head, handles), other,
-                             align_template(builtin_template(name), other, handles), handles)
-        pa, pb = a[:, 3] > 0.5, b[:, 3] > 0.5
-        print(f"two unwraps, {name:10s}: {n} face vertices, painted IoU {(pa & pb).sum() / max((pa | pb).sum(), 1):.3f}, "
-              f"alpha corr {np.corrcoef(a[:, 3], b[:, 3])[0, 1]:.3f}")
     on_a = align_template(builtin_template("kumadori"), head, handles)
     n, a, b = _agreement(head, on_a, other, align_template(on_a.as_template(), other, handles), handles)
     pa, pb = a[:, 3] > 0.5, b[:, 3] > 0.5

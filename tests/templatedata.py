@@ -33,6 +33,19 @@ def cylindrical_copy(mesh):
                     cylindrical_uvs(mesh.vertices, mesh.corner_verts, mesh.loop_starts, mesh.loop_totals))
 
 
+def reshaped_copy(mesh):
+    """A differently proportioned head: wider at the brow than at the jaw, shallower, cylindrically unwrapped."""
+    from emotional_avatar.mesh import PolyMesh
+
+    v = mesh.vertices.copy()
+    t = (v[:, 1] - v[:, 1].min()) / np.ptp(v[:, 1])
+    v[:, 0] *= 0.95 + 0.3 * t                           # non-affine: widens towards the top
+    v[:, 2] *= 0.85
+    v[:, 1] *= 1.1
+    return PolyMesh(v, mesh.loop_starts, mesh.loop_totals, mesh.corner_verts,
+                    cylindrical_uvs(v, mesh.corner_verts, mesh.loop_starts, mesh.loop_totals))
+
+
 def face_vertices(mesh, handle_vertices, radius: float = 0.05, hidden: float = 0.04) -> np.ndarray:
     """Vertices inside the face oval (frontal projection of the handles' hull) that a front view sees:
     none of their neighbours in the front view lies more than ``hidden`` in front (eye sockets are out)."""

@@ -270,3 +270,27 @@ def test_live_apply_and_bake_drive_the_template_factors(ext, head, empty_scene):
     tp.remove_templates(head)
     assert tree.animation_data is None or tree.animation_data.action is None or not any(
         True for _ in tp._fcurves(tree.animation_data.action, tree.animation_data))
+
+
+def test_templates_survive_save_and_reload(ext, head, empty_scene, tmp_path):
+    tp = _ops(ext, "templates")
+    mat_name = head.data.materials[0].name
+    before = snapshot(head.data.materials[0])
+    tp.apply_templates(head, {"surprised": builtin_template("eye rings")})
+    path = tmp_path / "avatar.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    head = bpy.data.objects["Avatar Head"]
+    image = next(i for i in bpy.data.images if i.name.startswith("EA template surprised"))
+    assert image.packed_file is not None and image.size[0] > 100
+    pixels = np.empty(image.size[0] * image.size[1] * 4, np.float32)
+    image.pixels.foreach_get(pixels)
+    assert pixels[3::4].max() == 1.0                          # the paint came back from the .blend
+    channels = tp.TemplateChannels(head)
+    channels.set({"EA surprised": 0.4})
+    assert bpy.data.materials[mat_name].node_tree.nodes["EA Templates"].inputs["Surprised"].default_value \
+        == pytest.approx(0.4)
+    channels.set({"EA surprised": 0.0})
+    tp.remove_templates(head)
+    after = snapshot(bpy.data.materials[mat_name])
+    assert after["nodes"] == before["nodes"] and after["links"] == before["links"]

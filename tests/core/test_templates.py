@@ -17,7 +17,7 @@ from emotional_avatar.templates.avatar import default_handle_vertices
 from emotional_avatar.templates.builtin import FEATURE_LANDMARKS
 from emotional_avatar.templates.canonical import canonical_points
 from emotional_avatar.templates.uv import handle_uvs, uv_islands
-from templatedata import cylindrical_copy, face_vertices, vertex_uvs
+from templatedata import cylindrical_copy, face_vertices, reshaped_copy, vertex_uvs
 
 
 @pytest.fixture(scope="module")
@@ -155,9 +155,9 @@ def _dots_template(radius=7) -> Template:
     return Template("dots", image, points)
 
 
-@pytest.mark.parametrize("layout", ["makehuman", "cylindrical"])
+@pytest.mark.parametrize("layout", ["makehuman", "cylindrical", "reshaped"])
 def test_feature_points_land_on_their_handles(head, handles, layout):
-    mesh = head if layout == "makehuman" else cylindrical_copy(head)
+    mesh = {"makehuman": lambda m: m, "cylindrical": cylindrical_copy, "reshaped": reshaped_copy}[layout](head)
     aligned = align_template(_dots_template(), mesh, handles, size=1024, holdout=True)
     report = aligned.report
     assert report["points_used"] >= 40 and report["feature_error_px"] < 1.0
@@ -212,17 +212,23 @@ def _agreement(mesh_a, tex_a, mesh_b, tex_b, handles):
     return ok.sum(), a, b
 
 
-@pytest.mark.parametrize("name", ["kumadori", "tears"])
-def test_one_template_paints_the_same_vertices_on_a_differently_unwrapped_head(head, handles, name):
-    other = cylindrical_copy(head)
+@pytest.mark.parametrize("name, make", [("kumadori", cylindrical_copy), ("tears", cylindrical_copy),
+                                        ("kumadori", reshaped_copy), ("eye rings", reshaped_copy)])
+def test_one_template_paints_the_same_vertices_on_a_differently_unwrapped_head(head, handles, name, make):
+    """Same template, other UV layout (and, reshaped, other face proportions): the same face vertices get paint."""
+    other = make(head)
     tex_a = align_template(builtin_template(name), head, handles)
     tex_b = align_template(builtin_template(name), other, handles)
     n, a, b = _agreement(head, tex_a, other, tex_b, handles)
     assert n > 600
     painted_a, painted_b = a[:, 3] > 0.5, b[:, 3] > 0.5
     iou = (painted_a & painted_b).sum() / (painted_a | painted_b).sum()
-    assert painted_a.sum() > 20 and iou > 0.85, iou
-    assert np.corrcoef(a[:, 3], b[:, 3])[0, 1] > 0.9
+    if make is cylindrical_copy:               # same surface: the same vertices, up to texel resampling
+        assert painted_a.sum() > 20 and iou > 0.85, iou
+        assert np.corrcoef(a[:, 3], b[:, 3])[0, 1] > 0.9
+    else:                                      # other proportions: paint follows the features, and in between
+        assert painted_a.sum() > 20 and iou > 0.6, iou     # the spline interpolates (p90 shift ~12 canvas px)
+        assert np.corrcoef(a[:, 3], b[:, 3])[0, 1] > 0.7
 
 
 def test_a_texture_drawn_on_one_mesh_uvs_transfers_to_another(head, handles):
