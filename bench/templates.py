@@ -44,8 +44,9 @@ def main() -> int:
                 continue
             x, y = aligned.points[lm].astype(int)
             around = labels[max(y - 2, 0):y + 3, max(x - 2, 0):x + 3]
-            if around.max() and stats[np.bincount(around[around > 0]).argmax(), 4] < 2000:
-                errors.append(np.linalg.norm(centroids[np.bincount(around[around > 0]).argmax()] + 0.5 - aligned.points[lm]))
+            label = np.bincount(around[around > 0]).argmax() if around.max() else 0
+            if label and stats[label, 4] < 2000:
+                errors.append(np.linalg.norm(centroids[label] + 0.5 - aligned.points[lm]))
         errors = np.array(errors)
         print(f"{layout:11s} texture {r['size'][0]}x{r['size'][1]}, align {np.mean(times):.2f} s/template; "
               f"dot landing error median {np.median(errors):.2f} px, p90 {np.percentile(errors, 90):.2f} px "
@@ -56,8 +57,9 @@ def main() -> int:
             n, a, b = _agreement(head, align_template(builtin_template(name), head, handles), other,
                                  align_template(builtin_template(name), other, handles), handles)
             pa, pb = a[:, 3] > 0.5, b[:, 3] > 0.5
-            print(f"makehuman vs {layout}, {name:10s}: {n} face vertices, painted IoU "
-                  f"{(pa & pb).sum() / max((pa | pb).sum(), 1):.3f}, alpha corr {np.corrcoef(a[:, 3], b[:, 3])[0, 1]:.3f}")
+            iou = (pa & pb).sum() / max((pa | pb).sum(), 1)
+            print(f"makehuman vs {layout}, {name:10s}: {n} face vertices, painted IoU {iou:.3f}, "
+                  f"alpha corr {np.corrcoef(a[:, 3], b[:, 3])[0, 1]:.3f}")
     other = layouts["cylindrical"]
     on_a = align_template(builtin_template("kumadori"), head, handles)
     n, a, b = _agreement(head, on_a, other, align_template(on_a.as_template(), other, handles), handles)

@@ -153,7 +153,8 @@ def _source(socket):
 
 def _skin_material(obj: bpy.types.Object) -> bpy.types.Material:
     for mat in obj.data.materials:
-        if mat is not None and mat.node_tree is not None and any(n.type == 'BSDF_PRINCIPLED' for n in mat.node_tree.nodes):
+        tree = mat.node_tree if mat is not None else None
+        if tree is not None and any(n.type == 'BSDF_PRINCIPLED' for n in tree.nodes):
             return mat
     raise AvatarError(f"'{obj.name}' has no node material with a Principled BSDF")
 
@@ -365,6 +366,9 @@ class AVATAR_OT_apply_templates(AvatarOperator):
     def poll(cls, context):
         obj = context.active_object
         return obj is not None and obj.type == 'MESH'
+
+    def invoke(self, context, event):
+        return context.window_manager.invoke_props_dialog(self)
 
     def chosen(self) -> dict:
         """emotion -> core Template, from the operator's settings."""

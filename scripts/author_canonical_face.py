@@ -30,7 +30,8 @@ def main() -> int:
     px = (xy - centre) * scale + CANVAS / 2
     doc = {"format": "emotional_avatar.canonical_face", "version": 1, "canvas": CANVAS,
            "how": "frontal orthographic view of the default avatar's handle vertices",
-           "points": {str(int(lm)): [round(float(x), 2), round(float(y), 2)] for lm, (x, y) in zip(HANDLE_LANDMARKS, px)}}
+           "points": {str(int(lm)): [round(float(x), 2), round(float(y), 2)]
+                      for lm, (x, y) in zip(HANDLE_LANDMARKS, px)}}
     rows = [f'  "{k}": {v}' for k, v in doc.pop("points").items()]
     head = json.dumps(doc)[:-1]
     CANONICAL_PATH.write_text(head + ',\n "points": {\n' + ",\n".join(rows) + "\n }}\n")

@@ -95,7 +95,8 @@ def brush(painter: Painter, control, width: float, rgb, taper=(0.15, 1.0), opaci
         rng = np.random.default_rng(seed)
         profile *= 1 + wobble * np.convolve(rng.normal(size=len(t) + 8), np.ones(9) / 9, "valid")
     tangent = np.gradient(path, axis=0)
-    normal = np.stack([-tangent[:, 1], tangent[:, 0]], 1) / np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-9)
+    length = np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-9)
+    normal = np.stack([-tangent[:, 1], tangent[:, 0]], 1) / length
     half = (width / 2 * profile)[:, None]
     outline = np.concatenate([path + normal * half, (path - normal * half)[::-1]])
     painter.over(painter.polygon(painter.mask(), outline), rgb, opacity, blur)
@@ -139,7 +140,8 @@ def draw_kumadori() -> np.ndarray:
                   s["forehead_in"] + side * 0.55 * e + up * 0.45 * e], 0.22 * e, DEEP_RED, taper=(0.6, 0.6), seed=2)
         # mehari: red over the upper lid swept up past the outer corner to the temple
         brush(p, [s["eye_in"] + up * 0.06 * e, s["eye_top"] + up * 0.32 * e,
-                  s["eye_out"] + up * 0.2 * e + side * 0.15 * e, _lerp(s["eye_out"], s["temple"], 0.75) + up * 0.75 * e],
+                  s["eye_out"] + up * 0.2 * e + side * 0.15 * e,
+                  _lerp(s["eye_out"], s["temple"], 0.75) + up * 0.75 * e],
               0.3 * e, CRIMSON, taper=(0.45, 0.8), wobble=0.06, seed=3)
         brush(p, [s["eye_in"] + up * 0.02 * e, s["eye_top"] + up * 0.1 * e,
                   s["eye_out"] + side * 0.1 * e, _lerp(s["eye_out"], s["temple"], 0.6) + up * 0.42 * e],

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import importlib
-import json
-import os
 
 import numpy as np
 import pytest
@@ -14,7 +12,6 @@ import bpy
 from emotional_avatar.errors import AvatarError
 from emotional_avatar.templates import builtin_template
 from emotional_avatar.templates.avatar import default_handle_vertices
-from emotional_avatar.templates.uv import handle_uvs
 from templatedata import cylindrical_uvs, face_vertices, vertex_uvs
 
 EMOTION_KEYS = ("EA happy", "EA angry", "EA surprised", "EA sad")
@@ -117,11 +114,10 @@ def test_mesh_without_uvs_is_refused(ext, head):
 RES = 200
 
 
-def _render(scene, path) -> np.ndarray:
+def _render(ext, scene, path) -> np.ndarray:
     import cv2
 
-    _ops_preview = importlib.import_module(f"{scene['ext']}.operators.preview")
-    _ops_preview.render_png(scene, str(path))
+    _ops(ext, "preview").render_png(scene, str(path))
     return cv2.imread(str(path))[:, :, ::-1].astype(np.float64)
 
 
@@ -131,7 +127,6 @@ def _setup_render(ext, scene, target):
     preview.configure_render(scene, "cycles", (RES, RES), 8)
     scene.cycles.use_denoising = False
     scene.cycles.seed = 7
-    scene["ext"] = ext.__name__
 
 
 def _pixels(scene, obj, vertices) -> np.ndarray:
@@ -145,14 +140,14 @@ def _pixels(scene, obj, vertices) -> np.ndarray:
     return np.clip(np.array(out), 0, RES - 1)
 
 
-def _paint_and_skin(obj, aligned, handles):
+def _paint_and_skin(ext, obj, aligned, handles):
     """Visible face vertices under opaque paint, and ones far from any paint (alpha dilated by 15 texels)."""
     import cv2
 
     from emotional_avatar.templates.align import AlignedTemplate
     from emotional_avatar.templates.uv import handle_uvs as huv
 
-    mesh = _ops_mesh(obj)
+    mesh = _ops(ext, "meshes").polymesh_from_mesh(obj.data)
     verts = face_vertices(mesh, handles)
     uv = vertex_uvs(mesh, verts, huv(mesh, handles))
     ok = ~np.isnan(uv[:, 0])
@@ -164,14 +159,6 @@ def _paint_and_skin(obj, aligned, handles):
     return verts[alpha > 0.8], verts[far]
 
 
-def _ops_mesh(obj):
-    from emotional_avatar.mesh import PolyMesh  # noqa: F401
-    import sys
-
-    meshes = next(m for n, m in sys.modules.items() if n.endswith("operators.meshes"))
-    return meshes.polymesh_from_mesh(obj.data)
-
-
 def test_renders_show_the_kumadori_in_its_place_and_leave_the_skin(ext, head, empty_scene, tmp_path):
     tp = _ops(ext, "templates")
     assert all(k.value == 0.0 for k in list(head.data.shape_keys.key_blocks)[1:]), "the avatar starts neutral"
@@ -181,9 +168,9 @@ def test_renders_show_the_kumadori_in_its_place_and_leave_the_skin(ext, head, em
     renders = {}
     for weight in (0.0, 0.5, 1.0):
         channels.set({"EA angry": weight, "EA sad": 0.0})
-        renders[weight] = _render(empty_scene, tmp_path / f"angry_{weight}.png")
+        renders[weight] = _render(ext, empty_scene, tmp_path / f"angry_{weight}.png")
     handles = default_handle_vertices()
-    paint, skin = _paint_and_skin(head, report["aligned"]["angry"], handles)
+    paint, skin = _paint_and_skin(ext, head, report["aligned"]["angry"], handles)
     paint_px, skin_px = _pixels(empty_scene, head, paint), _pixels(empty_scene, head, skin)
     assert len(paint_px) > 50 and len(skin_px) > 50
 
@@ -199,7 +186,8 @@ def test_renders_show_the_kumadori_in_its_place_and_leave_the_skin(ext, head, em
     print(f"skin away from the paint: mean |change| {skin_change:.3f} over {len(skin_px)} vertices")
     assert skin_change < 1.0, skin_change                               # the skin elsewhere is unchanged
     # and sadness at zero weight changed nothing: its streaks would be blue
-    blue = renders[1.0][paint_px[:, 1], paint_px[:, 0], 2].mean() - renders[0.0][paint_px[:, 1], paint_px[:, 0], 2].mean()
+    at = (paint_px[:, 1], paint_px[:, 0])
+    blue = renders[1.0][at][:, 2].mean() - renders[0.0][at][:, 2].mean()
     assert blue < 0
 
 
@@ -209,7 +197,7 @@ def test_a_second_differently_unwrapped_mesh_gets_the_same_paint(ext, head, empt
     other.data = head.data.copy()
     other.data.materials[0] = head.data.materials[0].copy()
     empty_scene.collection.objects.link(other)
-    mesh = _ops_mesh(other)
+    mesh = _ops(ext, "meshes").polymesh_from_mesh(other.data)
     layer = other.data.uv_layers.new(name="Cylinder")
     layer.data.foreach_set("uv", cylindrical_uvs(mesh.vertices, mesh.corner_verts, mesh.loop_starts,
                                                  mesh.loop_totals).astype(np.float32).ravel())
@@ -224,9 +212,9 @@ def test_a_second_differently_unwrapped_mesh_gets_the_same_paint(ext, head, empt
             obj.hide_render = obj is not shown
         channels = tp.TemplateChannels(shown)
         channels.set({"EA angry": 0.0})
-        base = _render(empty_scene, tmp_path / "base.png")
+        base = _render(ext, empty_scene, tmp_path / "base.png")
         channels.set({"EA angry": 1.0})
-        painted = _render(empty_scene, tmp_path / "painted.png")
+        painted = _render(ext, empty_scene, tmp_path / "painted.png")
         masks.append(np.abs(painted - base).sum(axis=2) > 40)
     a, b = masks
     iou = (a & b).sum() / (a | b).sum()

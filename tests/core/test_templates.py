@@ -8,6 +8,8 @@ import cv2
 import numpy as np
 import pytest
 
+from testdata import ROOT
+
 from emotional_avatar.errors import InvalidInputError
 from emotional_avatar.handles.layout import HANDLE_LANDMARKS
 from emotional_avatar.mesh import PolyMesh
@@ -250,3 +252,12 @@ def test_a_texture_drawn_on_one_mesh_uvs_transfers_to_another(head, handles):
 def test_alignment_is_fast(head, handles):
     aligned = align_template(builtin_template("blush"), head, handles)
     assert aligned.report["seconds"] < 2.0
+
+
+def test_the_templates_core_does_not_import_blender():
+    import subprocess
+    import sys
+
+    code = ("import sys, emotional_avatar.templates as t; t.builtin_template('tears'); "
+            "assert 'bpy' not in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=str(ROOT))
