@@ -12,6 +12,7 @@ import bpy
 from emotional_avatar.errors import AvatarError
 from emotional_avatar.templates import builtin_template
 from emotional_avatar.templates.avatar import default_handle_vertices
+from emotional_avatar.templates.uv import handle_uvs
 from templatedata import cylindrical_uvs, face_vertices, vertex_uvs
 
 EMOTION_KEYS = ("EA happy", "EA angry", "EA surprised", "EA sad")
@@ -282,3 +283,29 @@ def test_templates_survive_save_and_reload(ext, head, empty_scene, tmp_path):
     tp.remove_templates(head)
     after = snapshot(bpy.data.materials[mat_name])
     assert after["nodes"] == before["nodes"] and after["links"] == before["links"]
+
+
+def test_a_mesh_without_set_up_gets_its_handles_by_render_detect_raycast(ext, empty_scene):
+    """No rig and not the default avatar: the handles come from a face render (as Avatar Set-up finds them)."""
+    from emotional_avatar.avatar import load_default_avatar
+    from emotional_avatar.templates import align_template
+    from templatedata import reshaped_copy
+
+    meshes, materials, avatar = _ops(ext, "meshes"), _ops(ext, "materials"), _ops(ext, "avatar")
+    tp = _ops(ext, "templates")
+    polymesh = reshaped_copy(load_default_avatar().head)
+    obj = bpy.data.objects.new("Other Head", meshes.mesh_from_polymesh("Other Head", polymesh))
+    obj.matrix_world = avatar.CORE_TO_BLENDER
+    obj.data.materials.append(materials.make_skin_material())
+    empty_scene.collection.objects.link(obj)
+    report = tp.apply_templates(obj, {"angry": builtin_template("kumadori")})
+    found = report["aligned"]["angry"]
+    known = align_template(builtin_template("kumadori"), polymesh, default_handle_vertices())
+    assert found.report["points_used"] == 46
+    verts = face_vertices(polymesh, default_handle_vertices())
+    uv = vertex_uvs(polymesh, verts, handle_uvs(polymesh, default_handle_vertices()))
+    uv = uv[~np.isnan(uv[:, 0])]
+    a, b = found.sample(uv)[:, 3] > 0.5, known.sample(uv)[:, 3] > 0.5
+    iou = (a & b).sum() / (a | b).sum()
+    print(f"detected vs known handles: painted-vertex IoU {iou:.3f}")
+    assert a.sum() > 50 and iou > 0.5, iou
