@@ -36,6 +36,10 @@ classes = (AVATAR_OT_add_default_avatar, AVATAR_OT_add_default_accessories, AVAT
            AVATAR_OT_setup_avatar, AVATAR_OT_show_handle_markers, AVATAR_OT_resnap_handles,
            AVATAR_OT_bake_video)
 
+from .templates import classes as template_classes  # noqa: E402
+
+classes += template_classes
+
 
 def register():
     for cls in classes:

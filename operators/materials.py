@@ -14,7 +14,13 @@ def new_node_material(name: str) -> bpy.types.Material:
 
 
 def principled_node(tree) -> bpy.types.Node:
-    return next(n for n in tree.nodes if n.type == 'BSDF_PRINCIPLED')
+    """The material's Principled BSDF; a clear error when it has none."""
+    bsdf = next((n for n in tree.nodes if n.type == 'BSDF_PRINCIPLED'), None)
+    if bsdf is None:
+        from ..emotional_avatar.errors import AvatarError
+
+        raise AvatarError("the material has no Principled BSDF")
+    return bsdf
 
 
 def set_input(node, names: tuple[str, ...], value) -> None:
