@@ -13,6 +13,7 @@ ENGINES = {"cycles": ("CYCLES",), "eevee": ("BLENDER_EEVEE_NEXT", "BLENDER_EEVEE
 
 def world_bounds(obj: bpy.types.Object, children: bool = True) -> tuple[Vector, Vector]:
     """Bounding box of ``obj`` (and its mesh children: eyes, accessories) in world space."""
+    bpy.context.view_layer.update()          # children made a moment ago have no world matrix yet
     parts = [obj] + ([c for c in obj.children if c.type == 'MESH'] if children else [])
     corners = [p.matrix_world @ Vector(c) for p in parts for c in p.bound_box]
     low = Vector(tuple(min(c[i] for c in corners) for i in range(3)))

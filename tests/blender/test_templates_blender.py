@@ -225,12 +225,11 @@ def test_a_second_differently_unwrapped_mesh_gets_the_same_paint(ext, head, empt
 
 # -- live and bake --------------------------------------------------------------------------------
 def test_live_apply_and_bake_drive_the_template_factors(ext, head, empty_scene):
-    from emotional_avatar.animation.defaults import load_default_sets
+    from emotional_avatar.animation.defaults import expression_library
     from emotional_avatar.animation.driver import DriveFrame
 
     rig_ops, drive, tp = _ops(ext, "rig"), _ops(ext, "drive"), _ops(ext, "templates")
-    sets, details = load_default_sets()
-    rig, basis, offsets, mesh = rig_ops.compute_setup(head, sets, details, default_handle_vertices())
+    rig, basis, offsets, mesh = rig_ops.compute_setup(head, expression_library(), default_handle_vertices())
     rig_ops.write_setup(head, rig, basis, offsets, mesh)
     tp.apply_templates(head, {"angry": builtin_template("kumadori"), "happy": builtin_template("blush")})
     live = drive.LiveAvatar(head)
