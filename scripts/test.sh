@@ -13,7 +13,7 @@ status=0
 for env in blender45 blender53; do
   echo "== tests on $env ($(.venv/$env/bin/python -c 'import bpy; print("Blender", bpy.app.version_string)'))"
   t0=$(date +%s)
-  .venv/$env/bin/python -m pytest "$@" || status=$?
+  .venv/$env/bin/python -m pytest tests "$@" || status=$?
   echo "== $env suite took $(( $(date +%s) - t0 )) s"
 done
 exit $status
