@@ -158,7 +158,7 @@ def main():
         specs = sample_renders(args.per_class, args.cycles_per_class, args.seed)
         images, found = [], np.zeros(len(specs), bool)
         X = np.full((len(specs), len(FEATURE_NAMES)), np.nan)
-        head = np.zeros((len(specs), 3))
+        marks = np.full((len(specs), 468, 3), np.nan)
         start = time.perf_counter()
         for i, spec in enumerate(specs):
             rgb, _ = render(*spec)
@@ -166,7 +166,8 @@ def main():
             result = tracker.process_image(rgb)
             found[i] = result.face_found
             if result.face_found:
-                X[i], fit = features(result.landmarks, neutral)
+                marks[i] = result.landmarks
+                X[i] = features(result.landmarks, neutral)[0]
         print(f"{len(specs)} renders ({render.rendered} new, {render.seconds:.0f} s rendering; "
               f"{time.perf_counter() - start:.0f} s in all), {args.size}x{args.size}; face found in {found.sum()}")
     finally:
@@ -175,6 +176,8 @@ def main():
     engine = np.array([s[0] for s in specs])
     labels = np.array([s[1] for s in specs])
     pose = np.array([s[3] for s in specs])
+    np.savez(CACHE / "features.npz", X=X, labels=labels, engine=engine, pose=pose, found=found, marks=marks,
+             intensity=np.array([s[2] for s in specs]), neutral=neutral.landmarks)
     predicted = np.full(len(specs), "none", dtype=object)
     rules = PrototypeClassifier()
     predicted[found] = rules.predict(X[found])

@@ -21,6 +21,13 @@ WARN_RECALL = 0.90
 # carry noise for a given person (on the sad/happy video, held-out balanced accuracy 0.53 with scaling vs 0.86).
 # The SVC sees the AU measures (left/right pooled, units.py): 0.89 instead of 0.86 on that split, same elsewhere.
 SVC_PARAMS = {"C": 2.0, "kernel": "rbf", "gamma": 1.0}
+# C is chosen per user among these: the smallest whose cross-validated accuracy on the calibration frames is
+# within C_TOLERANCE of the best. C=2 (strong regularisation) is what extrapolates best on the real videos, and
+# their CV is 1.0 at every C, so they keep it; subtle expressions (the avatar's renders: brows move ~0.01 eye
+# span) need a larger C, and with C=2 their Platt probabilities even invert (30 calibration renders: 0.8 held-out
+# accuracy at C=2000 against 0.01 at C=2; bench/NOTES.md).
+C_CHOICES = (2.0, 20.0, 200.0, 2000.0)
+C_TOLERANCE = 0.01
 
 
 @dataclass
@@ -134,25 +141,48 @@ class ExpressionSVC(*_estimator_bases()):
         return log_p
 
 
-def build_svc() -> ExpressionSVC:
-    """The per-user classifier with the project's hyper-parameters."""
-    return ExpressionSVC(C=SVC_PARAMS["C"], gamma=SVC_PARAMS["gamma"])
+def build_svc(C: float | None = None) -> ExpressionSVC:
+    """The per-user classifier with the project's hyper-parameters (``C`` from ``select_C`` if given)."""
+    return ExpressionSVC(C=SVC_PARAMS["C"] if C is None else float(C), gamma=SVC_PARAMS["gamma"])
 
 
-def cross_validate(X: np.ndarray, y: np.ndarray, folds: int = 5) -> CalibrationReport:
+def _folds(y: np.ndarray, folds: int):
+    from sklearn.model_selection import StratifiedKFold
+
+    folds = int(min(folds, min(np.sum(y == c) for c in set(y))))
+    return StratifiedKFold(n_splits=folds, shuffle=True, random_state=0)
+
+
+def select_C(X: np.ndarray, y: np.ndarray, folds: int = 5) -> float:
+    """The smallest of ``C_CHOICES`` whose cross-validated accuracy is within ``C_TOLERANCE`` of the best.
+
+    X are named features (n, n_features); deterministic for given data (fixed folds and seeds).
+    """
+    from sklearn.model_selection import cross_val_score
+
+    X, y = _check(X, y)
+    A, cv = to_au(X), _folds(y, folds)
+    scores = [float(np.mean(cross_val_score(build_svc(C), A, y, cv=cv))) for C in C_CHOICES]
+    best = max(scores)
+    return next(C for C, score in zip(C_CHOICES, scores) if score >= best - C_TOLERANCE)
+
+
+def cross_validate(X: np.ndarray, y: np.ndarray, folds: int = 5, C: float | None = None) -> CalibrationReport:
     """Stratified k-fold predictions -> accuracy, recall per class and the confusion matrix.
 
-    Frames of one recording are strongly correlated, so this is optimistic; the bench tools evaluate
-    on separate segments as well.
+    ``C`` None = chosen by ``select_C`` on the same frames (as ``UserClassifier`` does), so the report
+    describes the classifier that is saved. Frames of one recording are strongly correlated, so this is
+    optimistic; the bench tools evaluate on separate segments as well.
     """
     from sklearn.metrics import confusion_matrix
-    from sklearn.model_selection import StratifiedKFold, cross_val_predict
+    from sklearn.model_selection import cross_val_predict
 
     X, y = _check(X, y)
     classes = tuple(c for c in CLASSES if c in set(y))
-    folds = int(min(folds, min(np.sum(y == c) for c in classes)))
-    cv = StratifiedKFold(n_splits=folds, shuffle=True, random_state=0)
-    predicted = cross_val_predict(build_svc(), to_au(X), y, cv=cv)
+    cv = _folds(y, folds)
+    folds = cv.n_splits
+    C = select_C(X, y) if C is None else C
+    predicted = cross_val_predict(build_svc(C), to_au(X), y, cv=cv)
     confusion = confusion_matrix(y, predicted, labels=list(classes))
     recall = {c: float(confusion[i, i] / max(confusion[i].sum(), 1)) for i, c in enumerate(classes)}
     warnings = [f"'{c}' is recognised in only {r:.0%} of its frames (< {WARN_RECALL:.0%}); "
@@ -166,13 +196,14 @@ class UserClassifier:
     """The per-user model: the neutral reference, the training features, and the SVC fitted on them.
 
     ``X`` (n, n_features) named features and ``y`` (n,) labels are kept: they are what is saved (see
-    ``persist.py``); the SVC itself sees their AU measures.
+    ``persist.py``); the SVC itself sees their AU measures. ``C`` None = chosen by ``select_C``.
     """
 
-    def __init__(self, neutral: Neutral, X: np.ndarray, y: np.ndarray):
+    def __init__(self, neutral: Neutral, X: np.ndarray, y: np.ndarray, C: float | None = None):
         self.neutral = neutral
         self.X, self.y = _check(X, y)
-        self.model = build_svc().fit(to_au(self.X), self.y)
+        self.C = select_C(self.X, self.y) if C is None else float(C)
+        self.model = build_svc(self.C).fit(to_au(self.X), self.y)
         self.classes_ = tuple(self.model.classes_)
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:

@@ -47,7 +47,7 @@ def to_json(classifier: UserClassifier, report=None) -> dict:
     check = classifier.X[:: max(1, len(classifier.X) // N_CHECK)][:N_CHECK]
     doc = {
         "schema": SCHEMA, "kind": KIND,
-        "feature_names": list(FEATURE_NAMES), "classes": list(CLASSES), "svc": SVC_PARAMS,
+        "feature_names": list(FEATURE_NAMES), "classes": list(CLASSES), "svc": {**SVC_PARAMS, "C": classifier.C},
         "neutral_landmarks": _array(classifier.neutral.landmarks),
         "features": _array(classifier.X), "labels": [str(v) for v in classifier.y],
         "check": {"features": _array(check), "decision": _array(classifier.decision_function(check))},
@@ -72,7 +72,11 @@ def from_json(doc: dict) -> UserClassifier:
     labels = doc.get("labels")
     if not isinstance(labels, list) or len(labels) != len(X):
         raise InvalidInputError("calibration file: 'labels' must list one label per feature row")
-    classifier = UserClassifier(neutral, X, np.array(labels, dtype=str))
+    svc = doc.get("svc")
+    C = svc.get("C") if isinstance(svc, dict) else None
+    if not isinstance(C, (int, float)) or isinstance(C, bool) or not np.isfinite(C) or C <= 0:
+        raise InvalidInputError("calibration file: 'svc' must give the SVC's C (a positive number)")
+    classifier = UserClassifier(neutral, X, np.array(labels, dtype=str), C=C)
     check = doc.get("check")
     if isinstance(check, dict):
         features = _read_array(check.get("features"), (n,), "check.features")

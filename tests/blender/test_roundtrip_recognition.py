@@ -1,0 +1,115 @@
+"""Round trip: render the default avatar in an expression (its ARKit face units, the animation recipes),
+find the face in the render and recognise the expression with the same pipeline as camera frames.
+
+Small Workbench renders (256 px, ~0.1-0.3 s each), so the whole module stays well under a minute.
+"""
+
+import numpy as np
+import pytest
+
+from emotional_avatar.animation.recipes import RECIPES
+from emotional_avatar.expression import CLASSES
+
+SIZE = 256
+
+
+def _weights(label, intensity=1.0):
+    return {unit: peak * intensity for unit, (peak, _, _) in RECIPES.get(label, {}).items()}
+
+
+@pytest.fixture(scope="module")
+def studio():
+    from emotional_avatar.cli.blender_layer import import_blender_module
+
+    module = import_blender_module("operators.expression_render")
+    studio = module.ExpressionStudio("workbench", SIZE)
+    studio.Light = module.Light
+    yield studio
+    studio.close()
+
+
+@pytest.fixture(scope="module")
+def tracker():
+    from emotional_avatar.landmarks import FaceTracker
+
+    return FaceTracker()
+
+
+def _landmarks(studio, tracker, label, intensity=1.0, pose=(0.0, 0.0, 0.0), light=None):
+    studio.set_units(_weights(label, intensity))
+    studio.set_pose(*pose)
+    studio.set_light(light or studio.Light())
+    result = tracker.process_image(studio.render())
+    assert result.face_found, f"no face in the {label} render at pose {pose}"
+    return result.landmarks
+
+
+@pytest.fixture(scope="module")
+def neutral(studio, tracker):
+    from emotional_avatar.expression.features import make_neutral
+
+    return make_neutral(_landmarks(studio, tracker, "neutral"))
+
+
+def test_render_is_a_lit_face_and_changes_with_the_face_units(studio):
+    studio.set_light(studio.Light())
+    studio.set_pose()
+    studio.set_units({})
+    rest = studio.render().astype(float)
+    studio.set_units(_weights("surprised"))
+    open_mouth = studio.render().astype(float)
+    assert rest.shape == (SIZE, SIZE, 3)
+    centre = rest[SIZE // 4: 3 * SIZE // 4, SIZE // 4: 3 * SIZE // 4]
+    assert centre.std() > 5 and abs(centre.mean() - rest[:10, :10].mean()) > 20   # a shaded head on a backdrop
+    assert np.abs(open_mouth - rest).max() > 50                                   # the shape keys deform it
+
+
+@pytest.mark.parametrize("label, pose", [("neutral", (0, 0, 0)), ("happy", (0, 0, 0)), ("surprised", (0, 0, 0)),
+                                         ("happy", (12, -5, 3)), ("surprised", (-12, 5, -3))])
+def test_rules_recognise_the_render_from_the_neutral_render(studio, tracker, neutral, label, pose):
+    from emotional_avatar.expression.features import features
+    from emotional_avatar.expression.prototypes import PrototypeClassifier
+
+    values, fit = features(_landmarks(studio, tracker, label, pose=pose), neutral)
+    probabilities = PrototypeClassifier().predict_proba(values[None])[0]
+    assert CLASSES[int(probabilities.argmax())] == label, dict(zip(CLASSES, probabilities.round(3)))
+
+
+def test_rules_see_the_smile_and_the_open_mouth_in_the_features(studio, tracker, neutral):
+    from emotional_avatar.expression.features import FEATURE_NAMES, features
+
+    happy = dict(zip(FEATURE_NAMES, features(_landmarks(studio, tracker, "happy"), neutral)[0]))
+    surprised = dict(zip(FEATURE_NAMES, features(_landmarks(studio, tracker, "surprised"), neutral)[0]))
+    assert happy["mouth_width"] > 0.05 and happy["lip_corner_up_r"] > 0.02 and happy["lip_corner_up_l"] > 0.02
+    assert surprised["mouth_open"] > 0.04 and surprised["mouth_width"] < 0
+
+
+def test_calibrated_svc_recognises_held_out_renders(studio, tracker, neutral):
+    """Calibrate on 10 renders per class (head turns, lights, intensities); test on 3 other views per class."""
+    from emotional_avatar.expression.calibration import UserClassifier
+    from emotional_avatar.expression.features import features
+
+    def light(name="Default", rotation=0.0, surface=(0.78, 0.55, 0.45)):
+        return studio.Light(studio_light=name, studio_rotation=rotation, surface=surface)
+
+    lights = [light(), light("studio.sl", 40), light("basic.sl", -40), light("paint.sl", 0, (0.6, 0.42, 0.3))]
+    train_views = [((yaw, pitch, yaw / 5), lights[k % len(lights)], 0.6 + 0.1 * (k % 5))
+                   for k, (yaw, pitch) in enumerate((y, p) for y in (-10, -5, 0, 5, 10) for p in (-4, 4))]
+    test_views = [((7, -2, -2), light("outdoor.sl", -30, (0.7, 0.5, 0.4)), 0.85),
+                  ((-8, 3, 1), light("studio.sl", 70), 0.95), ((2, 1, 0), light("rim.sl", 20), 0.75)]
+
+    def sample(views):
+        X, y = [], []
+        for label in CLASSES:
+            for pose, lighting, intensity in views:
+                marks = _landmarks(studio, tracker, label, intensity, pose, lighting)
+                X.append(features(marks, neutral)[0])
+                y.append(label)
+        return np.array(X), np.array(y)
+
+    X_train, y_train = sample(train_views)
+    X_test, y_test = sample(test_views)
+    clf = UserClassifier(neutral, X_train, y_train)
+    predicted = np.array(CLASSES)[clf.predict_proba(X_test).argmax(axis=1)]
+    wrong = [(t, p) for t, p in zip(y_test, predicted) if t != p]
+    assert len(wrong) <= 1, f"held-out renders misrecognised (true, predicted): {wrong} (C={clf.C})"
