@@ -114,12 +114,13 @@ def contact_sheet(images, captions, out, tile=160, columns=10):
     tiles = []
     for rgb, caption in zip(images, captions):
         h, w = rgb.shape[:2]
-        crop = rgb[int(0.08 * h): int(0.78 * h), int(0.15 * w): int(0.85 * w)]      # the face, not the neck
-        t = cv2.resize(crop[:, :, ::-1], (tile, tile), interpolation=cv2.INTER_AREA)
+        crop = rgb[int(0.12 * h): int(0.82 * h), int(0.15 * w): int(0.85 * w)]      # the face, not the neck
+        face = cv2.resize(crop[:, :, ::-1], (tile, tile), interpolation=cv2.INTER_AREA)
+        strip = np.zeros((32, tile, 3), np.uint8)                                  # captions below the face
         for line, text in enumerate(caption.split("\n")):
-            cv2.putText(t, text, (4, tile - 22 + 14 * line), cv2.FONT_HERSHEY_SIMPLEX, 0.38, (255, 255, 255), 1,
+            cv2.putText(strip, text, (4, 13 + 14 * line), cv2.FONT_HERSHEY_SIMPLEX, 0.38, (255, 255, 255), 1,
                         cv2.LINE_AA)
-        tiles.append(t)
+        tiles.append(np.vstack([face, strip]))
     while len(tiles) % columns:
         tiles.append(np.zeros_like(tiles[0]))
     rows = [np.hstack(tiles[i:i + columns]) for i in range(0, len(tiles), columns)]
@@ -191,6 +192,12 @@ def main():
         print(f"rules, |yaw| in [{low}, {high:.0f}): accuracy {np.mean(predicted[keep] == labels[keep]):.3f} "
               f"(n={keep.sum()})")
 
+    intensity = np.array([s[2] for s in specs])
+    strong = intensity >= 0.8
+    print(f"rules, expressions at 60-80% of the recipe: accuracy "
+          f"{np.mean(predicted[~strong & (labels != 'neutral')] == labels[~strong & (labels != 'neutral')]):.3f}; "
+          f"at 80-100%: {np.mean(predicted[strong] == labels[strong]):.3f}")
+
     index = np.arange(len(specs))
     splits = {
         "alternate renders (even -> odd)": (index % 2 == 0, index % 2 == 1),
@@ -205,7 +212,12 @@ def main():
         ok = found[test]
         out[ok] = np.array(classes)[clf.predict_proba(X[test][ok]).argmax(axis=1)]
         svc_predicted[name] = (test, out)
-        report(f"per-user SVC, {name}: train {train.sum()} / test {test.sum()}", labels[test], out, classes)
+        report(f"per-user SVC, {name}: train {train.sum()} / test {test.sum()} (C={clf.C:g})", labels[test], out,
+               classes)
+        weak = ~strong[test] & (labels[test] != "neutral")
+        print(f"  expressions at 60-80%: accuracy {np.mean(out[weak] == labels[test][weak]):.3f} (n={weak.sum()}); "
+              f"at 80-100%: {np.mean(out[strong[test]] == labels[test][strong[test]]):.3f} "
+              f"(n={strong[test].sum()})")
     print("\ncalibration report (5-fold CV over all renders)\n" + cross_validate(X[found], labels[found]).text())
 
     # contact sheet: two renders per class and engine, with the rules' and the SVC's answers
@@ -217,7 +229,7 @@ def main():
                 f"R:{predicted[i]} S:{svc.get(i, '-')}" for i in pick]
     from pathlib import Path
 
-    contact_sheet([images[i] for i in pick], captions, Path(args.sheet))
+    contact_sheet([images[i] for i in pick], captions, Path(args.sheet), columns=len(classes))
 
 
 if __name__ == "__main__":
