@@ -136,3 +136,34 @@ def test_analyzer_reports_frames_without_a_face():
     assert all(r.face_found and r.label == "neutral" for r in out if r.index != 99)
     assert out[-1].head_euler.shape == (3,) and np.abs(out[-1].head_euler).max() < 10
     t.reset()
+
+
+def test_c_is_chosen_per_user_and_kept_in_the_calibration():
+    from emotional_avatar.expression.calibration import C_CHOICES, select_C
+    from emotional_avatar.expression.features import FEATURE_NAMES
+
+    neutral, X, y = _calibration_set()
+    clf = UserClassifier(neutral, X, y)
+    # the real smile video separates at every C, so the most regularised one is kept
+    assert clf.C == C_CHOICES[0] == select_C(X, y)
+    # a subtle expression, as brows on the avatar's renders: the man's real neutral frames, every other one
+    # with the inner brows lowered by 0.01 eye span. C=2 under-fits it (CV at chance); a larger C is chosen.
+    still = X[y == "neutral"].copy()
+    brows = [FEATURE_NAMES.index(f) for f in ("inner_brow_raise_r", "inner_brow_raise_l", "brow_gap")]
+    still[1::2, brows] -= 0.01
+    labels = np.where(np.arange(len(still)) % 2, "angry", "neutral")
+    assert cross_validate(still, labels, C=2.0).accuracy < 0.7
+    subtle = UserClassifier(neutral, still, labels)
+    assert subtle.C > C_CHOICES[0] and cross_validate(still, labels).accuracy > 0.9
+    doc = to_json(subtle)
+    assert doc["svc"]["C"] == subtle.C
+    again = from_json(json.loads(json.dumps(doc)))
+    assert again.C == subtle.C and np.allclose(again.predict_proba(still), subtle.predict_proba(still))
+    # a file written before C was chosen (C=2) reloads with C=2; a missing C is an error
+    old = json.loads(json.dumps(doc))
+    old["svc"]["C"] = 2.0
+    old.pop("check")
+    assert from_json(old).C == 2.0
+    old["svc"] = {}
+    with pytest.raises(InvalidInputError, match="C"):
+        from_json(old)
