@@ -11,7 +11,8 @@ weight times one intensity drawn from 60-100%; neutral = all units 0). Every ren
 (yaw +-20, pitch +-10, roll +-5 degrees, turned about the neck) and light: Workbench with one of six studio
 lights, rotated, on a surface colour from pale to dark skin; Cycles (8 samples, denoised) with the key
 light moved by +-60 degrees azimuth / +-25 elevation, key and fill energies x0.4-2 and a colour temperature
-of 2700-7500 K. Renders are cached under build/avatar_renders/ (keyed by every parameter).
+of 2700-7500 K. Renders are cached under build/avatar_renders/ (keyed by every parameter), with the
+features and landmarks of a run (features_<size>_seed<seed>.npz) for further analysis.
 
 Each render goes through the same pipeline as a camera frame: ``FaceTracker.process_image`` ->
 ``features`` (head pose removed against the neutral) -> classifier.
@@ -177,7 +178,7 @@ def main():
     engine = np.array([s[0] for s in specs])
     labels = np.array([s[1] for s in specs])
     pose = np.array([s[3] for s in specs])
-    np.savez(CACHE / "features.npz", X=X, labels=labels, engine=engine, pose=pose, found=found, marks=marks,
+    np.savez(CACHE / f"features_{args.size}_seed{args.seed}.npz", X=X, labels=labels, engine=engine, pose=pose, found=found, marks=marks,
              intensity=np.array([s[2] for s in specs]), neutral=neutral.landmarks)
     predicted = np.full(len(specs), "none", dtype=object)
     rules = PrototypeClassifier()
