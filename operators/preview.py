@@ -12,10 +12,16 @@ ENGINES = {"cycles": ("CYCLES",), "eevee": ("BLENDER_EEVEE_NEXT", "BLENDER_EEVEE
 
 
 def world_bounds(obj: bpy.types.Object, children: bool = True) -> tuple[Vector, Vector]:
-    """Bounding box of ``obj`` (and its mesh children: eyes, accessories) in world space."""
-    bpy.context.view_layer.update()          # children made a moment ago have no world matrix yet
-    parts = [obj] + ([c for c in obj.children if c.type == 'MESH'] if children else [])
-    corners = [p.matrix_world @ Vector(c) for p in parts for c in p.bound_box]
+    """Bounding box of ``obj`` (and its mesh children: eyes, accessories) in world space.
+
+    Children's world matrices are composed here: for objects made a moment ago, or in a scene that
+    is not the context's, Blender has not evaluated ``matrix_world`` yet.
+    """
+    parts = [(obj, obj.matrix_world)]
+    if children:
+        parts += [(c, obj.matrix_world @ c.matrix_parent_inverse @ c.matrix_basis)
+                  for c in obj.children if c.type == 'MESH']
+    corners = [matrix @ Vector(c) for part, matrix in parts for c in part.bound_box]
     low = Vector(tuple(min(c[i] for c in corners) for i in range(3)))
     high = Vector(tuple(max(c[i] for c in corners) for i in range(3)))
     return low, high
