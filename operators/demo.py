@@ -1,33 +1,95 @@
-"""The demo job: default avatar into a new .blend, saved, and a headless preview render."""
+"""The main job: default avatar with accessories and templates, a real sample video baked onto it,
+the .blend saved, a preview and a contact sheet rendered headless."""
 
 from __future__ import annotations
 
 import time
 from pathlib import Path
 
+import numpy as np
 import bpy
 
-from .jobs import default_scene
+from .jobs import apply_default_templates, bake_onto, default_scene
 from .preview import add_camera_and_lights, configure_render, render_png
 
 
+def _video_frames(video: Path, indices) -> dict[int, np.ndarray]:
+    import cv2
+
+    capture, frames, wanted = cv2.VideoCapture(str(video)), {}, set(indices)
+    index = 0
+    while wanted - frames.keys():
+        ok, bgr = capture.read()
+        if not ok:
+            break
+        if index in wanted:
+            frames[index] = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+        index += 1
+    capture.release()
+    return frames
+
+
+def render_contact_sheet(scene, head, video: Path, report, path: Path, count: int = 8, size: int = 240) -> Path:
+    """Render ``count`` baked frames beside the video frames they came from, in one PNG."""
+    import cv2
+
+    from ..emotional_avatar.expression.sheet import contact_sheet
+
+    old = (scene.render.resolution_x, scene.render.resolution_y, scene.render.filepath)
+    scene.render.resolution_x = scene.render.resolution_y = size
+    picks = np.linspace(0, report.frames - 1, count).round().astype(int)
+    frames = _video_frames(video, picks)
+    fps = scene.render.fps / scene.render.fps_base
+    tiles = []
+    for index in picks:
+        scene.frame_set(int(round(scene.frame_start + report.times[index] * fps)))
+        tile_path = path.parent / f".sheet_{index}.png"
+        render_png(scene, str(tile_path))
+        avatar = cv2.cvtColor(cv2.imread(str(tile_path)), cv2.COLOR_BGR2RGB)
+        tile_path.unlink()
+        source = frames.get(index, np.zeros((size, size, 3), np.uint8))
+        source = cv2.resize(source, (int(source.shape[1] * size / source.shape[0]), size))
+        tile = np.hstack([source, avatar])
+        caption = f"{report.times[index]:.1f}s {report.label_per_frame[index] or 'no face'}"
+        cv2.putText(tile, caption, (8, size - 12), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 0, 0), 3)
+        cv2.putText(tile, caption, (8, size - 12), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 0), 1)
+        tiles.append(tile)
+    sheet = contact_sheet(tiles, columns=2, tile_width=tiles[0].shape[1])
+    cv2.imwrite(str(path), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
+    scene.render.resolution_x, scene.render.resolution_y, scene.render.filepath = old
+    return path
+
+
 def run_demo(out_dir: Path, engine: str = "cycles", samples: int = 24, resolution=(640, 640),
-             accessories: bool = True, log=print) -> tuple[Path, Path]:
-    """Build the demo scene from scratch (default avatar, accessories, set-up), save ``avatar.blend``
-    and render ``avatar.png``."""
+             accessories: bool = True, templates: bool = True, video: Path | None = None,
+             sheet_frames: int = 8, log=print) -> dict:
+    """The whole job; returns the paths written. ``video=None`` bakes nothing (preview only)."""
     out_dir = Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     head = default_scene(accessories)
+    if templates:
+        apply_default_templates(head)
     log(f"avatar set up ({time.perf_counter() - start:.1f} s): {len(head.children)} parts, "
-        f"{len(head.data.shape_keys.key_blocks) - 1} shape keys")
+        f"{len(head.data.shape_keys.key_blocks) - 1} shape keys{', templates' if templates else ''}")
     scene = bpy.context.scene
+    report = None
+    if video is not None:
+        report = bake_onto(head, Path(video), log=log)
     add_camera_and_lights(scene, head)
     configure_render(scene, engine, resolution, samples)
-    blend_path, png_path = out_dir / "avatar.blend", out_dir / "avatar.png"
-    bpy.ops.wm.save_as_mainfile(filepath=str(blend_path))
-    log(f"saved {blend_path}")
-    start = time.perf_counter()
-    render_png(scene, str(png_path))
-    log(f"rendered {png_path} ({engine}, {time.perf_counter() - start:.1f} s)")
-    return blend_path, png_path
+    written = {"blend": out_dir / "avatar.blend", "preview": out_dir / "avatar.png"}
+    bpy.ops.wm.save_as_mainfile(filepath=str(written["blend"]))
+    log(f"saved {written['blend']}")
+    if report is not None:                         # preview at the baked frame that is happiest
+        happiest = int(np.argmax(report.channel("EA happy")))
+        fps = scene.render.fps / scene.render.fps_base
+        scene.frame_set(int(round(scene.frame_start + report.times[happiest] * fps)))
+    t = time.perf_counter()
+    render_png(scene, str(written["preview"]))
+    log(f"rendered {written['preview']} ({engine}, {time.perf_counter() - t:.1f} s)")
+    if report is not None and sheet_frames > 0:
+        written["sheet"] = render_contact_sheet(scene, head, Path(video), report,
+                                                out_dir / "contact_sheet.png", sheet_frames)
+        log(f"rendered {written['sheet']} ({sheet_frames} baked frames beside the video)")
+    return written

@@ -76,11 +76,20 @@ class LiveAvatar:
 
 @dataclass
 class BakeReport:
+    """What a bake did: counts, timings, and the baked channels for checks and contact sheets."""
+
     frames: int = 0
     faces: int = 0
     seconds: float = 0.0
     stage_seconds: dict = field(default_factory=dict)
     labels: dict = field(default_factory=dict)
+    times: np.ndarray | None = None               # (T,) video time of each baked frame
+    values: list = field(default_factory=list)    # per frame: shape-key name -> value
+    label_per_frame: list = field(default_factory=list)
+
+    def channel(self, name: str) -> np.ndarray:
+        """One baked shape-key channel over the frames."""
+        return np.array([v[name] for v in self.values])
 
     @property
     def fps(self) -> float:
@@ -137,6 +146,7 @@ def bake_video(obj: bpy.types.Object, source, analyzer, settings: DriveSettings 
         quats.append(last_quat)
         report.faces += drive.face_found
         report.labels[drive.label] = report.labels.get(drive.label, 0) + 1
+        report.label_per_frame.append(drive.label)
         step_seconds += time.perf_counter() - s0
         if progress is not None:
             progress(min(len(times) / total, 1.0))
@@ -147,6 +157,7 @@ def bake_video(obj: bpy.types.Object, source, analyzer, settings: DriveSettings 
     analysed = time.perf_counter()
     _write_bake(obj, avatar, frame_start, np.array(times), values, np.array(live), np.array(quats))
     report.frames = len(times)
+    report.times, report.values = np.array(times), values
     report.seconds = time.perf_counter() - t0
     report.stage_seconds = {"analysis+step (overlapped)": analysed - t0, "step (main thread)": step_seconds,
                             "keyframes": time.perf_counter() - analysed}

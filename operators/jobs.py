@@ -47,35 +47,56 @@ def _match_frame_rate(scene: bpy.types.Scene, fps: float | None) -> None:
     scene.render.fps, scene.render.fps_base = (whole, base) if abs(base - 1.001) < 5e-4 else (whole, 1.0)
 
 
-def run_bake(video: Path, out: Path, blend: Path | None = None, object_name: str | None = None,
-             calibration: Path | None = None, settings=None, frame_start: int = 1,
-             accessories: bool = True, log=print):
-    """Bake ``video`` onto an avatar (from ``blend`` or the default one) and save ``out``."""
+def bake_onto(obj: bpy.types.Object, video: Path, calibration: Path | None = None, settings=None,
+              frame_start: int = 1, match_rate: bool = True, log=print):
+    """Bake ``video`` onto a set-up ``obj`` in the current file; returns the BakeReport."""
     from ..emotional_avatar.capture import open_source
     from ..emotional_avatar.expression.analyzer import ExpressionAnalyzer
     from ..emotional_avatar.expression.persist import load
     from .drive import bake_video
 
-    classifier = load(calibration) if calibration else None      # fail on a bad file before any work
+    classifier = load(calibration) if calibration else None
     source = open_source(str(video))
-    try:
-        if blend is not None:
-            if not Path(blend).is_file():
-                raise InvalidInputError(f"no such .blend file: {blend}")
-            bpy.ops.wm.open_mainfile(filepath=str(blend))
-            obj = _find_avatar(object_name)
-        else:
-            obj = default_scene(accessories)
-            _match_frame_rate(bpy.context.scene, getattr(source, "fps", None))
-    except AvatarError:
-        source.release()
-        raise
+    if match_rate:
+        _match_frame_rate(bpy.context.scene, getattr(source, "fps", None))
     report = bake_video(obj, source, ExpressionAnalyzer(classifier=classifier), settings, frame_start)
-    out = Path(out).resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    bpy.ops.wm.save_as_mainfile(filepath=str(out))
     log(f"baked {report.frames} frames ({report.faces} with a face) onto '{obj.name}' at {report.fps:.0f} frames/s")
     log("stages: " + ", ".join(f"{k} {v:.2f} s" for k, v in report.stage_seconds.items()))
     log("labels: " + ", ".join(f"{k} {v}" for k, v in sorted(report.labels.items(), key=lambda kv: -kv[1])))
+    return report
+
+
+def apply_default_templates(head: bpy.types.Object) -> None:
+    """The built-in template of each emotion (kumadori, tears, blush, eye rings) on ``head``'s skin."""
+    from ..emotional_avatar.templates import DEFAULT_FOR_EMOTION, builtin_template
+    from .templates import apply_templates
+
+    apply_templates(head, {emotion: builtin_template(name) for emotion, name in DEFAULT_FOR_EMOTION.items()})
+
+
+def run_bake(video: Path, out: Path, blend: Path | None = None, object_name: str | None = None,
+             calibration: Path | None = None, settings=None, frame_start: int = 1,
+             accessories: bool = True, templates: bool = True, log=print):
+    """Bake ``video`` onto an avatar (from ``blend``, or the default one with its accessories and
+    templates) and save ``out``; returns the BakeReport."""
+    from ..emotional_avatar.capture import open_source
+    from ..emotional_avatar.expression.persist import load
+
+    if calibration:
+        load(calibration)                                   # a bad file fails before any work
+    open_source(str(video)).release()                       # so does an unreadable video
+    if blend is not None:
+        if not Path(blend).is_file():
+            raise InvalidInputError(f"no such .blend file: {blend}")
+        bpy.ops.wm.open_mainfile(filepath=str(blend))
+        obj = _find_avatar(object_name)
+    else:
+        obj = default_scene(accessories)
+        if templates:
+            apply_default_templates(obj)
+    report = bake_onto(obj, video, calibration, settings, frame_start, match_rate=blend is None, log=log)
+    out = Path(out).resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    bpy.ops.wm.save_as_mainfile(filepath=str(out))
     log(f"saved {out}")
     return report

@@ -38,3 +38,8 @@ def model_path(name: str) -> Path:
     if name not in MODEL_FILES:
         raise KeyError(f"unknown model {name!r}; known: {sorted(MODEL_FILES)}")
     return require_file(data_dir() / "models" / MODEL_FILES[name], f"model file '{MODEL_FILES[name]}'")
+
+
+def sample_video(name: str = "sad_to_happy_640x360.mp4") -> Path:
+    """A sample face video fetched by set-up (py-feat's test videos, MIT): the main command's default input."""
+    return require_file(data_dir() / "samples" / name, f"sample video '{name}'")

@@ -29,14 +29,19 @@ def _check_outputs(out):
     return image
 
 
-def test_demo_cycles_writes_blend_and_png(tmp_path):
-    result = _run_demo(tmp_path, "--resolution", "256", "256", "--samples", "4")
+def test_demo_bakes_the_sample_and_renders_a_contact_sheet(tmp_path):
+    import cv2
+
+    result = _run_demo(tmp_path, "--resolution", "256", "256", "--samples", "4", "--sheet-frames", "2")
     assert result.returncode == 0, result.stderr[-2000:]
     _check_outputs(tmp_path)
+    assert "baked 472 frames" in result.stdout
+    sheet = cv2.imread(str(tmp_path / "contact_sheet.png"))
+    assert sheet is not None and sheet.shape[0] == 240 and sheet.std() > 10     # one row: 2 frames + renders
 
 
 def test_demo_blend_reloads_with_the_avatar(tmp_path):
-    result = _run_demo(tmp_path, "--engine", "workbench", "--resolution", "200", "200")
+    result = _run_demo(tmp_path, "--engine", "workbench", "--resolution", "200", "200", "--no-bake")
     assert result.returncode == 0, result.stderr[-2000:]
     _check_outputs(tmp_path)
     check = ("import bpy, sys; bpy.ops.wm.open_mainfile(filepath=sys.argv[1]); "
