@@ -97,6 +97,9 @@ class BakeReport:
 
 
 MIRROR_KEY_PREFIX = "EA mirror "
+#: key tolerance is given for 0..1 weights; the head's channels scale it: metres (a 0.01 weight
+#: tolerance keeps the head within 0.1 mm) and quaternion components (0.001 ~ 0.1 degree)
+HEAD_TOLERANCE = {"location": 0.01, "rotation_quaternion": 0.1}
 MAX_MIRROR_MODES = 16
 MIRROR_ENERGY = 0.999
 
@@ -185,9 +188,10 @@ def _write_bake(obj, avatar: LiveAvatar, frame_start: int, times, values, live, 
                 key = target.data.shape_keys.key_blocks.get(name) or target.shape_key_add(name=name, from_mix=False)
                 key.slider_min, key.slider_max = -10.0, 10.0
                 key.points.foreach_set("co", (rest + spread(mode.astype(np.float32))).ravel())
+    tolerance = avatar.driver.settings.key_tolerance
     for target, _, _ in targets:
         for name, channel in channels.items():
-            write_keys(target.data.shape_keys, f'key_blocks["{name}"].value', frames, channel)
+            write_keys(target.data.shape_keys, f'key_blocks["{name}"].value', frames, channel, tolerance=tolerance)
     avatar.templates.write_keys(frames, channels)     # template mix factors, on the material's node tree
     if avatar.driver.settings.head_rotation:
         obj.rotation_mode = 'QUATERNION'
@@ -198,8 +202,9 @@ def _write_bake(obj, avatar: LiveAvatar, frame_start: int, times, values, live, 
         flips = np.cumsum(np.r_[0, (rotations[1:] * rotations[:-1]).sum(1) < 0]) % 2 == 1
         rotations[flips] *= -1                        # q and -q are one rotation: keep the curve continuous
         for axis in range(3):
-            write_keys(obj, "location", frames, locations[:, axis], axis)
+            write_keys(obj, "location", frames, locations[:, axis], axis, tolerance * HEAD_TOLERANCE["location"])
         for axis in range(4):
-            write_keys(obj, "rotation_quaternion", frames, rotations[:, axis], axis)
+            write_keys(obj, "rotation_quaternion", frames, rotations[:, axis], axis,
+                       tolerance * HEAD_TOLERANCE["rotation_quaternion"])
     scene.frame_start = frame_start
     scene.frame_end = int(np.ceil(frames[-1]))

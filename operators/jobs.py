@@ -76,9 +76,10 @@ def apply_default_templates(head: bpy.types.Object) -> None:
 
 def run_bake(video: Path, out: Path, blend: Path | None = None, object_name: str | None = None,
              calibration: Path | None = None, settings=None, frame_start: int = 1,
-             accessories: bool = True, templates: bool = True, log=print):
+             accessories: bool = True, templates: bool = True, preview: Path | None = None, log=print):
     """Bake ``video`` onto an avatar (from ``blend``, or the default one with its accessories and
-    templates) and save ``out``; returns the BakeReport."""
+    templates) and save ``out``; optionally render a contact sheet of baked frames to ``preview``.
+    Returns the BakeReport."""
     from ..emotional_avatar.capture import open_source
     from ..emotional_avatar.expression.persist import load
 
@@ -99,4 +100,14 @@ def run_bake(video: Path, out: Path, blend: Path | None = None, object_name: str
     out.parent.mkdir(parents=True, exist_ok=True)
     bpy.ops.wm.save_as_mainfile(filepath=str(out))
     log(f"saved {out}")
+    if preview is not None:
+        from .demo import render_contact_sheet
+        from .preview import add_camera_and_lights, configure_render
+
+        scene = bpy.context.scene
+        if scene.camera is None:
+            add_camera_and_lights(scene, obj)
+            configure_render(scene, "cycles", (240, 240), 8)
+        render_contact_sheet(scene, obj, Path(video), report, Path(preview).resolve())
+        log(f"rendered {preview}")
     return report

@@ -25,8 +25,15 @@ def ensure_fcurve(id_data: bpy.types.ID, data_path: str, index: int = 0) -> bpy.
 
 
 def write_keys(id_data: bpy.types.ID, data_path: str, frames: np.ndarray, values: np.ndarray,
-               index: int = 0) -> bpy.types.FCurve:
-    """Replace the keys of one channel by ``values`` at ``frames`` (linear interpolation)."""
+               index: int = 0, tolerance: float = 0.0) -> bpy.types.FCurve:
+    """Replace the keys of one channel by ``values`` at ``frames`` (linear interpolation).
+
+    ``tolerance`` > 0 drops keys that the linear curve through the others reproduces that closely.
+    """
+    from ..emotional_avatar.animation.keys import reduce_keys
+
+    kept = reduce_keys(frames, values, tolerance)
+    frames, values = np.asarray(frames)[kept], np.asarray(values)[kept]
     fcurve = ensure_fcurve(id_data, data_path, index)
     points = fcurve.keyframe_points
     points.clear()

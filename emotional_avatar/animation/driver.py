@@ -32,6 +32,7 @@ class DriveSettings:
     smoothing: float = 0.5             # 0 = none, towards 1 = slower (exponential, per frame)
     detail_weights: dict[str, float] = field(default_factory=lambda: {"brow_narrow": 1.0, "mouth_open": 1.0})
     head_rotation: bool = True
+    key_tolerance: float = 0.0         # bake: drop keys reproduced within this (0 = a key every frame)
 
 
 @dataclass(frozen=True)

@@ -10,8 +10,9 @@ HELP = "analyse a video and bake the avatar's expression, detail, mirror and hea
 def add_arguments(parser):
     parser.add_argument("--video", type=Path, required=True, help="the video to bake (or a folder of images)")
     parser.add_argument("--out", type=Path, required=True, help=".blend file to write")
-    parser.add_argument("--blend", type=Path, help="a .blend with a set-up avatar (default: a new scene "
-                        "with the default avatar and accessories)")
+    parser.add_argument("--avatar", "--blend", dest="blend", default="default",
+                        help="a .blend with a set-up avatar, or 'default' (a new scene with the default avatar, "
+                        "its accessories and templates; the default)")
     parser.add_argument("--object", help="the avatar object in --blend (default: the only set-up one)")
     parser.add_argument("--calibration", type=Path, help="per-user calibration JSON from 'calibrate'")
     parser.add_argument("--gain", type=float, default=1.0, help="emotion intensity (default 1)")
@@ -20,6 +21,11 @@ def add_arguments(parser):
     parser.add_argument("--smoothing", type=float, default=0.5, help="weight smoothing 0..0.99 (default 0.5)")
     parser.add_argument("--no-head-rotation", action="store_true", help="do not key the head's rotation")
     parser.add_argument("--no-accessories", action="store_true", help="default avatar without accessories")
+    parser.add_argument("--no-templates", action="store_true", help="default avatar without emotional templates")
+    parser.add_argument("--key-tolerance", type=float, default=0.0,
+                        help="drop keys that linear interpolation reproduces within this (weights 0..1; default 0: "
+                        "a key on every frame)")
+    parser.add_argument("--render-preview", type=Path, help="also render a contact sheet of baked frames (PNG)")
     parser.add_argument("--frame-start", type=int, default=1)
 
 
@@ -33,9 +39,13 @@ def run(args) -> int:
         raise InvalidInputError("--mirror-mix must be in [0, 1], --smoothing in [0, 1), --gain >= 0")
     if args.out.suffix != ".blend":
         raise InvalidInputError("--out must be a .blend file")
+    if args.key_tolerance < 0:
+        raise InvalidInputError("--key-tolerance must be >= 0")
+    blend = None if args.blend == "default" else Path(args.blend)
     jobs = import_blender_module("operators.jobs")
     settings = DriveSettings(gain=args.gain, mirror_mix=args.mirror_mix, smoothing=args.smoothing,
-                             head_rotation=not args.no_head_rotation)
-    jobs.run_bake(args.video, args.out, args.blend, args.object, args.calibration, settings,
-                  args.frame_start, accessories=not args.no_accessories)
+                             head_rotation=not args.no_head_rotation, key_tolerance=args.key_tolerance)
+    jobs.run_bake(args.video, args.out, blend, args.object, args.calibration, settings, args.frame_start,
+                  accessories=not args.no_accessories, templates=not args.no_templates,
+                  preview=args.render_preview)
     return 0
