@@ -36,20 +36,22 @@ class CameraSource:
     Raises InvalidInputError when no backend can open the camera or it gives no first frame.
     """
 
-    def __init__(self, index: int = 0, width: int | None = None, height: int | None = None):
+    def __init__(self, index: int = 0, width: int | None = None, height: int | None = None,
+                 backend: str | None = None):
         import cv2
 
         self.index = index
         self.capture = None
         self.backend = None
-        for name in backend_order():
+        order = backend_order() if backend in (None, "", "AUTO") else list(dict.fromkeys([backend, "CAP_ANY"]))
+        for name in order:
             capture = cv2.VideoCapture(index, getattr(cv2, name))
             if capture.isOpened():
                 self.capture, self.backend = capture, name
                 break
             capture.release()
         if self.capture is None:
-            raise InvalidInputError(f"camera {index} could not be opened (tried {', '.join(backend_order())}); "
+            raise InvalidInputError(f"camera {index} could not be opened (tried {', '.join(order)}); "
                                     "check it is connected and that this program may use the camera")
         if width and height:
             self.capture.set(cv2.CAP_PROP_FRAME_WIDTH, width)

@@ -1,0 +1,198 @@
+"""A live session: capture, analysis and the per-frame step on one worker thread; no bpy here.
+
+The Blender side only calls ``latest_result()`` once per timer tick and applies the DriveFrame it
+gets, so the main thread never waits for the camera or the networks. The capture runs on its own
+thread (``LatestFrameCapture``) that keeps only the newest frame, so a slow analysis drops frames
+instead of building a backlog.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..capture.frame import Frame
+from ..capture.threaded import LatestFrameCapture
+from ..errors import InvalidInputError
+
+log = logging.getLogger(__name__)
+
+#: a source that gives no frame for this long counts as lost
+LOST_AFTER = 3.0
+
+
+@dataclass(frozen=True)
+class StampedFrame(Frame):
+    """A Frame with the clock time it came off the source (``time.perf_counter`` seconds)."""
+
+    captured: float = 0.0
+
+
+class StampedSource:
+    """Wraps a source: stamps each frame with the clock time of its read and remembers a read error."""
+
+    def __init__(self, source, clock=time.perf_counter):
+        self.source = source
+        self.clock = clock
+        self.error: Exception | None = None
+        self.frame_count = getattr(source, "frame_count", 0)
+
+    def read(self) -> StampedFrame | None:
+        try:
+            frame = self.source.read()
+        except Exception as exc:
+            self.error = exc
+            raise
+        if frame is None:
+            return None
+        return StampedFrame(frame.rgb, frame.time, frame.index, frame.name, self.clock())
+
+    def release(self) -> None:
+        self.source.release()
+
+
+@dataclass(frozen=True)
+class LiveResult:
+    """One processed frame. Times are ``time.perf_counter`` seconds.
+
+    captured: the frame came off the source; started / finished: analysis on the worker; serial counts
+    results (1, 2, ...) so the consumer can tell how many it skipped. Previews come separately (``latest_preview``).
+    """
+
+    serial: int
+    frame_index: int
+    frame_time: float
+    captured: float
+    started: float
+    finished: float
+    drive: object                 # DriveFrame
+    analysis: object              # FrameAnalysis
+
+
+class LiveSession:
+    """Owns the source, a ``LatestFrameCapture``, the ``ExpressionAnalyzer`` and the ``AvatarDriver``.
+
+    ``make_source`` and ``make_analyzer`` are called on the worker, so a slow camera open or model load
+    never blocks the caller. ``state`` is "starting", "running", "ended" (the source ran out), "lost"
+    (the source failed or gave no frame for ``lost_after`` s; ``error`` says why) or "stopped".
+    ``preview_interval`` seconds between preview images (0 = none).
+    """
+
+    def __init__(self, make_source, make_analyzer, driver, preview_interval: float = 0.2,
+                 lost_after: float = LOST_AFTER, clock=time.perf_counter):
+        self._make_source, self._make_analyzer = make_source, make_analyzer
+        self.driver = driver
+        self.preview_interval = preview_interval
+        self.lost_after = lost_after
+        self.clock = clock
+        self.state = "starting"
+        self.error: str | None = None
+        self.frames = 0                  # results produced
+        self.dropped = 0                 # source frames never analysed (newest-only capture)
+        self.analyzer = None
+        self.capture: LatestFrameCapture | None = None
+        self._stamped: StampedSource | None = None
+        self._result: LiveResult | None = None
+        self._taken = 0
+        self._preview: tuple[np.ndarray, tuple[int, int]] | None = None
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="emotional-avatar-live", daemon=True)
+
+    # -- control (any thread) ---------------------------------------------------------------------
+    def start(self) -> "LiveSession":
+        self._thread.start()
+        return self
+
+    @property
+    def alive(self) -> bool:
+        """True while the worker thread runs."""
+        return self._thread.is_alive()
+
+    def stop(self, timeout: float = 3.0) -> None:
+        """Stop the worker and the capture thread and release the source; safe to call twice."""
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout)
+            if self._thread.is_alive():
+                log.warning("live worker did not stop within %.1f s", timeout)
+        if self.capture is not None:
+            self.capture.stop()
+        elif self._stamped is not None:
+            self._stamped.release()
+        if self.state in ("starting", "running"):
+            self.state = "stopped"
+
+    def latest_result(self) -> tuple[LiveResult | None, int]:
+        """The newest result not handed out yet (or None) and how many newer-than-last results it replaces."""
+        with self._lock:
+            result = self._result
+            if result is None or result.serial <= self._taken:
+                return None, 0
+            skipped = result.serial - self._taken - 1
+            self._taken = result.serial
+            return result, skipped
+
+    def latest_preview(self) -> tuple[np.ndarray, tuple[int, int]] | None:
+        """The newest preview not handed out yet: (flat float32 RGBA pixels, (width, height)), or None."""
+        with self._lock:
+            preview, self._preview = self._preview, None
+            return preview
+
+    # -- worker -------------------------------------------------------------------------------------
+    def _run(self) -> None:
+        try:
+            self._stamped = StampedSource(self._make_source(), self.clock)
+            if self._stop.is_set():
+                return
+            self.analyzer = self._make_analyzer()
+            self.capture = LatestFrameCapture(self._stamped).start()
+            self.state = "running"
+            self._loop()
+        except Exception as exc:        # the consumer reads state/error on the main thread and reports
+            log.warning("live session lost its source: %s", exc)
+            self.error = str(exc)
+            self.state = "lost"
+
+    def _loop(self) -> None:
+        from .preview import preview_rgb, to_blender_pixels
+
+        last_frame_at = self.clock()
+        last_index = -1
+        next_preview = 0.0
+        while not self._stop.is_set():
+            try:
+                frame = self.capture.latest(timeout=0.1)
+            except InvalidInputError:
+                if self._stamped.error is not None:
+                    raise
+                if self.clock() - last_frame_at > self.lost_after:
+                    raise InvalidInputError(f"no frame from the source for {self.lost_after:.0f} s") from None
+                continue
+            if frame is None:
+                self.state = "ended"
+                return
+            started = self.clock()
+            last_frame_at = started
+            self.dropped += max(0, frame.index - last_index - 1)
+            last_index = frame.index
+            analysis = self.analyzer.analyze(frame.rgb, frame.time, frame.index)
+            if self.driver._neutral is None and self.analyzer.neutral is not None:
+                self.driver.set_user_neutral(self.analyzer.neutral.landmarks)
+            drive = self.driver.step(analysis)
+            preview = None
+            if self.preview_interval > 0 and started >= next_preview:
+                next_preview = started + self.preview_interval
+                caption = analysis.label or ("no face" if not analysis.face_found else "...")
+                small = preview_rgb(frame.rgb, analysis.landmarks, caption)
+                preview = (to_blender_pixels(small), (small.shape[1], small.shape[0]))
+            with self._lock:
+                self.frames += 1
+                self._result = LiveResult(self.frames, frame.index, frame.time, frame.captured, started,
+                                          self.clock(), drive, analysis)
+                if preview is not None:
+                    self._preview = preview

@@ -1,0 +1,166 @@
+"""The calibration wizard: "make a happy face", a countdown, frames recorded per class, then training.
+
+Runs on its own worker thread, reading every frame of the source (a camera delivers them at its own
+rate; a video as fast as it decodes). The countdown is measured in the source's frame time, so a
+recorded video walks through the wizard exactly as the person in it did in front of the camera.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from ..expression import CLASSES
+
+log = logging.getLogger(__name__)
+
+PROMPTS = {"neutral": "Relax: a neutral face", "happy": "Make a happy face", "angry": "Make an angry face",
+           "surprised": "Make a surprised face", "sad": "Make a sad face"}
+
+
+@dataclass
+class WizardStatus:
+    """What the panel shows. ``stage``: countdown, recording, training, done, failed, stopped."""
+
+    stage: str = "starting"
+    label: str = ""
+    prompt: str = ""
+    countdown: float = 0.0            # seconds left before recording starts
+    recorded: int = 0                 # frames with a face recorded for ``label``
+    per_class: int = 0
+    counts: dict = field(default_factory=dict)
+    message: str = ""
+
+
+class CalibrationWizard:
+    """Guided recording of ``labels`` (neutral first: the features are measured against it) and training.
+
+    ``make_source()`` is called on the worker; ``frames_per_class`` frames with a face are kept per label
+    after a ``countdown`` (seconds of frame time). Training runs cross-validation, fits the
+    ``UserClassifier`` and saves it to ``out_path`` as JSON; ``report`` and ``status`` tell the result.
+    ``preview_interval`` (frame-time seconds) sets how often ``latest_preview()`` gets a new image.
+    """
+
+    def __init__(self, make_source, out_path, labels=CLASSES, frames_per_class: int = 30, countdown: float = 3.0,
+                 tracker=None, preview_interval: float = 0.2, folds: int = 5):
+        labels = [l for l in CLASSES if l in set(labels)]
+        if "neutral" not in labels or len(labels) < 2:
+            raise InvalidInputError("calibration needs 'neutral' and at least one other expression")
+        if frames_per_class < 3:
+            raise InvalidInputError("calibration needs at least 3 frames per expression")
+        self._make_source = make_source
+        self.out_path = Path(out_path)
+        self.labels = labels
+        self.frames_per_class = frames_per_class
+        self.countdown = countdown
+        self.preview_interval = preview_interval
+        self.folds = folds
+        self._tracker = tracker
+        self.landmarks: dict[str, list[np.ndarray]] = {l: [] for l in labels}
+        self.report = None
+        self.status = WizardStatus(per_class=frames_per_class)
+        self._preview = None
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="emotional-avatar-calibration", daemon=True)
+
+    def start(self) -> "CalibrationWizard":
+        self._thread.start()
+        return self
+
+    @property
+    def alive(self) -> bool:
+        return self._thread.is_alive()
+
+    def stop(self, timeout: float = 5.0) -> None:
+        """Stop recording (or wait for training to finish) and release the source; safe to call twice."""
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout)
+
+    def latest_preview(self):
+        """(flat float32 RGBA pixels, (width, height)) not handed out yet, or None."""
+        with self._lock:
+            preview, self._preview = self._preview, None
+            return preview
+
+    def _set(self, **changes) -> None:
+        with self._lock:
+            for k, v in changes.items():
+                setattr(self.status, k, v)
+            self.status.counts = {l: len(v) for l, v in self.landmarks.items()}
+
+    # -- worker -----------------------------------------------------------------------------------
+    def _run(self) -> None:
+        try:
+            if self._record() and not self._stop.is_set():
+                self._train()
+            elif self.status.stage not in ("failed",):
+                self._set(stage="stopped", message="calibration stopped before it finished")
+        except Exception as exc:       # shown in the panel and reported by the operator
+            log.warning("calibration failed: %s", exc)
+            self._set(stage="failed", message=str(exc))
+
+    def _record(self) -> bool:
+        from ..landmarks.tracker import FaceTracker
+        from .preview import preview_rgb, to_blender_pixels
+
+        source = self._make_source()
+        try:
+            tracker = self._tracker or FaceTracker()
+            tracker.reset()
+            step = 0
+            begin = None
+            next_preview = 0.0
+            while step < len(self.labels) and not self._stop.is_set():
+                frame = source.read()
+                if frame is None:
+                    missing = {l: self.frames_per_class - len(self.landmarks[l]) for l in self.labels[step:]}
+                    raise InvalidInputError(f"the source ended before the calibration was complete "
+                                            f"(still needed: {missing})")
+                label = self.labels[step]
+                begin = frame.time if begin is None else begin
+                left = self.countdown - (frame.time - begin)
+                result = tracker.update(frame.rgb)
+                if left > 0:
+                    self._set(stage="countdown", label=label, prompt=PROMPTS[label], countdown=left, recorded=0)
+                    caption = f"{PROMPTS[label]} in {left:.0f}"
+                else:
+                    if result.face_found:
+                        self.landmarks[label].append(result.landmarks)
+                    recorded = len(self.landmarks[label])
+                    self._set(stage="recording", label=label, prompt=PROMPTS[label], countdown=0.0,
+                              recorded=recorded)
+                    caption = f"{label}: {recorded}/{self.frames_per_class}"
+                    if recorded >= self.frames_per_class:
+                        step, begin = step + 1, None
+                if frame.time >= next_preview:
+                    next_preview = frame.time + self.preview_interval
+                    small = preview_rgb(frame.rgb, result.landmarks if result.face_found else None, caption)
+                    with self._lock:
+                        self._preview = (to_blender_pixels(small), (small.shape[1], small.shape[0]))
+            return step == len(self.labels)
+        finally:
+            source.release()
+
+    def _train(self) -> None:
+        from ..expression.calibration import UserClassifier, cross_validate
+        from ..expression.features import features, make_neutral
+        from ..expression.persist import save
+
+        self._set(stage="training", prompt="Training the classifier", message="")
+        neutral = make_neutral(np.array(self.landmarks["neutral"]))
+        X = np.array([features(m, neutral)[0] for l in self.labels for m in self.landmarks[l]])
+        y = np.array([l for l in self.labels for _ in self.landmarks[l]])
+        report = cross_validate(X, y, self.folds)
+        classifier = UserClassifier(neutral, X, y)
+        self.out_path.parent.mkdir(parents=True, exist_ok=True)
+        save(classifier, self.out_path, report)
+        self.report = report
+        self._set(stage="done", prompt="Calibration saved",
+                  message=f"accuracy {report.accuracy:.0%}, saved to {self.out_path.name}")
