@@ -7,10 +7,11 @@ This file only registers; the work lives in three sub-packages:
 - ``panels/``            sidebar UI (View3D > Sidebar > Avatar): drawing only.
 """
 
-from . import operators, panels
+from . import operators, panels, properties
 
 
 def register():
+    properties.register()
     operators.register()
     panels.register()
 
@@ -18,3 +19,4 @@ def register():
 def unregister():
     panels.unregister()
     operators.unregister()
+    properties.unregister()

@@ -31,15 +31,22 @@ class AVATAR_OT_add_default_avatar(AvatarOperator):
 from .setup import (AVATAR_OT_add_default_accessories, AVATAR_OT_bake_video,  # noqa: E402
                     AVATAR_OT_register_accessory, AVATAR_OT_setup_avatar)
 
+from . import calibrate, live  # noqa: E402
+
 classes = (AVATAR_OT_add_default_avatar, AVATAR_OT_add_default_accessories, AVATAR_OT_register_accessory,
-           AVATAR_OT_setup_avatar, AVATAR_OT_bake_video)
+           AVATAR_OT_setup_avatar, AVATAR_OT_bake_video, *live.classes, *calibrate.classes)
+MODULES = (live, calibrate)          # their register()/unregister() add and remove handlers
 
 
 def register():
     for cls in classes:
         bpy.utils.register_class(cls)
+    for module in MODULES:
+        module.register()
 
 
 def unregister():
+    for module in reversed(MODULES):
+        module.unregister()              # stops a running session first: threads, timer, camera
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)

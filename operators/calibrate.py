@@ -1,0 +1,197 @@
+"""The calibration wizard in Blender: a modal operator polling ``CalibrationWizard`` (worker thread).
+
+Each tick copies the wizard's status (prompt, countdown, frames recorded) into the scene settings for
+the panel and the preview image; when training ends the JSON path and the report (accuracy, confusion
+matrix, warnings) are stored in the scene settings.
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from pathlib import Path
+
+import bpy
+
+from ..properties import CLASS_NAMES
+from .base import AvatarOperator
+from .live import TIMER_STEP, source_factory, write_preview
+
+_active: list = []          # [CalibrationRun]; module state for the same reason as live.py's
+
+
+class CalibrationRun:
+    def __init__(self, wizard):
+        self.wizard = wizard
+        self.timer = None
+        self.operator = None
+
+
+def active_calibration() -> CalibrationRun | None:
+    return _active[0] if _active else None
+
+
+def default_calibration_path() -> Path:
+    """Beside the .blend when it is saved, else in the temporary folder."""
+    if bpy.data.filepath:
+        blend = Path(bpy.data.filepath)
+        return blend.with_name(blend.stem + "_calibration.json")
+    return Path(tempfile.gettempdir()) / "emotional_avatar_calibration.json"
+
+
+def start_calibration(context) -> CalibrationRun:
+    from ..emotional_avatar.errors import AvatarError
+    from ..emotional_avatar.live.wizard import CalibrationWizard
+
+    if active_calibration() is not None:
+        raise AvatarError("a calibration is already running")
+    settings = context.scene.emotional_avatar
+    labels = [name for name, on in zip(CLASS_NAMES, settings.calibration_classes) if on]
+    out = Path(bpy.path.abspath(settings.calibration_path)) if settings.calibration_path else default_calibration_path()
+    # every frame of a video (unpaced), in order: the countdown runs in the video's own time
+    wizard = CalibrationWizard(source_factory(settings, paced=False), out, labels,
+                               settings.calibration_frames, settings.calibration_countdown)
+    run = CalibrationRun(wizard)
+    _active.append(run)
+    wizard.start()
+    settings.calibration_running = True
+    settings.calibration_stage = "starting"
+    settings.calibration_accuracy = -1.0
+    settings.calibration_report = ""
+    return run
+
+
+def report_dict(report) -> dict:
+    """The report as the panel stores it (JSON in a string property)."""
+    return {"classes": list(report.classes), "accuracy": report.accuracy,
+            "recall": report.recall, "confusion": report.confusion.tolist(), "warnings": list(report.warnings)}
+
+
+def calibration_tick(run: CalibrationRun, scene) -> str:
+    """Copy the wizard's status to the scene; returns the stage (countdown, recording, training, done, ...)."""
+    settings = scene.emotional_avatar
+    wizard = run.wizard
+    status = wizard.status
+    settings.calibration_stage = status.stage
+    settings.calibration_prompt = status.prompt
+    settings.calibration_countdown_left = status.countdown
+    settings.calibration_recorded = status.recorded
+    preview = wizard.latest_preview()
+    if preview is not None:
+        write_preview(*preview)
+    if status.stage == "done" and not wizard.alive:
+        settings.calibration_path = str(wizard.out_path)
+        settings.calibration_accuracy = wizard.report.accuracy
+        settings.calibration_report = json.dumps(report_dict(wizard.report))
+    elif status.stage in ("failed", "stopped"):
+        settings.calibration_report = json.dumps({"error": status.message})
+    return status.stage
+
+
+def stop_calibration() -> CalibrationRun | None:
+    run = active_calibration()
+    if run is None:
+        return None
+    _active.clear()
+    run.wizard.stop()
+    if run.timer is not None:
+        try:
+            bpy.context.window_manager.event_timer_remove(run.timer)
+        except (ReferenceError, AttributeError, RuntimeError):
+            pass
+        run.timer = None
+    run.operator = None
+    try:
+        bpy.context.scene.emotional_avatar.calibration_running = False
+    except AttributeError:
+        pass
+    return run
+
+
+class AVATAR_OT_calibrate(AvatarOperator):
+    """Record each expression from the capture source (with a countdown), then train your own classifier"""
+
+    bl_idname = "avatar.calibrate"
+    bl_label = "Calibrate"
+
+    @classmethod
+    def poll(cls, context):
+        if active_calibration() is not None:
+            cls.poll_message_set("A calibration is running")
+            return False
+        return True
+
+    def run(self, context):
+        run = start_calibration(context)
+        wm = context.window_manager
+        run.timer = wm.event_timer_add(TIMER_STEP * 4, window=context.window)
+        run.operator = self
+        wm.modal_handler_add(self)
+        return {'RUNNING_MODAL'}
+
+    def modal(self, context, event):
+        run = active_calibration()
+        if run is None or run.operator is not self:
+            return {'CANCELLED'}
+        if event.type == 'ESC' and event.value == 'PRESS':
+            stop_calibration()
+            calibration_tick(run, context.scene)
+            self.report({'INFO'}, "Calibration stopped")
+            return {'CANCELLED'}
+        if event.type != 'TIMER':
+            return {'PASS_THROUGH'}
+        stage = calibration_tick(run, context.scene)
+        if stage == "done" and not run.wizard.alive:
+            stop_calibration()
+            report = run.wizard.report
+            for warning in report.warnings:
+                self.report({'WARNING'}, warning)
+            self.report({'INFO'}, f"Calibration saved to {run.wizard.out_path} "
+                                  f"(cross-validated accuracy {report.accuracy:.0%})")
+            return {'FINISHED'}
+        if stage == "failed":
+            stop_calibration()
+            self.report({'ERROR'}, f"Calibration failed: {run.wizard.status.message}")
+            return {'CANCELLED'}
+        for area in context.screen.areas if context.screen else ():
+            area.tag_redraw()
+        return {'PASS_THROUGH'}
+
+    def cancel(self, context):
+        stop_calibration()
+
+
+class AVATAR_OT_calibrate_stop(AvatarOperator):
+    """Stop the calibration and release the camera"""
+
+    bl_idname = "avatar.calibrate_stop"
+    bl_label = "Stop Calibration"
+
+    @classmethod
+    def poll(cls, context):
+        return active_calibration() is not None
+
+    def run(self, context):
+        run = stop_calibration()
+        calibration_tick(run, context.scene)
+        self.report({'INFO'}, "Calibration stopped")
+        return {'FINISHED'}
+
+
+@bpy.app.handlers.persistent
+def _stop_on_load(*_):
+    stop_calibration()
+
+
+classes = (AVATAR_OT_calibrate, AVATAR_OT_calibrate_stop)
+
+
+def register():
+    bpy.app.handlers.load_pre.append(_stop_on_load)
+
+
+def unregister():
+    stop_calibration()
+    if _stop_on_load in bpy.app.handlers.load_pre:
+        bpy.app.handlers.load_pre.remove(_stop_on_load)
+

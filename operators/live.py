@@ -1,0 +1,346 @@
+"""Live mode: a modal operator with a window-manager timer; the per-tick work is ``live_tick``.
+
+Capture and analysis run on the worker of ``emotional_avatar.live.session.LiveSession``; the main
+thread only applies the newest DriveFrame (shape-key values, the live key, the head rotation) and,
+a few times a second, copies the preview pixels into the "EA Camera Preview" image.
+
+At most one live session runs. It is kept in this module (``_active``) rather than on the operator
+because the file-load handlers, ``unregister()`` and interpreter exit must find and stop it even when
+the operator's modal handler is gone.
+"""
+
+from __future__ import annotations
+
+import atexit
+import time
+from collections import deque
+
+import bpy
+
+from .base import AvatarOperator
+
+PREVIEW_IMAGE = "EA Camera Preview"
+TIMER_STEP = 1.0 / 60.0               # s; ticks faster than the camera so a result waits < 17 ms
+PANEL_REFRESH = 0.2                   # s between panel status updates (fps, latency)
+
+_active: list = []                    # [LiveRun] while a live session runs
+
+
+def _settings(context):
+    return context.scene.emotional_avatar
+
+
+def effective_smoothing(settings) -> float:
+    """The scene's smoothing, or the preferences' default when the scene never set it."""
+    from ..properties import preferences
+
+    prefs = preferences()
+    if prefs is not None and not settings.is_property_set("smoothing"):
+        return prefs.default_smoothing
+    return settings.smoothing
+
+
+def source_factory(settings, paced: bool = True):
+    """A callable opening the scene's capture source (called on a worker thread)."""
+    from ..properties import preferences
+
+    prefs = preferences()
+    backend = prefs.camera_backend if prefs is not None else None
+    if settings.source_kind == 'CAMERA':
+        index = settings.camera_index
+
+        def make():
+            from ..emotional_avatar.capture.camera import CameraSource
+
+            return CameraSource(index, backend=backend)
+        return make
+    path = bpy.path.abspath(settings.video_path)
+    if not settings.video_path:
+        from ..emotional_avatar.errors import InvalidInputError
+
+        raise InvalidInputError("choose a video file (or switch the source to Webcam)")
+    loop = settings.loop_video
+
+    def make_video():
+        if paced:
+            from ..emotional_avatar.live.paced import PacedSource
+
+            return PacedSource(path, loop=loop)
+        from ..emotional_avatar.capture import open_source
+
+        return open_source(path)
+    return make_video
+
+
+def analyzer_factory(settings):
+    """A callable building the ExpressionAnalyzer (loads the calibration and the models; worker thread)."""
+    path = bpy.path.abspath(settings.calibration_path) if settings.calibration_path else ""
+    use_filter = settings.landmark_filter
+
+    def make():
+        from ..emotional_avatar.expression.analyzer import ExpressionAnalyzer
+        from ..emotional_avatar.expression.persist import load
+        from ..emotional_avatar.landmarks.smoothing import OneEuroFilter
+
+        classifier = load(path) if path else None
+        return ExpressionAnalyzer(classifier=classifier, smoothing=OneEuroFilter() if use_filter else None)
+    return make
+
+
+class LiveRun:
+    """A running live session: the worker session, the Blender avatar, the timer and the statistics."""
+
+    def __init__(self, obj, session, avatar, show_preview: bool):
+        self.obj_name = obj.name
+        self.session = session
+        self.avatar = avatar
+        self.show_preview = show_preview
+        self.timer = None
+        self.operator = None             # the modal operator instance, while its handler exists
+        self.started = time.perf_counter()
+        self.applied = 0
+        self.skipped = 0
+        self.ticks = 0
+        self.previews = 0
+        self.latencies = deque(maxlen=600)      # s, capture -> mesh applied
+        self.tick_seconds = deque(maxlen=600)   # s of main-thread work per tick
+        self.applied_at = deque(maxlen=120)
+        self._next_panel = 0.0
+        self.last_report: tuple[str, str] | None = None   # the operator's final report (level, text)
+
+
+def active_run() -> LiveRun | None:
+    return _active[0] if _active else None
+
+
+def write_preview(pixels, size) -> bpy.types.Image:
+    """Copy flat float32 RGBA ``pixels`` of ``size`` (w, h) into the preview image (made on first use)."""
+    image = bpy.data.images.get(PREVIEW_IMAGE)
+    if image is None:
+        image = bpy.data.images.new(PREVIEW_IMAGE, size[0], size[1], alpha=False)
+    elif tuple(image.size) != tuple(size):
+        image.scale(size[0], size[1])
+    image.pixels.foreach_set(pixels)
+    image.update()
+    return image
+
+
+def start_live(context, obj) -> LiveRun:
+    """Build the avatar's LiveAvatar, start the worker session; returns the run (registered as active)."""
+    from ..emotional_avatar.animation.driver import DriveSettings
+    from ..emotional_avatar.errors import AvatarError
+    from ..emotional_avatar.live.session import LiveSession
+    from .drive import LiveAvatar
+
+    if active_run() is not None:
+        raise AvatarError("live mode is already running: stop it first")
+    settings = _settings(context)
+    drive = DriveSettings(gain=settings.gain, mirror_mix=settings.mirror_mix,
+                          smoothing=effective_smoothing(settings), head_rotation=settings.head_rotation)
+    avatar = LiveAvatar(obj, drive)
+    session = LiveSession(source_factory(settings), analyzer_factory(settings), avatar.driver,
+                          preview_interval=0.2 if settings.show_preview else 0.0)
+    run = LiveRun(obj, session, avatar, settings.show_preview)
+    _active.append(run)
+    session.start()
+    settings.live_running = True
+    settings.live_message = "starting the camera..."
+    return run
+
+
+def live_tick(run: LiveRun, scene) -> str:
+    """One timer tick on the main thread: apply the newest result, maybe the preview; returns the state.
+
+    "RUNNING", or "ENDED" (the source ran out) / "LOST" (the source failed: ``run.session.error``) once
+    every result has been applied.
+    """
+    t0 = time.perf_counter()
+    settings = scene.emotional_avatar
+    drive = run.avatar.driver.settings
+    drive.gain, drive.mirror_mix = settings.gain, settings.mirror_mix
+    drive.smoothing, drive.head_rotation = effective_smoothing(settings), settings.head_rotation
+    session = run.session
+    state = session.state
+    result, skipped = session.latest_result()
+    run.ticks += 1
+    if result is not None:
+        run.avatar.apply(result.drive)
+        done = time.perf_counter()
+        run.latencies.append(done - result.captured)
+        run.applied_at.append(done)
+        run.applied += 1
+        run.skipped += skipped
+    if run.show_preview:
+        preview = session.latest_preview()
+        if preview is not None:
+            write_preview(*preview)
+            run.previews += 1
+    now = time.perf_counter()
+    if now >= run._next_panel:
+        run._next_panel = now + PANEL_REFRESH
+        _publish(run, settings, result)
+    run.tick_seconds.append(time.perf_counter() - t0)
+    if result is None and state in ("ended", "lost", "stopped"):
+        return {"ended": "ENDED", "lost": "LOST", "stopped": "ENDED"}[state]
+    return "RUNNING"
+
+
+def _publish(run: LiveRun, settings, result) -> None:
+    """Status for the panel (a few times a second: property writes redraw the sidebar)."""
+    times = run.applied_at
+    if len(times) > 1:
+        settings.live_fps = (len(times) - 1) / max(times[-1] - times[0], 1e-6)
+    if run.latencies:
+        settings.live_latency_ms = 1000.0 * sorted(run.latencies)[len(run.latencies) // 2]
+    if result is not None:
+        analysis = result.analysis
+        settings.live_label = result.drive.label or ("no face" if not result.drive.face_found else "")
+        settings.live_probabilities = tuple(float(v) for v in analysis.filtered)
+        settings.live_message = ""
+    for window in bpy.context.window_manager.windows:
+        for area in window.screen.areas:
+            if area.type in ('VIEW_3D', 'IMAGE_EDITOR'):
+                area.tag_redraw()
+
+
+def stop_live(restore: bool = True) -> LiveRun | None:
+    """Stop the active session: worker and capture threads joined, camera released, timer removed.
+
+    ``restore`` puts the avatar back to neutral (skipped when its data may already be gone).
+    """
+    run = active_run()
+    if run is None:
+        return None
+    _active.clear()
+    run.session.stop()
+    if run.timer is not None:
+        try:
+            bpy.context.window_manager.event_timer_remove(run.timer)
+        except (ReferenceError, AttributeError, RuntimeError):
+            pass
+        run.timer = None
+    run.operator = None
+    if restore:
+        try:
+            run.avatar.restore()
+        except ReferenceError:           # the object was deleted meanwhile
+            pass
+    try:
+        settings = bpy.context.scene.emotional_avatar
+        settings.live_running = False
+        if run.session.error:
+            settings.live_message = f"stopped: {run.session.error}"
+    except AttributeError:               # no scene (exit) or properties already unregistered
+        pass
+    return run
+
+
+class AVATAR_OT_live(AvatarOperator):
+    """Mirror the capture source on the active avatar in real time (Esc or Stop ends it)"""
+
+    bl_idname = "avatar.live"
+    bl_label = "Start Live"
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        if active_run() is not None:
+            cls.poll_message_set("Live mode is already running")
+            return False
+        if obj is None or obj.type != 'MESH' or "emotional_avatar_rig" not in obj:
+            cls.poll_message_set("Select an avatar that has been set up (Avatar Set-up)")
+            return False
+        return True
+
+    def run(self, context):
+        run = start_live(context, context.active_object)
+        wm = context.window_manager
+        run.timer = wm.event_timer_add(TIMER_STEP, window=context.window)
+        run.operator = self
+        wm.modal_handler_add(self)
+        self.report({'INFO'}, "Live mode started (Esc to stop)")
+        return {'RUNNING_MODAL'}
+
+    def _finish(self, run, level, text):
+        run.last_report = (level, text)
+        self.report({level}, text)
+
+    def modal(self, context, event):
+        run = active_run()
+        if run is None or run.operator is not self:
+            return {'CANCELLED'}              # stopped by the Stop button, a file load or disabling
+        if event.type == 'ESC' and event.value == 'PRESS':
+            stop_live()
+            self._finish(run, 'INFO', "Live mode stopped")
+            return {'CANCELLED'}
+        if event.type != 'TIMER':
+            return {'PASS_THROUGH'}
+        try:
+            state = live_tick(run, context.scene)
+        except Exception as exc:  # noqa: BLE001 - a failing tick must stop the session, not leave it running
+            stop_live()
+            self._finish(run, 'ERROR', f"Live mode stopped: {exc}")
+            if self.raise_errors:
+                raise
+            return {'CANCELLED'}
+        if state == "LOST":
+            error = run.session.error
+            stop_live()
+            self._finish(run, 'ERROR', f"Live mode stopped, the source was lost: {error}")
+            return {'CANCELLED'}
+        if state == "ENDED":
+            stop_live()
+            self._finish(run, 'INFO', f"Live mode ended with the source ({run.applied} frames)")
+            return {'FINISHED'}
+        return {'PASS_THROUGH'}
+
+    def cancel(self, context):
+        stop_live()
+
+
+class AVATAR_OT_live_stop(AvatarOperator):
+    """Stop live mode and release the camera"""
+
+    bl_idname = "avatar.live_stop"
+    bl_label = "Stop Live"
+
+    @classmethod
+    def poll(cls, context):
+        return active_run() is not None
+
+    def run(self, context):
+        run = stop_live()
+        self.report({'INFO'}, f"Live mode stopped after {run.applied} frames")
+        return {'FINISHED'}
+
+
+@bpy.app.handlers.persistent
+def _stop_before_load(*_):
+    stop_live(restore=True)               # before the file goes: the avatar is still valid
+
+
+@bpy.app.handlers.persistent
+def _stop_after_load(*_):
+    stop_live(restore=False)
+
+
+def _stop_at_exit():
+    stop_live(restore=False)
+
+
+classes = (AVATAR_OT_live, AVATAR_OT_live_stop)
+HANDLERS = (("load_pre", _stop_before_load), ("load_post", _stop_after_load))
+
+
+def register():
+    for name, handler in HANDLERS:
+        getattr(bpy.app.handlers, name).append(handler)
+    atexit.register(_stop_at_exit)
+
+
+def unregister():
+    stop_live()
+    atexit.unregister(_stop_at_exit)
+    for name, handler in HANDLERS:
+        if handler in getattr(bpy.app.handlers, name):
+            getattr(bpy.app.handlers, name).remove(handler)

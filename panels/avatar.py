@@ -1,0 +1,64 @@
+"""The avatar panel (pick the face, set it up, handle status) and its accessories."""
+
+import bpy
+
+from .status import avatar_of, rig_summary
+
+
+class VIEW3D_PT_emotional_avatar(bpy.types.Panel):
+    bl_space_type = 'VIEW_3D'
+    bl_region_type = 'UI'
+    bl_category = "Avatar"
+    bl_label = "Emotional Avatar"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.operator("avatar.add_default_avatar", icon='USER')
+        obj = avatar_of(context)
+        if obj is not None and ("emotional_avatar" in obj or "emotional_avatar_rig" in obj):
+            keys = obj.data.shape_keys
+            count = len(keys.key_blocks) - 1 if keys else 0
+            layout.label(text=f"{obj.name}: {len(obj.data.vertices)} vertices, {count} face units")
+        elif obj is not None:
+            layout.label(text=f"{obj.name}: not an avatar yet", icon='INFO')
+        else:
+            layout.label(text="No avatar selected", icon='INFO')
+        if obj is None:
+            return
+        summary = rig_summary(obj)
+        row = layout.row()
+        row.operator("avatar.setup_avatar", icon='MOD_MESHDEFORM',
+                     text="Set Up Again" if summary else "Avatar Set-up")
+        if summary:
+            layout.label(text=summary, icon='CHECKMARK')
+        else:
+            layout.label(text="Not set up: handles and expression keys missing", icon='ERROR')
+
+
+class VIEW3D_PT_emotional_avatar_accessories(bpy.types.Panel):
+    bl_space_type = 'VIEW_3D'
+    bl_region_type = 'UI'
+    bl_category = "Avatar"
+    bl_label = "Accessories"
+    bl_parent_id = "VIEW3D_PT_emotional_avatar"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    def draw(self, context):
+        layout = self.layout
+        face = avatar_of(context)
+        if face is None:
+            layout.label(text="Select the avatar", icon='INFO')
+            return
+        bound = [c for c in face.children if c.type == 'MESH' and "emotional_avatar_binding" in c]
+        box = layout.box()
+        if bound:
+            for child in bound:
+                box.label(text=child.name, icon='OUTLINER_OB_MESH')
+        else:
+            box.label(text="No accessories bound")
+        layout.operator("avatar.add_default_accessories", icon='ADD')
+        layout.operator("avatar.register_accessory", icon='LINKED', text="Register Selected (re-bind)")
+        layout.label(text="Select the accessory, then the face (active)")
+
+
+classes = (VIEW3D_PT_emotional_avatar, VIEW3D_PT_emotional_avatar_accessories)

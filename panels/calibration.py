@@ -1,0 +1,64 @@
+"""The calibration wizard: classes to record, the prompt and countdown, the result with its confusion matrix."""
+
+import bpy
+
+from ..properties import CLASS_NAMES
+from .status import calibration_report
+
+
+class VIEW3D_PT_emotional_avatar_calibration(bpy.types.Panel):
+    bl_space_type = 'VIEW_3D'
+    bl_region_type = 'UI'
+    bl_category = "Avatar"
+    bl_label = "Calibration"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.emotional_avatar
+        if settings.calibration_running:
+            box = layout.box()
+            box.label(text=settings.calibration_prompt or "Starting the camera...", icon='REC')
+            if settings.calibration_stage == "countdown":
+                box.label(text=f"Recording in {settings.calibration_countdown_left:.0f} s")
+            elif settings.calibration_stage == "recording":
+                box.label(text=f"Recorded {settings.calibration_recorded} / {settings.calibration_frames} frames")
+            elif settings.calibration_stage == "training":
+                box.label(text="Training on the recorded frames...")
+            layout.operator("avatar.calibrate_stop", icon='CANCEL')
+            return
+        row = layout.row(align=True)
+        for i, name in enumerate(CLASS_NAMES):
+            row.prop(settings, "calibration_classes", index=i, text=name[:3].title(), toggle=True)
+        layout.prop(settings, "calibration_frames")
+        layout.prop(settings, "calibration_countdown")
+        layout.prop(settings, "calibration_path")
+        layout.operator("avatar.calibrate", icon='REC', text="Calibrate" if not settings.calibration_path
+                        else "Calibrate Again")
+        report = calibration_report(settings)
+        if report is None:
+            if not settings.calibration_path:
+                layout.label(text="Uncalibrated: person-independent rules", icon='INFO')
+            return
+        if "error" in report:
+            layout.label(text=report["error"], icon='ERROR')
+            return
+        self.draw_report(layout.box(), report)
+
+    @staticmethod
+    def draw_report(box, report):
+        box.label(text=f"Cross-validated accuracy {report['accuracy']:.0%}",
+                  icon='CHECKMARK' if report['accuracy'] >= 0.95 else 'INFO')
+        classes = report["classes"]
+        grid = box.column(align=True)
+        header = grid.row(align=True)
+        header.label(text="true \\ found")
+        for c in classes:
+            header.label(text=c[:4])
+        for c, counts in zip(classes, report["confusion"]):
+            row = grid.row(align=True)
+            row.label(text=f"{c} {report['recall'][c]:.0%}")
+            for v in counts:
+                row.label(text=str(v))
+        for warning in report["warnings"]:
+            box.label(text=warning, icon='ERROR')

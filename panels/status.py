@@ -1,0 +1,43 @@
+"""Cheap status look-ups the panels show (file checks and stored JSON; nothing is computed here)."""
+
+from __future__ import annotations
+
+import json
+
+
+def model_status() -> list[tuple[str, bool, str]]:
+    """(file name, present, folder) for every landmark model file."""
+    from ..emotional_avatar.assets.paths import MODEL_FILES, data_dir
+
+    folder = data_dir() / "models"
+    return [(name, (folder / name).is_file(), str(folder)) for name in MODEL_FILES.values()]
+
+
+def avatar_of(context):
+    """The avatar head for the active object: itself, or the face an active accessory is bound to."""
+    obj = context.active_object
+    if obj is not None and obj.parent is not None and "emotional_avatar_binding" in obj:
+        return obj.parent
+    return obj if obj is not None and obj.type == 'MESH' else None
+
+
+def rig_summary(obj) -> str | None:
+    """"100 handles, 114 fixed vertices" for a set-up avatar, else None."""
+    text = obj.get("emotional_avatar_rig") if obj is not None else None
+    if not text:
+        return None
+    try:
+        rig = json.loads(text)
+        return f"{len(rig['handle_vertices'])} handles, {len(rig['fixed_vertices'])} fixed vertices"
+    except (ValueError, KeyError, TypeError):
+        return "set-up data unreadable: run Avatar Set-up again"
+
+
+def calibration_report(settings) -> dict | None:
+    """The last calibration report stored by the wizard (dict), or None."""
+    if not settings.calibration_report:
+        return None
+    try:
+        return json.loads(settings.calibration_report)
+    except ValueError:
+        return None

@@ -1,0 +1,109 @@
+"""Settings the user edits (Scene PropertyGroup) and the extension's preferences; status the panels show.
+
+Live and calibration status fields are written by the running operators each tick and only read by
+the panels. Everything is attached in ``register()`` and removed in ``unregister()``.
+"""
+
+import os
+
+import bpy
+from bpy.props import (BoolProperty, BoolVectorProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty,
+                       PointerProperty, StringProperty)
+
+CLASS_NAMES = ("neutral", "happy", "angry", "surprised", "sad")     # == emotional_avatar.expression.CLASSES
+
+BACKENDS = (('AUTO', "Automatic", "The platform's native API first (V4L2, AVFoundation, MSMF then DirectShow)"),
+            ('CAP_V4L2', "V4L2", "Linux"), ('CAP_AVFOUNDATION', "AVFoundation", "macOS"),
+            ('CAP_MSMF', "Media Foundation", "Windows"), ('CAP_DSHOW', "DirectShow", "Windows, older cameras"),
+            ('CAP_ANY', "OpenCV's Choice", "Let OpenCV pick"))
+
+
+def preferences(context=None):
+    """The extension's AddonPreferences, or None when it is not registered as an add-on (tests, CLI)."""
+    context = context or bpy.context
+    addon = context.preferences.addons.get(__package__)
+    return addon.preferences if addon is not None else None
+
+
+def _apply_model_dir(self, context):
+    if self.model_dir:
+        os.environ["EMOTIONAL_AVATAR_DATA"] = bpy.path.abspath(self.model_dir)
+
+
+class AvatarPreferences(bpy.types.AddonPreferences):
+    bl_idname = __package__
+
+    model_dir: StringProperty(name="Model Files", subtype='DIR_PATH', update=_apply_model_dir,
+                              description="Folder with models/ and avatar/ (empty: the files inside the extension)")
+    camera_backend: EnumProperty(name="Camera Backend", items=BACKENDS, default='AUTO',
+                                 description="OpenCV capture API used to open webcams")
+    default_smoothing: FloatProperty(name="Default Smoothing", default=0.5, min=0.0, max=0.99,
+                                     description="Smoothing given to new scenes' live mode")
+
+    def draw(self, context):
+        from .panels.status import model_status
+
+        layout = self.layout
+        layout.prop(self, "model_dir")
+        for name, ok, where in model_status():
+            layout.label(text=f"{name}: {'found' if ok else 'missing'} ({where})", icon='CHECKMARK' if ok else 'ERROR')
+        layout.prop(self, "camera_backend")
+        layout.prop(self, "default_smoothing")
+
+
+
+class SceneSettings(bpy.types.PropertyGroup):
+    # capture source
+    source_kind: EnumProperty(name="Source", items=(('CAMERA', "Webcam", "A webcam by index"),
+                                                    ('VIDEO', "Video File", "A video played in real time")))
+    camera_index: IntProperty(name="Camera", default=0, min=0, max=16)
+    video_path: StringProperty(name="Video", subtype='FILE_PATH')
+    loop_video: BoolProperty(name="Loop", default=True, description="Restart the video at its end (live mode)")
+    # live controls (read by the running session every tick)
+    gain: FloatProperty(name="Gain", default=1.0, min=0.0, max=3.0, description="Emotion intensity")
+    mirror_mix: FloatProperty(name="Mirror Mix", default=0.0, min=0.0, max=1.0, subtype='FACTOR',
+                              description="0: emphasised expressions, 1: mirror the user's own motion")
+    smoothing: FloatProperty(name="Smoothing", default=0.5, min=0.0, max=0.99, subtype='FACTOR')
+    landmark_filter: BoolProperty(name="Landmark Filter", default=True,
+                                  description="One Euro filter on the landmarks (less jitter, a little lag)")
+    head_rotation: BoolProperty(name="Head Rotation", default=True)
+    show_preview: BoolProperty(name="Camera Preview", default=True,
+                               description="Update the 'EA Camera Preview' image (5 per second)")
+    # live status (written by the live operator)
+    live_running: BoolProperty(name="Live", default=False)
+    live_fps: FloatProperty(name="FPS", default=0.0)
+    live_latency_ms: FloatProperty(name="Latency", default=0.0)
+    live_label: StringProperty(name="Expression", default="")
+    live_probabilities: FloatVectorProperty(name="Probabilities", size=5, min=0.0, max=1.0)
+    live_message: StringProperty(name="Message", default="")
+    # calibration
+    calibration_path: StringProperty(name="Calibration", subtype='FILE_PATH',
+                                     description="Per-user calibration JSON used by live mode and bake")
+    calibration_frames: IntProperty(name="Frames per Expression", default=30, min=3, max=600)
+    calibration_countdown: FloatProperty(name="Countdown", default=3.0, min=0.0, max=10.0, unit='TIME_ABSOLUTE')
+    calibration_classes: BoolVectorProperty(name="Expressions", size=5, default=(True,) * 5)
+    calibration_running: BoolProperty(default=False)
+    calibration_stage: StringProperty(default="")
+    calibration_prompt: StringProperty(default="")
+    calibration_countdown_left: FloatProperty(default=0.0)
+    calibration_recorded: IntProperty(default=0)
+    calibration_accuracy: FloatProperty(default=-1.0)
+    calibration_report: StringProperty(default="", description="Last report as JSON: classes, confusion, warnings")
+    # bake
+    bake_frame_start: IntProperty(name="Start Frame", default=1)
+    bake_progress: FloatProperty(default=0.0, subtype='FACTOR', min=0.0, max=1.0)
+
+
+classes = (AvatarPreferences, SceneSettings)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+    bpy.types.Scene.emotional_avatar = PointerProperty(type=SceneSettings)
+
+
+def unregister():
+    del bpy.types.Scene.emotional_avatar
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

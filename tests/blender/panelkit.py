@@ -1,0 +1,112 @@
+"""Test helpers for the sidebar: a recording stand-in layout, stand-in events, a set-up default avatar."""
+
+from __future__ import annotations
+
+import threading
+import time
+from types import SimpleNamespace
+
+import bpy
+
+
+class OperatorProps:
+    """What ``layout.operator`` returns: assignments must name real properties of the operator."""
+
+    def __init__(self, idname):
+        category, name = idname.split(".")
+        self.__dict__["_rna"] = getattr(getattr(bpy.ops, category), name).get_rna_type()
+        self.__dict__["values"] = {}
+
+    def __setattr__(self, name, value):
+        assert name in self._rna.properties, f"operator {self._rna.identifier} has no property {name!r}"
+        self.values[name] = value
+
+
+class RecordingLayout:
+    """Stands in for ``UILayout``; every call is recorded in ``calls`` (shared with sub-layouts).
+
+    ``prop`` checks that the property exists on its data, ``operator`` that the operator is registered,
+    so a typo in a panel fails the test instead of passing silently.
+    """
+
+    def __init__(self, calls=None):
+        self.calls = [] if calls is None else calls
+
+    def _child(self, kind):
+        self.calls.append((kind, None))
+        return RecordingLayout(self.calls)
+
+    def row(self, **kw):
+        return self._child("row")
+
+    def column(self, **kw):
+        return self._child("column")
+
+    def box(self, **kw):
+        return self._child("box")
+
+    def split(self, **kw):
+        return self._child("split")
+
+    def separator(self, **kw):
+        self.calls.append(("separator", None))
+
+    def label(self, text="", **kw):
+        self.calls.append(("label", text))
+
+    def prop(self, data, name, **kw):
+        assert name in data.bl_rna.properties, f"{data} has no property {name!r}"
+        index = kw.get("index", -1)
+        if index >= 0:
+            assert index < data.bl_rna.properties[name].array_length
+        self.calls.append(("prop", name))
+
+    def operator(self, idname, **kw):
+        category, name = idname.split(".")
+        assert hasattr(getattr(bpy.ops, category), name), f"no operator {idname}"
+        self.calls.append(("operator", idname))
+        return OperatorProps(idname)
+
+    def labels(self) -> str:
+        return " | ".join(text for kind, text in self.calls if kind == "label")
+
+    def operators(self) -> list[str]:
+        return [v for kind, v in self.calls if kind == "operator"]
+
+
+def draw(panel_cls, context=None) -> RecordingLayout:
+    layout = RecordingLayout()
+    panel_cls.draw(SimpleNamespace(layout=layout), context or bpy.context)
+    return layout
+
+
+TIMER = SimpleNamespace(type='TIMER', value='NOTHING')
+ESC = SimpleNamespace(type='ESC', value='PRESS')
+
+
+def drive_modal(operator, until, timeout=30.0, step=1.0 / 60.0):
+    """Call ``operator.modal`` with timer events every ``step`` s until ``until()`` or a non-running result."""
+    end = time.monotonic() + timeout
+    result = {'PASS_THROUGH'}
+    while time.monotonic() < end and result == {'PASS_THROUGH'} and not until():
+        result = operator.modal(bpy.context, TIMER)
+        time.sleep(step)
+    return result
+
+
+def our_threads() -> list[str]:
+    return [t.name for t in threading.enumerate() if t.name.startswith("emotional-avatar")]
+
+
+def make_avatar(accessories: bool = False):
+    """The default avatar, set up (and with its default accessories): the active object."""
+    assert bpy.ops.avatar.add_default_avatar('EXEC_DEFAULT') == {'FINISHED'}
+    assert bpy.ops.avatar.setup_avatar('EXEC_DEFAULT') == {'FINISHED'}
+    if accessories:
+        assert bpy.ops.avatar.add_default_accessories('EXEC_DEFAULT') == {'FINISHED'}
+        head = bpy.data.objects["Avatar Head"]
+        for obj in bpy.context.selected_objects:
+            obj.select_set(False)
+        head.select_set(True)
+        bpy.context.view_layer.objects.active = head
+    return bpy.context.active_object

@@ -1,0 +1,153 @@
+"""Live mode under the bpy module: modal() driven with stand-in timer events from a real video."""
+
+import time
+
+import numpy as np
+import bpy
+import pytest
+
+from panelkit import ESC, TIMER, drive_modal, make_avatar, our_threads
+from testdata import shared
+
+SMILE = "video/smile_neutral_640x360.mp4"       # neutral 0-16, happy 20-67, neutral 70-71 (bench/labels)
+
+
+@pytest.fixture
+def live(ext):
+    from importlib import import_module
+
+    module = import_module(f"{ext.__name__}.operators.live")
+    yield module
+    module.stop_live()                          # whatever a failing test left running
+
+
+def _video_scene(path, loop=False, preview=True):
+    settings = bpy.context.scene.emotional_avatar
+    settings.source_kind = 'VIDEO'
+    settings.video_path = str(path)
+    settings.loop_video = loop
+    settings.show_preview = preview
+    return settings
+
+
+def test_live_modal_moves_the_face_and_esc_releases_everything(ext, empty_scene, live):
+    head = make_avatar(accessories=True)
+    beard = bpy.data.objects["Avatar Head Beard"]
+    settings = _video_scene(shared(SMILE))
+    settings.mirror_mix = 0.5                   # both paths: emotion keys and the live key
+    assert bpy.ops.avatar.live('EXEC_DEFAULT') == {'RUNNING_MODAL'}
+    run = live.active_run()
+    assert run is not None and run.timer is not None and run.operator is not None
+    keys = head.data.shape_keys.key_blocks
+    happy, live_key = [], []
+    deadline = time.monotonic() + 30
+    while run.applied < 50 and time.monotonic() < deadline:
+        assert run.operator.modal(bpy.context, TIMER) == {'PASS_THROUGH'}
+        happy.append(keys["EA happy"].value)
+        live_key.append(keys["EA live"].value)
+        time.sleep(1 / 60)
+    assert run.applied >= 50, run.session.error
+    assert settings.live_running
+    # the video smiles from frame 20 on: the happy key rises from ~0 to well above it
+    assert happy[0] < 0.05 and max(happy) > 0.3, (happy[0], max(happy))
+    assert live_key[-1] == 0.5 and set(live_key) <= {0.0, 0.5}
+    live_co = np.empty(len(head.data.vertices) * 3, np.float32)
+    keys["EA live"].points.foreach_get("co", live_co)
+    basis = np.empty_like(live_co)
+    keys["Basis"].points.foreach_get("co", basis)
+    assert np.abs(live_co - basis).max() > 1e-4          # the mirrored motion reached the mesh
+    assert beard.data.shape_keys.key_blocks["EA happy"].value == pytest.approx(keys["EA happy"].value)
+    assert head.matrix_world != run.avatar.rest_matrix   # head rotation applied
+    assert settings.live_label in ("happy", "neutral") and settings.live_fps > 5
+    assert 0 < settings.live_latency_ms < 1000
+    image = bpy.data.images["EA Camera Preview"]
+    assert tuple(image.size) == (320, 180) and run.previews >= 2
+    pixels = np.empty(320 * 180 * 4, np.float32)
+    image.pixels.foreach_get(pixels)
+    assert pixels.reshape(-1, 4)[:, :3].std() > 0.05    # a picture, not a blank
+    assert np.median(run.tick_seconds) < 0.005           # main-thread work per tick
+
+    session = run.session
+    assert "emotional-avatar-live" in our_threads()
+    assert run.operator.modal(bpy.context, ESC) == {'CANCELLED'}
+    assert live.active_run() is None and run.timer is None and not settings.live_running
+    assert not session.alive and not session.capture._thread.is_alive()
+    assert session._stamped.source._video is None        # the video (the camera's stand-in) is released
+    assert our_threads() == []
+    assert keys["EA happy"].value == 0.0 and head.matrix_world == run.avatar.rest_matrix
+
+
+def test_live_ends_with_the_video_and_reports(ext, empty_scene, live):
+    make_avatar()
+    _video_scene(shared(SMILE), preview=False)
+    assert bpy.ops.avatar.live('EXEC_DEFAULT') == {'RUNNING_MODAL'}
+    run = live.active_run()
+    result = drive_modal(run.operator, until=lambda: False, timeout=30)
+    assert result == {'FINISHED'} and run.last_report[0] == 'INFO'
+    assert run.applied > 30 and run.session.state == "ended"
+    assert live.active_run() is None and our_threads() == [] and bpy.data.images.get("EA Camera Preview") is None
+
+
+class _FailingCamera:
+    """A real video that fails like a camera unplugged after ``n`` frames (CameraSource's error)."""
+
+    def __init__(self, path, n):
+        from emotional_avatar.live.paced import PacedSource
+
+        self.source, self.n = PacedSource(path), n
+        self.released = False
+
+    def read(self):
+        from emotional_avatar.errors import InvalidInputError
+
+        if self.n == 0:
+            raise InvalidInputError("camera 0 stopped delivering frames")
+        self.n -= 1
+        return self.source.read()
+
+    def release(self):
+        self.released = True
+        self.source.release()
+
+
+def test_lost_camera_ends_live_with_an_error_report(ext, empty_scene, live, monkeypatch):
+    make_avatar()
+    _video_scene(shared(SMILE))
+    cameras = []
+    monkeypatch.setattr(live, "source_factory",
+                        lambda settings, paced=True: lambda: cameras.append(_FailingCamera(shared(SMILE), 12))
+                        or cameras[-1])
+    assert bpy.ops.avatar.live('EXEC_DEFAULT') == {'RUNNING_MODAL'}
+    run = live.active_run()
+    assert drive_modal(run.operator, until=lambda: False, timeout=30) == {'CANCELLED'}
+    assert run.last_report == ('ERROR', "Live mode stopped, the source was lost: camera 0 stopped delivering frames")
+    assert run.applied >= 5
+    assert cameras[0].released and our_threads() == [] and live.active_run() is None
+    assert "stopped delivering" in bpy.context.scene.emotional_avatar.live_message
+
+
+def test_stop_operator_file_load_and_unregister_stop_live(ext, empty_scene, live):
+    make_avatar()
+    _video_scene(shared(SMILE), loop=True, preview=False)
+    for how in ("stop", "load", "unregister"):
+        if how == "unregister":                 # after the file load: a new avatar
+            make_avatar()
+            _video_scene(shared(SMILE), loop=True, preview=False)
+        assert bpy.ops.avatar.live('EXEC_DEFAULT') == {'RUNNING_MODAL'}
+        run = live.active_run()
+        drive_modal(run.operator, until=lambda: run.applied >= 3, timeout=20)
+        assert run.applied >= 3
+        operator = run.operator
+        if how == "stop":
+            assert bpy.ops.avatar.live_stop('EXEC_DEFAULT') == {'FINISHED'}
+        elif how == "load":
+            bpy.ops.wm.read_factory_settings(use_empty=True)         # load_pre / load_post handlers
+        else:
+            ext.unregister()
+            assert not hasattr(bpy.types.Scene, "emotional_avatar")
+            assert not any("live" in getattr(h, "__module__", "") for h in bpy.app.handlers.load_pre)
+            ext.register()
+        assert live.active_run() is None and not run.session.alive and run.timer is None, how
+        assert our_threads() == [], how
+        if how == "stop":
+            assert operator.modal(bpy.context, TIMER) == {'CANCELLED'}      # the orphaned handler ends too
