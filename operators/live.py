@@ -12,6 +12,7 @@ the operator's modal handler is gone.
 from __future__ import annotations
 
 import atexit
+import sys
 import time
 from collections import deque
 
@@ -22,6 +23,10 @@ from .base import AvatarOperator
 PREVIEW_IMAGE = "EA Camera Preview"
 TIMER_STEP = 1.0 / 60.0               # s; ticks faster than the camera so a result waits < 17 ms
 PANEL_REFRESH = 0.2                   # s between panel status updates (fps, latency)
+# While live mode runs, threads hand over the GIL after 1 ms instead of Python's 5 ms: the worker's
+# pure-Python stretches otherwise hold up a timer tick by up to 5 ms per hand-over (seen in
+# bench/live_latency.py: tick p99 22 ms at 5 ms). Restored when live mode stops.
+SWITCH_INTERVAL = 0.001
 
 _active: list = []                    # [LiveRun] while a live session runs
 
@@ -142,6 +147,8 @@ def start_live(context, obj) -> LiveRun:
                           preview_interval=0.2 if settings.show_preview else 0.0)
     run = LiveRun(obj, session, avatar, settings.show_preview)
     _active.append(run)
+    run.switch_interval = sys.getswitchinterval()
+    sys.setswitchinterval(min(SWITCH_INTERVAL, run.switch_interval))
     session.start()
     settings.live_running = True
     settings.live_message = "starting the camera..."
@@ -213,6 +220,7 @@ def stop_live(restore: bool = True) -> LiveRun | None:
         return None
     _active.clear()
     run.session.stop()
+    sys.setswitchinterval(run.switch_interval)
     if run.timer is not None:
         try:
             bpy.context.window_manager.event_timer_remove(run.timer)

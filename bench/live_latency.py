@@ -1,0 +1,138 @@
+"""Live mode end to end under the bpy module: a video played at 30 fps as the camera, the real modal operator.
+
+Measures, over ``--seconds`` of live mode on the default avatar (set up, with its accessories):
+- latency from a frame coming off the source to its DriveFrame applied to the mesh (target: median <= 33 ms);
+- main-thread work per timer tick (``live_tick`` through ``modal()``; target <= 5 ms), and separately the
+  depsgraph update Blender's redraw does afterwards (``view_layer.update()``, evaluating the shape keys);
+- backlog: results the main thread skipped, frames the worker never analysed (newest-only capture), and the
+  age of a frame when its analysis starts;
+- memory: resident set size every 10 s (flat = last minute's mean within a few MB of the first minute's).
+
+Run from the project root:
+    EMOTIONAL_AVATAR_DATA=... .venv/blender45/bin/python bench/live_latency.py --seconds 600
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+SHARED = ROOT.parent / "shared" / "data"
+
+
+def rss_mb() -> float:
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def pct(values, q):
+    values = sorted(values)
+    return values[min(len(values) - 1, int(q * len(values)))] * 1000 if values else float("nan")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=120.0, help="length of the live run (default 120)")
+    parser.add_argument("--video", default=str(SHARED / "video" / "sad_to_happy_640x360.mp4"))
+    parser.add_argument("--fps", type=float, default=30.0, help="rate the video is played at (default 30)")
+    parser.add_argument("--no-accessories", action="store_true")
+    parser.add_argument("--json", help="also write the figures to this file")
+    args = parser.parse_args()
+
+    import cv2
+    import bpy
+
+    cv2.setNumThreads(1)
+    from emotional_avatar.cli.blender_layer import register_extension
+
+    ext = register_extension()
+    live = sys.modules[f"{ext.__name__}.operators.live"]
+    from emotional_avatar.live.paced import PacedSource
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.avatar.add_default_avatar()
+    bpy.ops.avatar.setup_avatar()
+    head = bpy.context.active_object
+    if not args.no_accessories:
+        bpy.ops.avatar.add_default_accessories()
+        bpy.context.view_layer.objects.active = head
+    settings = bpy.context.scene.emotional_avatar
+    settings.source_kind, settings.video_path, settings.loop_video = 'VIDEO', args.video, True
+    settings.mirror_mix = 0.5                       # exercise both the key values and the per-vertex live key
+    settings.show_preview = True
+    fps = args.fps
+    live.source_factory = lambda s, paced=True: (lambda: PacedSource(args.video, fps=fps, loop=True))
+
+    assert bpy.ops.avatar.live('EXEC_DEFAULT') == {'RUNNING_MODAL'}
+    run = live.active_run()
+    timer = SimpleNamespace(type='TIMER', value='NOTHING')
+    while run.session.state == "starting":
+        time.sleep(0.01)
+    t0 = time.perf_counter()
+    next_tick, next_mem = t0, t0
+    memory, latencies, ticks, updates, ages = [], [], [], [], []
+    seen = 0
+    while time.perf_counter() - t0 < args.seconds:
+        now = time.perf_counter()
+        if now < next_tick:
+            time.sleep(next_tick - now)
+        next_tick += live.TIMER_STEP
+        applied = run.applied
+        s = time.perf_counter()
+        result = run.operator.modal(bpy.context, timer)
+        ticks.append(time.perf_counter() - s)
+        if result != {'PASS_THROUGH'}:
+            print("live mode ended early:", run.last_report, file=sys.stderr)
+            return 1
+        if run.applied > applied:
+            latencies.append(run.latencies[-1])
+            s = time.perf_counter()
+            bpy.context.view_layer.update()          # what the redraw after the tick evaluates
+            updates.append(time.perf_counter() - s)
+        if now >= next_mem:
+            memory.append((round(now - t0, 1), round(rss_mb(), 1)))
+            next_mem += 10.0
+        seen = run.session.frames
+    elapsed = time.perf_counter() - t0
+    session = run.session
+    dropped = session.dropped
+    bpy.ops.avatar.live_stop()
+    first = [m for t, m in memory if t < 60] or [memory[0][1]]
+    last = [m for t, m in memory if t >= elapsed - 60] or [memory[-1][1]]
+    figures = {
+        "seconds": round(elapsed, 1), "video_fps": fps, "results": seen, "applied": run.applied,
+        "results_per_s": round(seen / elapsed, 2),
+        "latency_ms": {"median": round(pct(latencies, 0.5), 2), "p95": round(pct(latencies, 0.95), 2),
+                       "max": round(pct(latencies, 1.0), 2)},
+        "tick_ms": {"median": round(pct(ticks, 0.5), 3), "p95": round(pct(ticks, 0.95), 3),
+                    "p99": round(pct(ticks, 0.99), 3), "max": round(pct(ticks, 1.0), 3)},
+        "depsgraph_update_ms": {"median": round(pct(updates, 0.5), 2), "p95": round(pct(updates, 0.95), 2)},
+        "skipped_results": run.skipped, "frames_not_analysed": dropped, "previews": run.previews,
+        "rss_mb_first_minute": round(statistics.mean(first), 1), "rss_mb_last_minute": round(statistics.mean(last), 1),
+        "rss_mb_samples": memory,
+    }
+    checks = {"latency median <= 33 ms": figures["latency_ms"]["median"] <= 33.0,
+              "tick median <= 5 ms": figures["tick_ms"]["median"] <= 5.0,
+              "tick p95 <= 5 ms": figures["tick_ms"]["p95"] <= 5.0,
+              "no backlog (skipped + not analysed <= 2% of frames)":
+                  run.skipped + dropped <= 0.02 * max(seen + dropped, 1),
+              "memory flat (last minute within 5 MB of the first)":
+                  figures["rss_mb_last_minute"] - figures["rss_mb_first_minute"] <= 5.0}
+    figures["checks"] = checks
+    print(json.dumps(figures, indent=1))
+    if args.json:
+        Path(args.json).write_text(json.dumps(figures, indent=1))
+    return 0 if all(checks.values()) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
