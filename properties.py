@@ -10,6 +10,9 @@ import bpy
 from bpy.props import (BoolProperty, BoolVectorProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty,
                        PointerProperty, StringProperty)
 
+# "//" paths (relative to the .blend) need this option from Blender 4.5 on; older versions take them as they are
+RELATIVE = {'PATH_SUPPORTS_BLEND_RELATIVE'} if bpy.app.version >= (4, 5, 0) else set()
+
 CLASS_NAMES = ("neutral", "happy", "angry", "surprised", "sad")     # == emotional_avatar.expression.CLASSES
 
 BACKENDS = (('AUTO', "Automatic", "The platform's native API first (V4L2, AVFoundation, MSMF then DirectShow)"),
@@ -57,7 +60,7 @@ class SceneSettings(bpy.types.PropertyGroup):
     source_kind: EnumProperty(name="Source", items=(('CAMERA', "Webcam", "A webcam by index"),
                                                     ('VIDEO', "Video File", "A video played in real time")))
     camera_index: IntProperty(name="Camera", default=0, min=0, max=16)
-    video_path: StringProperty(name="Video", subtype='FILE_PATH')
+    video_path: StringProperty(name="Video", subtype='FILE_PATH', options=RELATIVE)
     loop_video: BoolProperty(name="Loop", default=True, description="Restart the video at its end (live mode)")
     # live controls (read by the running session every tick)
     gain: FloatProperty(name="Gain", default=1.0, min=0.0, max=3.0, description="Emotion intensity")
@@ -77,7 +80,7 @@ class SceneSettings(bpy.types.PropertyGroup):
     live_probabilities: FloatVectorProperty(name="Probabilities", size=5, min=0.0, max=1.0)
     live_message: StringProperty(name="Message", default="")
     # calibration
-    calibration_path: StringProperty(name="Calibration", subtype='FILE_PATH',
+    calibration_path: StringProperty(name="Calibration", subtype='FILE_PATH', options=RELATIVE,
                                      description="Per-user calibration JSON used by live mode and bake")
     calibration_frames: IntProperty(name="Frames per Expression", default=30, min=3, max=600)
     calibration_countdown: FloatProperty(name="Countdown", default=3.0, min=0.0, max=10.0, unit='TIME_ABSOLUTE')

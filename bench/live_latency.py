@@ -6,7 +6,8 @@ Measures, over ``--seconds`` of live mode on the default avatar (set up, with it
   depsgraph update Blender's redraw does afterwards (``view_layer.update()``, evaluating the shape keys);
 - backlog: results the main thread skipped, frames the worker never analysed (newest-only capture), and the
   age of a frame when its analysis starts;
-- memory: resident set size every 10 s (flat = last minute's mean within a few MB of the first minute's).
+- memory: resident set size every 10 s; after a 30 s warm-up (models, first previews) it must stay within
+  5 MB, and the slope is printed in MB per minute.
 
 Run from the project root:
     EMOTIONAL_AVATAR_DATA=... .venv/blender45/bin/python bench/live_latency.py --seconds 600
@@ -16,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -25,6 +25,7 @@ from types import SimpleNamespace
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 SHARED = ROOT.parent / "shared" / "data"
+WARM_UP = 30.0               # s before memory is expected to be flat
 
 
 def rss_mb() -> float:
@@ -49,6 +50,7 @@ def main() -> int:
     args = parser.parse_args()
 
     import cv2
+    import numpy as np
     import bpy
 
     cv2.setNumThreads(1)
@@ -106,8 +108,8 @@ def main() -> int:
     session = run.session
     dropped = session.dropped
     bpy.ops.avatar.live_stop()
-    first = [m for t, m in memory if t < 60] or [memory[0][1]]
-    last = [m for t, m in memory if t >= elapsed - 60] or [memory[-1][1]]
+    warm = [(t, m) for t, m in memory if t >= WARM_UP] or memory[-2:]
+    slope = float(np.polyfit([t for t, _ in warm], [m for _, m in warm], 1)[0]) * 60 if len(warm) > 1 else 0.0
     figures = {
         "seconds": round(elapsed, 1), "video_fps": fps, "results": seen, "applied": run.applied,
         "results_per_s": round(seen / elapsed, 2),
@@ -117,7 +119,8 @@ def main() -> int:
                     "p99": round(pct(ticks, 0.99), 3), "max": round(pct(ticks, 1.0), 3)},
         "depsgraph_update_ms": {"median": round(pct(updates, 0.5), 2), "p95": round(pct(updates, 0.95), 2)},
         "skipped_results": run.skipped, "frames_not_analysed": dropped, "previews": run.previews,
-        "rss_mb_first_minute": round(statistics.mean(first), 1), "rss_mb_last_minute": round(statistics.mean(last), 1),
+        "rss_mb_after_warm_up": warm[0][1], "rss_mb_end": memory[-1][1],
+        "rss_mb_per_minute_after_warm_up": round(slope, 2),
         "rss_mb_samples": memory,
     }
     checks = {"latency median <= 33 ms": figures["latency_ms"]["median"] <= 33.0,
@@ -125,8 +128,8 @@ def main() -> int:
               "tick p95 <= 5 ms": figures["tick_ms"]["p95"] <= 5.0,
               "no backlog (skipped + not analysed <= 2% of frames)":
                   run.skipped + dropped <= 0.02 * max(seen + dropped, 1),
-              "memory flat (last minute within 5 MB of the first)":
-                  figures["rss_mb_last_minute"] - figures["rss_mb_first_minute"] <= 5.0}
+              f"memory flat (growth after {WARM_UP:.0f} s warm-up <= 5 MB)":
+                  memory[-1][1] - warm[0][1] <= 5.0}
     figures["checks"] = checks
     print(json.dumps(figures, indent=1))
     if args.json:

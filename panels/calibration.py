@@ -43,22 +43,23 @@ class VIEW3D_PT_emotional_avatar_calibration(bpy.types.Panel):
         if "error" in report:
             layout.label(text=report["error"], icon='ERROR')
             return
-        self.draw_report(layout.box(), report)
+        draw_report(layout.box(), report)
 
-    @staticmethod
-    def draw_report(box, report):
-        box.label(text=f"Cross-validated accuracy {report['accuracy']:.0%}",
-                  icon='CHECKMARK' if report['accuracy'] >= 0.95 else 'INFO')
-        classes = report["classes"]
-        grid = box.column(align=True)
-        header = grid.row(align=True)
-        header.label(text="true \\ found")
-        for c in classes:
-            header.label(text=c[:4])
-        for c, counts in zip(classes, report["confusion"]):
-            row = grid.row(align=True)
-            row.label(text=f"{c} {report['recall'][c]:.0%}")
-            for v in counts:
-                row.label(text=str(v))
-        for warning in report["warnings"]:
-            box.label(text=warning, icon='ERROR')
+
+def draw_report(box, report):
+    """Accuracy, the confusion matrix (rows: true class with its recall) and the weak-class warnings."""
+    box.label(text=f"Cross-validated accuracy {report['accuracy']:.0%}",
+              icon='CHECKMARK' if report['accuracy'] >= 0.95 else 'INFO')
+    classes = report["classes"]
+    grid = box.column(align=True)
+    header = grid.row(align=True)
+    header.label(text="true \\ found")
+    for c in classes:
+        header.label(text=c[:4])
+    for c, counts in zip(classes, report["confusion"]):
+        row = grid.row(align=True)
+        row.label(text=f"{c} {report['recall'][c]:.0%}")
+        for v in counts:
+            row.label(text=str(v))
+    for warning in report["warnings"]:
+        box.label(text=warning, icon='ERROR')

@@ -14,7 +14,10 @@ class OperatorProps:
 
     def __init__(self, idname):
         category, name = idname.split(".")
-        self.__dict__["_rna"] = getattr(getattr(bpy.ops, category), name).get_rna_type()
+        try:
+            self.__dict__["_rna"] = getattr(getattr(bpy.ops, category), name).get_rna_type()
+        except KeyError:
+            raise AssertionError(f"no operator {idname}") from None
         self.__dict__["values"] = {}
 
     def __setattr__(self, name, value):
@@ -62,10 +65,9 @@ class RecordingLayout:
         self.calls.append(("prop", name))
 
     def operator(self, idname, **kw):
-        category, name = idname.split(".")
-        assert hasattr(getattr(bpy.ops, category), name), f"no operator {idname}"
+        props = OperatorProps(idname)        # raises AssertionError for an unknown operator
         self.calls.append(("operator", idname))
-        return OperatorProps(idname)
+        return props
 
     def labels(self) -> str:
         return " | ".join(text for kind, text in self.calls if kind == "label")

@@ -42,27 +42,3 @@ def test_missing_avatar_file_is_reported_and_changes_nothing(ext, empty_scene, t
     else:
         raise AssertionError("the operator should have reported an error")
     assert _snapshot() == before
-
-
-def test_panel_draws_with_and_without_avatar(ext, empty_scene):
-    from types import SimpleNamespace
-
-    class Layout:
-        def __init__(self):
-            self.calls = []
-
-        def operator(self, idname, **kw):
-            self.calls.append(("operator", idname))
-
-        def label(self, text="", **kw):
-            self.calls.append(("label", text))
-
-    panel_cls = bpy.types.VIEW3D_PT_emotional_avatar
-    for with_avatar in (False, True):
-        if with_avatar:
-            bpy.ops.avatar.add_default_avatar()
-        layout = Layout()
-        panel_cls.draw(SimpleNamespace(layout=layout), bpy.context)
-        assert ("operator", "avatar.add_default_avatar") in layout.calls
-        labels = " ".join(text for kind, text in layout.calls if kind == "label")
-        assert ("52 face units" in labels) == with_avatar
