@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from testdata import ROOT
+from testdata import ROOT, shared
 
 HERE = Path(__file__).resolve().parent
 
@@ -35,7 +35,8 @@ def test_manifest_validates():
 
 def test_zip_installs_registers_and_unregisters(extension_zip, tmp_path):
     env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
-    result = subprocess.run([sys.executable, str(HERE / "install_check.py"), str(extension_zip)],
+    video = shared("video", "smile_neutral_640x360.mp4")
+    result = subprocess.run([sys.executable, str(HERE / "install_check.py"), str(extension_zip), str(video)],
                             capture_output=True, text=True, env=env, timeout=600)
     line = next((l for l in result.stdout.splitlines() if l.startswith("REPORT ")), None)
     assert line, result.stdout[-3000:] + result.stderr[-3000:]
@@ -45,6 +46,11 @@ def test_zip_installs_registers_and_unregisters(extension_zip, tmp_path):
     assert report["installed"]["enabled"] and report["installed"]["panel"] and report["installed"]["operator"]
     assert report["operator_result"] == ["FINISHED"]
     assert {"Avatar Head", "Avatar Eye.L", "Avatar Eye.R"} <= set(report["objects"])
+    assert report["preferences"] == "AvatarPreferences"
+    live = report["live"]                              # live mode from the installed zip, a video as the camera
+    assert live["started"] == ["RUNNING_MODAL"] and live["applied"] >= 20 and live["stopped"] == ["FINISHED"]
+    assert live["preview"] and not live["running_after"] and live["threads_after"] == []
+    assert any(v != 0.0 for v in live["values"].values())     # the face moved (restored to 0 only on stop)
     disabled = report["disabled"]
     assert disabled["enabled"] is False and disabled["classes"] == []
     assert disabled["handlers"] == report["before"]["handlers"]
