@@ -28,6 +28,20 @@ PANEL_REFRESH = 0.2                   # s between panel status updates (fps, lat
 # bench/live_latency.py: tick p99 22 ms at 5 ms). Restored when live mode stops.
 SWITCH_INTERVAL = 0.001
 
+
+def _limit_blas_threads():
+    """One BLAS thread while live mode runs; returns the limiter to restore (or None).
+
+    The per-frame products are small (4328 x 300 by 300 x 3); OpenBLAS spreading them over threads that
+    compete with the analysis worker made ``LiveAvatar.apply`` 16 ms instead of 0.8 ms (bpy 5.3, numpy 2,
+    2 cores). threadpoolctl ships with scikit-learn.
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return None
+    return threadpool_limits(limits=1, user_api="blas")
+
 _active: list = []                    # [LiveRun] while a live session runs
 
 
@@ -149,6 +163,7 @@ def start_live(context, obj) -> LiveRun:
     _active.append(run)
     run.switch_interval = sys.getswitchinterval()
     sys.setswitchinterval(min(SWITCH_INTERVAL, run.switch_interval))
+    run.blas_limit = _limit_blas_threads()
     session.start()
     settings.live_running = True
     settings.live_message = "starting the camera..."
@@ -221,6 +236,8 @@ def stop_live(restore: bool = True) -> LiveRun | None:
     _active.clear()
     run.session.stop()
     sys.setswitchinterval(run.switch_interval)
+    if run.blas_limit is not None:
+        run.blas_limit.restore_original_limits()
     if run.timer is not None:
         try:
             bpy.context.window_manager.event_timer_remove(run.timer)
