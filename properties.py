@@ -104,6 +104,9 @@ def register():
     for cls in classes:
         bpy.utils.register_class(cls)
     bpy.types.Scene.emotional_avatar = PointerProperty(type=SceneSettings)
+    prefs = preferences()
+    if prefs is not None and prefs.model_dir:
+        _apply_model_dir(prefs, bpy.context)
 
 
 def unregister():

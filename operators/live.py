@@ -126,6 +126,8 @@ class LiveRun:
         self.applied_at = deque(maxlen=120)
         self._next_panel = 0.0
         self.last_report: tuple[str, str] | None = None   # the operator's final report (level, text)
+        self.switch_interval = sys.getswitchinterval()      # restored on stop
+        self.blas_limit = None
 
 
 def active_run() -> LiveRun | None:
@@ -161,7 +163,6 @@ def start_live(context, obj) -> LiveRun:
                           preview_interval=0.2 if settings.show_preview else 0.0)
     run = LiveRun(obj, session, avatar, settings.show_preview)
     _active.append(run)
-    run.switch_interval = sys.getswitchinterval()
     sys.setswitchinterval(min(SWITCH_INTERVAL, run.switch_interval))
     run.blas_limit = _limit_blas_threads()
     session.start()
