@@ -31,6 +31,9 @@ class VIEW3D_PT_emotional_avatar(bpy.types.Panel):
                      text="Set Up Again" if summary else "Avatar Set-up")
         if summary:
             layout.label(text=summary, icon='CHECKMARK')
+            row = layout.row(align=True)
+            row.operator("avatar.show_handle_markers", icon='EMPTY_DATA', text="Handle Markers")
+            row.operator("avatar.resnap_handles", icon='SNAP_ON', text="Re-snap")
         else:
             layout.label(text="Not set up: handles and expression keys missing", icon='ERROR')
 
@@ -61,4 +64,28 @@ class VIEW3D_PT_emotional_avatar_accessories(bpy.types.Panel):
         layout.label(text="Select the accessory, then the face (active)")
 
 
-classes = (VIEW3D_PT_emotional_avatar, VIEW3D_PT_emotional_avatar_accessories)
+class VIEW3D_PT_emotional_avatar_templates(bpy.types.Panel):
+    bl_space_type = 'VIEW_3D'
+    bl_region_type = 'UI'
+    bl_category = "Avatar"
+    bl_label = "Emotional Templates"
+    bl_parent_id = "VIEW3D_PT_emotional_avatar"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    def draw(self, context):
+        layout = self.layout
+        face = avatar_of(context)
+        if face is None:
+            layout.label(text="Select the avatar", icon='INFO')
+            return
+        materials = [m for m in face.data.materials if m is not None and m.node_tree is not None]
+        applied = any("EA Templates" in m.node_tree.nodes for m in materials)
+        layout.label(text="Face paint mixed in by emotion" if applied else "No templates in the skin",
+                     icon='CHECKMARK' if applied else 'INFO')
+        row = layout.row(align=True)
+        row.operator("avatar.apply_templates", icon='BRUSH_DATA', text="Apply" if not applied else "Replace")
+        if applied:
+            row.operator("avatar.remove_templates", icon='X', text="Remove")
+
+
+classes = (VIEW3D_PT_emotional_avatar, VIEW3D_PT_emotional_avatar_accessories, VIEW3D_PT_emotional_avatar_templates)

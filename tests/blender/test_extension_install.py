@@ -13,11 +13,19 @@ from testdata import ROOT, shared
 HERE = Path(__file__).resolve().parent
 
 
+def _newest_source() -> float:
+    """Newest modification time among the files that go into the zip."""
+    folders = [ROOT / "emotional_avatar", ROOT / "operators", ROOT / "panels"]
+    files = [ROOT / "__init__.py", ROOT / "blender_manifest.toml"]
+    files += [f for d in folders for f in d.rglob("*") if f.is_file() and "__pycache__" not in f.parts]
+    return max(f.stat().st_mtime for f in files)
+
+
 @pytest.fixture(scope="module")
 def extension_zip():
-    """The linux-x64 zip that scripts/test.sh builds; built here if a developer runs pytest alone."""
+    """The linux-x64 zip that scripts/test.sh builds; rebuilt here when a source is newer than it."""
     zips = sorted((ROOT / "build" / "extension").glob("emotional_avatar-*-linux_x64.zip"))
-    if not zips:
+    if not zips or zips[-1].stat().st_mtime < _newest_source():
         subprocess.run([sys.executable, str(ROOT / "scripts" / "build_extension.py"),
                         "--platform", "linux-x64"], check=True, cwd=ROOT)
         zips = sorted((ROOT / "build" / "extension").glob("emotional_avatar-*-linux_x64.zip"))

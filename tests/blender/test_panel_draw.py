@@ -19,10 +19,11 @@ def _draw_all(panels):
 
 def test_every_panel_draws_without_an_avatar(ext, empty_scene, panels):
     out = _draw_all(panels)
-    assert len(out) == 6
+    assert len(out) == 7
     main = out["VIEW3D_PT_emotional_avatar"]
     assert main.operators() == ["avatar.add_default_avatar"] and "No avatar selected" in main.labels()
     assert "Select the avatar" in out["VIEW3D_PT_emotional_avatar_accessories"].labels()
+    assert "Select the avatar" in out["VIEW3D_PT_emotional_avatar_templates"].labels()
     assert "avatar.live" in out["VIEW3D_PT_emotional_avatar_live"].operators()
     assert "Uncalibrated" in out["VIEW3D_PT_emotional_avatar_calibration"].labels()
     assert "Choose the video to bake" in out["VIEW3D_PT_emotional_avatar_bake"].labels()
@@ -42,6 +43,9 @@ def test_panels_follow_the_avatar_from_plain_mesh_to_set_up(ext, empty_scene, pa
     assert "100 handles" in out["VIEW3D_PT_emotional_avatar"].labels()
     listed = out["VIEW3D_PT_emotional_avatar_accessories"].labels()
     assert all(f"Avatar Head {n}" in listed for n in ("Beard", "Moustache", "Topknot"))
+    assert {"avatar.show_handle_markers", "avatar.resnap_handles"} <= set(out["VIEW3D_PT_emotional_avatar"].operators())
+    templates = out["VIEW3D_PT_emotional_avatar_templates"]
+    assert templates.operators() == ["avatar.apply_templates"] and "No templates in the skin" in templates.labels()
 
 
 @pytest.mark.parametrize("kind,path", [('CAMERA', ""), ('VIDEO', ""), ('VIDEO', "//clip.mp4")])
