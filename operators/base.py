@@ -30,3 +30,26 @@ class AvatarOperator(bpy.types.Operator):
             if self.raise_errors:
                 raise
             return {'CANCELLED'}
+
+
+def active_mesh(context):
+    """The active object if it is a mesh, else None."""
+    obj = context.active_object
+    return obj if obj is not None and obj.type == 'MESH' else None
+
+
+class ActiveMeshPoll:
+    """Mixin: the operator needs an active mesh."""
+
+    @classmethod
+    def poll(cls, context):
+        return active_mesh(context) is not None
+
+
+class SetUpAvatarPoll:
+    """Mixin: the operator needs an active mesh that Avatar Set-up has prepared."""
+
+    @classmethod
+    def poll(cls, context):
+        obj = active_mesh(context)
+        return obj is not None and "emotional_avatar_rig" in obj

@@ -5,12 +5,12 @@ from __future__ import annotations
 import bpy
 from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 
-from .base import AvatarOperator
+from .base import ActiveMeshPoll, AvatarOperator, SetUpAvatarPoll
 
 SETS_PROP = "emotional_avatar_sets"     # the displacement-set file the face was set up with ("" = defaults)
 
 
-class AVATAR_OT_setup_avatar(AvatarOperator):
+class AVATAR_OT_setup_avatar(ActiveMeshPoll, AvatarOperator):
     """Find the face (render, detect, ray-cast), place 100 handles, build the deformation basis
     and the expression shape keys on the active mesh"""
 
@@ -22,11 +22,6 @@ class AVATAR_OT_setup_avatar(AvatarOperator):
         name="Displacement Sets", subtype='FILE_PATH',
         description="Expressions recorded with 'python -m emotional_avatar record' (JSON); "
                     "empty: the defaults that ship with the extension")
-
-    @classmethod
-    def poll(cls, context):
-        obj = context.active_object
-        return obj is not None and obj.type == 'MESH'
 
     def run(self, context):
         from ..emotional_avatar.animation.defaults import expression_library
@@ -50,7 +45,7 @@ class AVATAR_OT_setup_avatar(AvatarOperator):
         return {'FINISHED'}
 
 
-class AVATAR_OT_bake_video(AvatarOperator):
+class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
     """Analyse a video and bake the avatar's expression, detail, mirror and head keys for every frame"""
 
     bl_idname = "avatar.bake_video"
@@ -65,11 +60,6 @@ class AVATAR_OT_bake_video(AvatarOperator):
     mirror_mix: FloatProperty(name="Mirror Mix", default=0.0, min=0.0, max=1.0)
     smoothing: FloatProperty(name="Smoothing", default=0.5, min=0.0, max=0.99)
     head_rotation: BoolProperty(name="Head Rotation", default=True)
-
-    @classmethod
-    def poll(cls, context):
-        obj = context.active_object
-        return obj is not None and obj.type == 'MESH' and "emotional_avatar_rig" in obj
 
     def run(self, context):
         from ..emotional_avatar.animation.driver import DriveSettings
@@ -103,7 +93,7 @@ def _face_of(context):
     return obj
 
 
-class AVATAR_OT_add_default_accessories(AvatarOperator):
+class AVATAR_OT_add_default_accessories(ActiveMeshPoll, AvatarOperator):
     """Make the default beard, moustache and topknot for the active face and bind them to it"""
 
     bl_idname = "avatar.add_default_accessories"
@@ -113,11 +103,6 @@ class AVATAR_OT_add_default_accessories(AvatarOperator):
     beard: BoolProperty(name="Beard", default=True)
     moustache: BoolProperty(name="Moustache", default=True)
     topknot: BoolProperty(name="Topknot", default=True)
-
-    @classmethod
-    def poll(cls, context):
-        obj = context.active_object
-        return obj is not None and obj.type == 'MESH'
 
     def run(self, context):
         from .accessories import add_default_accessories
@@ -161,17 +146,12 @@ class AVATAR_OT_register_accessory(AvatarOperator):
         return {'FINISHED'}
 
 
-class AVATAR_OT_show_handle_markers(AvatarOperator):
+class AVATAR_OT_show_handle_markers(SetUpAvatarPoll, AvatarOperator):
     """Show one marker per handle on the set-up face; move markers, then Re-snap Handles"""
 
     bl_idname = "avatar.show_handle_markers"
     bl_label = "Show Handle Markers"
     bl_options = {'REGISTER', 'UNDO'}
-
-    @classmethod
-    def poll(cls, context):
-        obj = context.active_object
-        return obj is not None and "emotional_avatar_rig" in obj
 
     def run(self, context):
         from .handle_markers import show_markers
@@ -181,7 +161,7 @@ class AVATAR_OT_show_handle_markers(AvatarOperator):
         return {'FINISHED'}
 
 
-class AVATAR_OT_resnap_handles(AvatarOperator):
+class AVATAR_OT_resnap_handles(SetUpAvatarPoll, AvatarOperator):
     """Snap every handle marker to its nearest free vertex and rebuild the basis and expression keys"""
 
     bl_idname = "avatar.resnap_handles"
@@ -189,11 +169,6 @@ class AVATAR_OT_resnap_handles(AvatarOperator):
     bl_options = {'REGISTER', 'UNDO'}
 
     remove_markers: BoolProperty(name="Remove Markers", default=True)
-
-    @classmethod
-    def poll(cls, context):
-        obj = context.active_object
-        return obj is not None and "emotional_avatar_rig" in obj
 
     def run(self, context):
         from ..emotional_avatar.animation.defaults import expression_library

@@ -315,7 +315,7 @@ class TemplateChannels:
 # -- operators ------------------------------------------------------------------------------------
 from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty  # noqa: E402
 
-from .base import AvatarOperator  # noqa: E402
+from .base import ActiveMeshPoll, AvatarOperator  # noqa: E402
 
 
 def _template_items(emotion: str):
@@ -337,7 +337,7 @@ def _image(emotion: str):
                           description="RGBA image (alpha = paint); feature points in <image>.json")
 
 
-class AVATAR_OT_apply_templates(AvatarOperator):
+class AVATAR_OT_apply_templates(ActiveMeshPoll, AvatarOperator):
     """Align an emotional template per emotion to the active avatar's UVs and mix them into its skin"""
 
     bl_idname = "avatar.apply_templates"
@@ -356,11 +356,6 @@ class AVATAR_OT_apply_templates(AvatarOperator):
                             description="The paint also lowers the skin's roughness where it covers it")
     size: IntProperty(name="Texture Size", default=TEXTURE_SIZE, min=128, max=4096,
                       description="Pixels along the longer side of the face's UV box")
-
-    @classmethod
-    def poll(cls, context):
-        obj = context.active_object
-        return obj is not None and obj.type == 'MESH'
 
     def invoke(self, context, event):
         return context.window_manager.invoke_props_dialog(self)
@@ -391,17 +386,12 @@ class AVATAR_OT_apply_templates(AvatarOperator):
         return {'FINISHED'}
 
 
-class AVATAR_OT_remove_templates(AvatarOperator):
+class AVATAR_OT_remove_templates(ActiveMeshPoll, AvatarOperator):
     """Take the emotional templates out of the active avatar's material, restoring it as it was"""
 
     bl_idname = "avatar.remove_templates"
     bl_label = "Remove Templates"
     bl_options = {'REGISTER', 'UNDO'}
-
-    @classmethod
-    def poll(cls, context):
-        obj = context.active_object
-        return obj is not None and obj.type == 'MESH'
 
     def run(self, context):
         count = remove_templates(context.active_object)
