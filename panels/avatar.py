@@ -2,13 +2,12 @@
 
 import bpy
 
+from .base import SidebarPanel
+
 from .status import avatar_of, rig_summary
 
 
-class VIEW3D_PT_emotional_avatar(bpy.types.Panel):
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
-    bl_category = "Avatar"
+class VIEW3D_PT_emotional_avatar(SidebarPanel, bpy.types.Panel):
     bl_label = "Emotional Avatar"
 
     def draw(self, context):
@@ -38,10 +37,7 @@ class VIEW3D_PT_emotional_avatar(bpy.types.Panel):
             layout.label(text="Not set up: handles and expression keys missing", icon='ERROR')
 
 
-class VIEW3D_PT_emotional_avatar_accessories(bpy.types.Panel):
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
-    bl_category = "Avatar"
+class VIEW3D_PT_emotional_avatar_accessories(SidebarPanel, bpy.types.Panel):
     bl_label = "Accessories"
     bl_parent_id = "VIEW3D_PT_emotional_avatar"
     bl_options = {'DEFAULT_CLOSED'}
@@ -64,10 +60,7 @@ class VIEW3D_PT_emotional_avatar_accessories(bpy.types.Panel):
         layout.label(text="Select the accessory, then the face (active)")
 
 
-class VIEW3D_PT_emotional_avatar_templates(bpy.types.Panel):
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
-    bl_category = "Avatar"
+class VIEW3D_PT_emotional_avatar_templates(SidebarPanel, bpy.types.Panel):
     bl_label = "Emotional Templates"
     bl_parent_id = "VIEW3D_PT_emotional_avatar"
     bl_options = {'DEFAULT_CLOSED'}

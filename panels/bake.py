@@ -2,11 +2,10 @@
 
 import bpy
 
+from .base import SidebarPanel
 
-class VIEW3D_PT_emotional_avatar_bake(bpy.types.Panel):
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
-    bl_category = "Avatar"
+
+class VIEW3D_PT_emotional_avatar_bake(SidebarPanel, bpy.types.Panel):
     bl_label = "Bake"
     bl_options = {'DEFAULT_CLOSED'}
 

@@ -3,13 +3,11 @@
 import bpy
 
 from ..properties import CLASS_NAMES
+from .base import SidebarPanel
 from .status import calibration_report
 
 
-class VIEW3D_PT_emotional_avatar_calibration(bpy.types.Panel):
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
-    bl_category = "Avatar"
+class VIEW3D_PT_emotional_avatar_calibration(SidebarPanel, bpy.types.Panel):
     bl_label = "Calibration"
     bl_options = {'DEFAULT_CLOSED'}
 

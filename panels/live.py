@@ -3,12 +3,10 @@
 import bpy
 
 from ..properties import CLASS_NAMES
+from .base import SidebarPanel
 
 
-class VIEW3D_PT_emotional_avatar_live(bpy.types.Panel):
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
-    bl_category = "Avatar"
+class VIEW3D_PT_emotional_avatar_live(SidebarPanel, bpy.types.Panel):
     bl_label = "Live"
 
     def draw(self, context):
