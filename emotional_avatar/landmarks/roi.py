@@ -20,6 +20,12 @@ class Roi:
     size: float
     angle: float
 
+    def shifted(self, up: float) -> "Roi":
+        """The same square moved by ``up`` times its side towards the forehead (negative: the chin)."""
+        c, s = np.cos(self.angle), np.sin(self.angle)
+        face_down = np.array([-s, c])                     # the upright crop's +y axis, in image pixels
+        return Roi(self.center - up * self.size * face_down, self.size, self.angle)
+
     def image_to_crop(self, crop_size: int) -> np.ndarray:
         """2x3 affine taking image pixels to crop pixels (crop upright: the eye line horizontal)."""
         c, s = np.cos(self.angle), np.sin(self.angle)

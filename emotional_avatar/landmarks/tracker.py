@@ -37,6 +37,12 @@ CONFIDENT_SHARE = 0.75
 TILE_MIN = 192
 #: passes of "crop from the landmarks, run FaceMesh again" after a detection (the crop converges in ~2)
 REFINE_PASSES = 2
+#: FaceMesh's points depend on where the face sits in its crop: moving the crop by 3% of its side shifts
+#: the features by 0.002-0.01 eye spans, as much as a subtle expression. So every crop taken from landmarks
+#: is run twice, moved this far towards the forehead and towards the chin, and the two answers averaged.
+#: On the avatar's per-session renders this lifts per-user accuracy from 0.93 to 0.96 (bench/NOTES.md);
+#: it costs one more FaceMesh pass (~3 ms) a frame. ``crop_shifts=(0.0,)`` is the single-crop tracker.
+CROP_SHIFTS = (0.03, -0.03)
 
 
 class FaceTracker:
@@ -48,10 +54,13 @@ class FaceTracker:
     """
 
     def __init__(self, detector: FaceDetector | None = None, mesh: FaceMesh | None = None,
-                 presence_threshold: float = 0.5):
+                 presence_threshold: float = 0.5, crop_shifts: tuple[float, ...] = CROP_SHIFTS):
+        if not crop_shifts:
+            raise ValueError("crop_shifts needs at least one shift (0.0: one crop as given)")
         self.detector = detector or FaceDetector()
         self.mesh = mesh or FaceMesh()
         self.presence_threshold = presence_threshold
+        self.crop_shifts = tuple(float(s) for s in crop_shifts)
         self._previous: np.ndarray | None = None     # landmarks of the last tracked frame
         self._last_center: np.ndarray | None = None  # where the followed face was last seen
 
@@ -59,6 +68,14 @@ class FaceTracker:
         """Forget the followed face (the next frame picks the largest face again)."""
         self._previous = None
         self._last_center = None
+
+    def _run_from_landmarks(self, rgb: np.ndarray, landmarks: np.ndarray) -> tuple[np.ndarray, float]:
+        """FaceMesh on the crop these landmarks define, once per crop shift: (mean landmarks, lowest presence)."""
+        roi = roi_from_landmarks(landmarks)
+        runs = [self.mesh.run(rgb, roi.shifted(up)) for up in self.crop_shifts]
+        if len(runs) == 1:
+            return runs[0]
+        return np.mean([points for points, _ in runs], axis=0), min(presence for _, presence in runs)
 
     def _candidates(self, detections: list[Detection]) -> list[Detection]:
         """Detections in the order to try: largest first at start, nearest the last position later."""
@@ -86,7 +103,7 @@ class FaceTracker:
                 # little differently from the tracking crop, and that shifts the points systematically;
                 # refined, stills and tracked frames give the same landmarks for the same face
                 for _ in range(REFINE_PASSES):
-                    refined, refined_presence = self.mesh.run(rgb, roi_from_landmarks(landmarks))
+                    refined, refined_presence = self._run_from_landmarks(rgb, landmarks)
                     if refined_presence < self.presence_threshold:
                         break
                     landmarks, presence = refined, refined_presence
@@ -102,7 +119,7 @@ class FaceTracker:
     def update(self, rgb: np.ndarray) -> TrackResult:
         """Landmarks for the next frame (RGB uint8, h x w x 3)."""
         if self._previous is not None:
-            landmarks, presence = self.mesh.run(rgb, roi_from_landmarks(self._previous))
+            landmarks, presence = self._run_from_landmarks(rgb, self._previous)
             if presence >= self.presence_threshold:
                 return self._keep(TrackResult(True, landmarks, presence, False, 0))
             self._previous = None          # lost: fall through to a fresh detection in this frame

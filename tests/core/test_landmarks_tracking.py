@@ -63,3 +63,29 @@ def test_with_several_faces_the_followed_face_stays_followed():
     assert np.linalg.norm(t.update(group).landmarks[ix.NOSE_TIP, :2] - larger.center) < 0.5 * (
         larger.box[2] - larger.box[0])
     t.reset()
+
+
+def _still_jitter(t) -> float:
+    """Mean second difference (pixels) of the points over the still neutral start of the smile video."""
+    t.reset()
+    marks = np.array([t.update(frame.rgb).landmarks for frame, _ in zip(VideoSource(shared("video", SMILE)), range(17))])
+    t.reset()
+    return float(np.linalg.norm(np.diff(marks[..., :2], n=2, axis=0), axis=-1).mean())
+
+
+def test_two_shifted_crops_shake_less_than_one():
+    from emotional_avatar.landmarks import FaceTracker
+
+    default = tracker()
+    assert len(default.crop_shifts) == 2
+    single = FaceTracker(default.detector, default.mesh, crop_shifts=(0.0,))
+    assert _still_jitter(default) < 0.85 * _still_jitter(single)
+
+
+def test_shifted_crop_moves_towards_the_forehead():
+    from emotional_avatar.landmarks.roi import Roi
+
+    upright = Roi(np.array([100.0, 100.0]), 50.0, 0.0).shifted(0.1)
+    assert np.allclose(upright.center, [100.0, 95.0])          # image y points down
+    turned = Roi(np.array([100.0, 100.0]), 50.0, np.pi / 2).shifted(0.1)
+    assert np.allclose(turned.center, [105.0, 100.0])          # face rolled 90 degrees: its up is +x

@@ -53,14 +53,17 @@ def test_session_analyses_the_newest_frame_and_stops_cleanly():
             break
         if result is not None:
             results.append((result, skipped))
-            labels.append(result.drive.label)
+            labels.append((result.frame_index, result.drive.label))
         time.sleep(0.01)
     assert session.state == "ended" and session.error is None
     serials = [r.serial for r, _ in results]
     assert serials == sorted(set(serials))                  # each result handed out once, in order
     assert sum(s for _, s in results) + len(results) == session.frames
     assert all(r.captured <= r.started <= r.finished for r, _ in results)
-    assert "neutral" in labels[:10] and labels[40:60].count("happy") >= 15   # smile from frame 20
+    # by source frame (a loaded machine analyses fewer of them): neutral at the start, smiling from frame 20
+    start = [label for index, label in labels if index < 10]
+    smile = [label for index, label in labels if 40 <= index < 60]
+    assert "neutral" in start and len(smile) >= 5 and smile.count("happy") >= 0.75 * len(smile)
     assert session.latest_preview() is not None
     session.stop()
     assert not session.alive and sources[0]._video is None
