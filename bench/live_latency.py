@@ -4,10 +4,10 @@ Measures, over ``--seconds`` of live mode on the default avatar (set up, with it
 - latency from a frame coming off the source to its DriveFrame applied to the mesh (target: median <= 33 ms);
 - main-thread work per timer tick (``live_tick`` through ``modal()``; target <= 5 ms), and separately the
   depsgraph update Blender's redraw does afterwards (``view_layer.update()``, evaluating the shape keys);
-- backlog: results the main thread skipped, frames the worker never analysed (newest-only capture), and the
-  age of a frame when its analysis starts;
+- backlog: results the main thread skipped and frames the worker never analysed (newest-only capture);
 - memory: resident set size every 10 s; after a 30 s warm-up (models, first previews) it must stay within
-  5 MB, and the slope is printed in MB per minute.
+  5 MB, and the slope is printed in MB per minute. The bench keeps its own timings in arrays allocated up
+  front (``Samples``), so they do not count in that growth.
 
 Run from the project root:
     EMOTIONAL_AVATAR_DATA=... .venv/blender45/bin/python bench/live_latency.py --seconds 600
@@ -36,9 +36,35 @@ def rss_mb() -> float:
     return float("nan")
 
 
-def pct(values, q):
-    values = sorted(values)
-    return values[min(len(values) - 1, int(q * len(values)))] * 1000 if values else float("nan")
+class Samples:
+    """Up to ``capacity`` float timings in a float64 array allocated and touched up front.
+
+    Python lists of floats (40 bytes a value, at 60 ticks a second) grew the process by 0.3 MB/min,
+    half of the slope the memory check used to see; this array keeps the bench out of its own figure.
+    """
+
+    def __init__(self, capacity: int):
+        import numpy as np
+
+        self._values = np.full(capacity, np.nan)       # written now, so its pages are resident from the start
+        self.count = 0
+
+    def append(self, value: float) -> None:
+        if self.count < len(self._values):
+            self._values[self.count] = value
+            self.count += 1
+
+    def __len__(self) -> int:
+        return self.count
+
+    @property
+    def values(self):
+        return self._values[:self.count]
+
+
+def pct(samples, q):
+    values = sorted(samples.values)
+    return float(values[min(len(values) - 1, int(q * len(values)))]) * 1000 if values else float("nan")
 
 
 def main() -> int:
@@ -82,7 +108,9 @@ def main() -> int:
         time.sleep(0.01)
     t0 = time.perf_counter()
     next_tick, next_mem = t0, t0
-    memory, latencies, ticks, updates, ages = [], [], [], [], []
+    capacity = int(args.seconds / live.TIMER_STEP) + 64   # ticks are paced: at most one per TIMER_STEP
+    latencies, ticks, updates = Samples(capacity), Samples(capacity), Samples(capacity)
+    memory = []
     seen = 0
     while time.perf_counter() - t0 < args.seconds:
         now = time.perf_counter()
