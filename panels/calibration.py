@@ -33,6 +33,7 @@ class VIEW3D_PT_emotional_avatar_calibration(SidebarPanel, bpy.types.Panel):
         layout.prop(settings, "calibration_path")
         layout.operator("avatar.calibrate", icon='REC', text="Calibrate" if not settings.calibration_path
                         else "Calibrate Again")
+        layout.label(text="Calibrate in the light you will play in", icon='LIGHT')
         report = calibration_report(settings)
         if report is None:
             if not settings.calibration_path:
