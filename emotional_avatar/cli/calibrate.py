@@ -37,7 +37,8 @@ def run(args) -> int:
         print(f"{label:<10} {len(faces)} frames with a face")
     classifier, report = calibrate({label: faces.landmarks for label, faces in per_class.items()},
                                    None if appearance is None else
-                                   {label: faces.appearance for label, faces in per_class.items()}, args.folds)
+                                   {label: faces.appearance for label, faces in per_class.items()}, args.folds,
+                                   tracker.crop_shifts)
     print(report.text())
     save(classifier, args.out, report)
     print(f"wrote {args.out}")

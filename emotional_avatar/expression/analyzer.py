@@ -11,7 +11,7 @@ import numpy as np
 
 from ..landmarks.pose import head_rotation, to_euler_degrees, to_quaternion
 from ..landmarks.smoothing import OneEuroFilter
-from ..landmarks.tracker import FaceTracker
+from ..landmarks.tracker import CROP_SHIFTS, FaceTracker
 from ..landmarks.visibility import LOW_VISIBILITY, VisibilityEstimator
 from ..appearance.model import AppearanceModel, NetworkClassifier
 from . import CLASSES
@@ -58,6 +58,8 @@ class ExpressionAnalyzer:
 
     Parameters
     ----------
+    tracker : None = a ``FaceTracker`` with the classifier's ``crop_shifts`` (a calibration says how its
+        frames were tracked), else the default two-crop tracker.
     classifier : a ``UserClassifier`` (carries its neutral), a ``PrototypeClassifier`` (FACS rules on the
         geometry alone), or None for the person-independent ``NetworkClassifier``.
     neutral : the neutral reference for the geometric features; None = the first ``neutral_frames`` faces.
@@ -70,7 +72,7 @@ class ExpressionAnalyzer:
                  smoothing: OneEuroFilter | None = None, temporal: ExpressionFilter | None = None,
                  neutral_frames: int = 1, appearance: AppearanceModel | None = None,
                  visibility: VisibilityEstimator | None | bool = None):
-        self.tracker = tracker or FaceTracker()
+        self.tracker = tracker or FaceTracker(crop_shifts=getattr(classifier, "crop_shifts", CROP_SHIFTS))
         self.classifier = classifier if classifier is not None else NetworkClassifier()
         if appearance is None and getattr(self.classifier, "uses_appearance", False):
             appearance = AppearanceModel()

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..landmarks.tracker import CROP_SHIFTS
 from . import CLASSES
 from .features import FEATURE_NAMES, Neutral, features, make_neutral
 from .units import to_au
@@ -219,12 +220,15 @@ class UserClassifier:
     ``X`` (n, n_features) named features, ``y`` (n,) labels and ``appearance`` (n, 7) the expression
     network's probabilities of the same frames (None: a geometry-only model, as files from before the
     network) are kept: they are what is saved (see ``persist.py``); the SVC sees ``design(X, appearance)``.
-    ``C`` None = chosen by ``select_C``.
+    ``C`` None = chosen by ``select_C``. ``crop_shifts`` is the tracker setting the landmarks were taken
+    with (``FaceTracker(crop_shifts=...)``): frames to classify must be tracked the same way, since one
+    crop and the average of two place the points slightly differently; ``ExpressionAnalyzer`` follows it.
     """
 
     def __init__(self, neutral: Neutral, X: np.ndarray, y: np.ndarray, C: float | None = None,
-                 appearance: np.ndarray | None = None):
+                 appearance: np.ndarray | None = None, crop_shifts: tuple[float, ...] = CROP_SHIFTS):
         self.neutral = neutral
+        self.crop_shifts = tuple(float(v) for v in crop_shifts)
         self.X, self.y, self.appearance = _check(X, y, appearance)
         self.C = select_C(self.X, self.y, appearance=self.appearance) if C is None else float(C)
         self.model = build_svc(self.C).fit(design(self.X, self.appearance), self.y)
@@ -253,12 +257,14 @@ class UserClassifier:
         return self.model.decision_function(self._design(X, appearance))
 
 
-def calibrate(landmarks: dict, appearance: dict | None = None, folds: int = 5) -> tuple[UserClassifier, CalibrationReport]:
+def calibrate(landmarks: dict, appearance: dict | None = None, folds: int = 5,
+              crop_shifts: tuple[float, ...] = CROP_SHIFTS) -> tuple[UserClassifier, CalibrationReport]:
     """Train the per-user model from recorded faces: (classifier, cross-validation report).
 
     ``landmarks`` maps each recorded label (``neutral`` among them: the features are measured against it)
     to its frames' landmarks (n, 468, 3); ``appearance``, if given, maps the same labels to the network's
-    (n, 7) probabilities of those frames. Used by the ``calibrate`` command and the calibration wizard.
+    (n, 7) probabilities of those frames; ``crop_shifts`` is the tracker setting they were taken with.
+    Used by the ``calibrate`` command and the calibration wizard.
     """
     if "neutral" not in landmarks:
         raise InvalidInputError("calibration needs neutral frames: the features are measured against them")
@@ -270,4 +276,4 @@ def calibrate(landmarks: dict, appearance: dict | None = None, folds: int = 5) -
     if appearance is not None:
         A = np.concatenate([np.asarray(appearance[label]).reshape(-1, N_APPEARANCE) for label in labels])
     report = cross_validate(X, y, folds, appearance=A)
-    return UserClassifier(neutral, X, y, appearance=A), report
+    return UserClassifier(neutral, X, y, appearance=A, crop_shifts=crop_shifts), report

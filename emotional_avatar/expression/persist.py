@@ -5,7 +5,9 @@ support vectors, dual coefficients and Platt parameters. Refitting a few hundred
 vectors takes milliseconds and is deterministic (fixed seed), the file stays readable and independent
 of scikit-learn's private attributes (which change between versions), and nothing executable is
 stored. Schema 2 adds the expression network's probabilities of the same frames ("appearance");
-schema 1 files (geometry only) still load, as geometry-only models. To catch a scikit-learn whose libsvm gives a different model, the file also keeps the
+schema 1 files (geometry only) still load, as geometry-only models. Schema 3 adds the tracker's crop
+setting ("crop_shifts"); older files were recorded with one crop and load with ``(0.0,)``, so live mode
+tracks the way their frames were tracked. To catch a scikit-learn whose libsvm gives a different model, the file also keeps the
 decision values of a few training frames; a reload that differs beyond a tolerance raises.
 """
 
@@ -21,8 +23,10 @@ from . import CLASSES
 from .calibration import N_APPEARANCE, SVC_PARAMS, UserClassifier
 from .features import FEATURE_NAMES, make_neutral
 
-SCHEMA = 2
-READABLE_SCHEMAS = (1, 2)
+SCHEMA = 3
+READABLE_SCHEMAS = (1, 2, 3)
+SINGLE_CROP = (0.0,)      # how every file before schema 3 was tracked
+MAX_CROP_SHIFT = 0.25     # a crop moved further than a quarter of its side loses the face
 KIND = "emotional_avatar.calibration"
 N_CHECK = 8          # training frames whose decision values are stored to verify the refit
 CHECK_TOLERANCE = 1e-4
@@ -52,6 +56,7 @@ def to_json(classifier: UserClassifier, report=None) -> dict:
     doc = {
         "schema": SCHEMA, "kind": KIND,
         "feature_names": list(FEATURE_NAMES), "classes": list(CLASSES), "svc": {**SVC_PARAMS, "C": classifier.C},
+        "crop_shifts": list(classifier.crop_shifts),
         "neutral_landmarks": _array(classifier.neutral.landmarks),
         "features": _array(classifier.X), "labels": [str(v) for v in classifier.y],
         "check": {"features": _array(check),
@@ -90,7 +95,8 @@ def from_json(doc: dict) -> UserClassifier:
         appearance = _read_array(doc["appearance"], (N_APPEARANCE,), "appearance")
         if len(appearance) != len(X):
             raise InvalidInputError("calibration file: 'appearance' must have one row per feature row")
-    classifier = UserClassifier(neutral, X, np.array(labels, dtype=str), C=C, appearance=appearance)
+    classifier = UserClassifier(neutral, X, np.array(labels, dtype=str), C=C, appearance=appearance,
+                                crop_shifts=_crop_shifts(doc))
     check = doc.get("check")
     if isinstance(check, dict):
         features = _read_array(check.get("features"), (n,), "check.features")
@@ -102,6 +108,19 @@ def from_json(doc: dict) -> UserClassifier:
         if stored.shape != again.shape or np.abs(stored - again).max() > CHECK_TOLERANCE:
             raise InvalidInputError("calibration does not reproduce with this scikit-learn version; calibrate again")
     return classifier
+
+
+def _crop_shifts(doc: dict) -> tuple[float, ...]:
+    if doc["schema"] < 3:
+        return SINGLE_CROP
+    shifts = doc.get("crop_shifts")
+    ok = (isinstance(shifts, list) and 1 <= len(shifts) <= 8
+          and all(isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) <= MAX_CROP_SHIFT
+                  for v in shifts))
+    if not ok:
+        raise InvalidInputError(f"calibration file: 'crop_shifts' must list 1-8 numbers within "
+                                f"+-{MAX_CROP_SHIFT}, got {shifts!r}")
+    return tuple(float(v) for v in shifts)
 
 
 def save(classifier: UserClassifier, path, report=None) -> None:

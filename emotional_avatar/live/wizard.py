@@ -63,6 +63,7 @@ class CalibrationWizard:
         self.preview_interval = preview_interval
         self.folds = folds
         self._tracker = tracker
+        self._crop_shifts = tracker.crop_shifts if tracker is not None else None   # set when recording
         self.landmarks: dict[str, list[np.ndarray]] = {l: [] for l in labels}
         self.appearance: dict[str, list[np.ndarray]] = {l: [] for l in labels}   # the network's output per frame
         self._appearance_model = appearance
@@ -121,6 +122,7 @@ class CalibrationWizard:
         try:
             tracker = self._tracker or FaceTracker()
             tracker.reset()
+            self._crop_shifts = tracker.crop_shifts
             step = 0
             begin = None
             next_preview = 0.0
@@ -164,7 +166,7 @@ class CalibrationWizard:
 
         self._set(stage="training", prompt="Training the classifier", message="")
         appearance = self.appearance if self._appearance_model else None
-        classifier, report = calibrate(self.landmarks, appearance, self.folds)
+        classifier, report = calibrate(self.landmarks, appearance, self.folds, self._crop_shifts)
         self.out_path.parent.mkdir(parents=True, exist_ok=True)
         save(classifier, self.out_path, report)
         self.report = report

@@ -182,7 +182,7 @@ def test_calibration_with_the_network_round_trips_and_old_files_still_load(tmp_p
     path = tmp_path / "with_network.json"
     save(clf, path)
     doc = json.loads(path.read_text())
-    assert doc["schema"] == 2 and doc["appearance"]["shape"] == [int(keep.sum()), 7]
+    assert doc["schema"] == 3 and doc["appearance"]["shape"] == [int(keep.sum()), 7]
     again = load(path)
     assert np.allclose(again.predict_proba(X[keep], A), clf.predict_proba(X[keep], A), atol=1e-9)
     tampered = json.loads(json.dumps(doc))
@@ -247,3 +247,20 @@ def test_an_unseen_frame_holds_the_belief_and_a_missing_face_lets_it_drift():
     for _ in range(50):                                    # no face at all: drifts towards uniform
         drifted, _ = f.update(None)
     assert drifted.max() - drifted.min() < 0.05
+
+
+def test_a_calibration_keeps_how_its_frames_were_tracked():
+    from emotional_avatar.expression.analyzer import ExpressionAnalyzer
+    from emotional_avatar.landmarks.tracker import CROP_SHIFTS
+
+    neutral, X, y = _calibration_set()
+    doc = to_json(UserClassifier(neutral, X, y))
+    assert doc["crop_shifts"] == list(CROP_SHIFTS) and from_json(doc).crop_shifts == CROP_SHIFTS
+    one = from_json({**doc, "crop_shifts": [0.0]})
+    assert ExpressionAnalyzer(classifier=one, visibility=False).tracker.crop_shifts == (0.0,)
+    # files from before schema 3 were tracked with one crop, and live mode tracks them that way
+    older = {k: v for k, v in doc.items() if k != "crop_shifts"}
+    assert from_json({**older, "schema": 2}).crop_shifts == (0.0,)
+    for bad in ([], [0.5], ["up"], [True], None):
+        with pytest.raises(InvalidInputError, match="crop_shifts"):
+            from_json({**doc, "crop_shifts": bad})
