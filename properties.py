@@ -21,6 +21,14 @@ BACKENDS = (('AUTO', "Automatic", "The platform's native API first (V4L2, AVFoun
             ('CAP_ANY', "OpenCV's Choice", "Let OpenCV pick"))
 
 
+def landmark_crop_shifts(context=None) -> tuple[float, ...]:
+    """The tracker's crops from the preferences: two (the default) or one ("Precise Landmarks" off)."""
+    from .emotional_avatar.landmarks.tracker import CROP_SHIFTS
+
+    prefs = preferences(context)
+    return CROP_SHIFTS if prefs is None or prefs.precise_landmarks else (0.0,)
+
+
 def preferences(context=None):
     """The extension's AddonPreferences, or None when it is not registered as an add-on (tests, CLI)."""
     context = context or bpy.context
@@ -42,6 +50,10 @@ class AvatarPreferences(bpy.types.AddonPreferences):
                                  description="OpenCV capture API used to open webcams")
     default_smoothing: FloatProperty(name="Default Smoothing", default=0.5, min=0.0, max=0.99,
                                      description="Smoothing given to new scenes' live mode")
+    precise_landmarks: BoolProperty(name="Precise Landmarks", default=True,
+                                    description="Track every frame on two face crops and average them: steadier "
+                                                "points and better recognition for ~3 ms more a frame. A "
+                                                "calibration keeps the setting it was recorded with")
 
     def draw(self, context):
         from .panels.status import model_status
@@ -52,6 +64,7 @@ class AvatarPreferences(bpy.types.AddonPreferences):
             layout.label(text=f"{name}: {'found' if ok else 'missing'} ({where})", icon='CHECKMARK' if ok else 'ERROR')
         layout.prop(self, "camera_backend")
         layout.prop(self, "default_smoothing")
+        layout.prop(self, "precise_landmarks")
 
 
 

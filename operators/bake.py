@@ -18,6 +18,7 @@ import time
 import bpy
 from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 
+from ..properties import landmark_crop_shifts
 from .base import AvatarOperator, add_app_handlers, remove_app_handlers, SetUpAvatarPoll, WhileRunningPoll
 
 TIMER_STEP = 0.1                      # s; progress needs no more, and the finish waits at most this
@@ -192,11 +193,12 @@ class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
         from ..emotional_avatar.expression.persist import load
 
         classifier = load(bpy.path.abspath(self.calibration)) if self.calibration else None
+        crop_shifts = landmark_crop_shifts()
 
         def make_analyzer():               # loads the models: on the worker in the modal path
             from ..emotional_avatar.expression.analyzer import ExpressionAnalyzer
 
-            return ExpressionAnalyzer(classifier=classifier)
+            return ExpressionAnalyzer(classifier=classifier, crop_shifts=crop_shifts)
         settings = DriveSettings(gain=self.gain, mirror_mix=self.mirror_mix, smoothing=self.smoothing,
                                  head_rotation=self.head_rotation)
         return open_source(bpy.path.abspath(self.filepath)), make_analyzer, settings

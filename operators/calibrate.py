@@ -13,7 +13,7 @@ from pathlib import Path
 
 import bpy
 
-from ..properties import CLASS_NAMES
+from ..properties import CLASS_NAMES, landmark_crop_shifts
 from .base import AvatarOperator, add_app_handlers, remove_app_handlers, WhileRunningPoll
 from .live import TIMER_STEP, source_factory, write_preview
 
@@ -50,7 +50,8 @@ def start_calibration(context) -> CalibrationRun:
     out = Path(bpy.path.abspath(settings.calibration_path)) if settings.calibration_path else default_calibration_path()
     # every frame of a video (unpaced), in order: the countdown runs in the video's own time
     wizard = CalibrationWizard(source_factory(settings, paced=False), out, labels,
-                               settings.calibration_frames, settings.calibration_countdown)
+                               settings.calibration_frames, settings.calibration_countdown,
+                               crop_shifts=landmark_crop_shifts())
     run = CalibrationRun(wizard)
     _active.append(run)
     wizard.start()

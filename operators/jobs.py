@@ -7,6 +7,7 @@ from pathlib import Path
 import bpy
 
 from ..emotional_avatar.errors import AvatarError, InvalidInputError
+from ..properties import landmark_crop_shifts
 from .rig import RIG_PROP
 
 
@@ -59,7 +60,8 @@ def bake_onto(obj: bpy.types.Object, video: Path, calibration: Path | None = Non
     source = open_source(str(video))
     if match_rate:
         _match_frame_rate(bpy.context.scene, getattr(source, "fps", None))
-    report = bake_video(obj, source, ExpressionAnalyzer(classifier=classifier), settings, frame_start)
+    analyzer = ExpressionAnalyzer(classifier=classifier, crop_shifts=landmark_crop_shifts())
+    report = bake_video(obj, source, analyzer, settings, frame_start)
     log(f"baked {report.frames} frames ({report.faces} with a face) onto '{obj.name}' at {report.fps:.0f} frames/s")
     log("stages: " + ", ".join(f"{k} {v:.2f} s" for k, v in report.stage_seconds.items()))
     log("labels: " + ", ".join(f"{k} {v}" for k, v in sorted(report.labels.items(), key=lambda kv: -kv[1])))

@@ -17,6 +17,7 @@ from collections import deque
 
 import bpy
 
+from ..properties import landmark_crop_shifts
 from .base import AvatarOperator, add_app_handlers, remove_app_handlers, WhileRunningPoll
 
 PREVIEW_IMAGE = "EA Camera Preview"
@@ -94,6 +95,7 @@ def analyzer_factory(settings):
     """A callable building the ExpressionAnalyzer (loads the calibration and the models; worker thread)."""
     path = bpy.path.abspath(settings.calibration_path) if settings.calibration_path else ""
     use_filter = settings.landmark_filter
+    crop_shifts = landmark_crop_shifts()          # read here: bpy only on the main thread
 
     def make():
         from ..emotional_avatar.expression.analyzer import ExpressionAnalyzer
@@ -101,7 +103,8 @@ def analyzer_factory(settings):
         from ..emotional_avatar.landmarks.smoothing import OneEuroFilter
 
         classifier = load(path) if path else None
-        return ExpressionAnalyzer(classifier=classifier, smoothing=OneEuroFilter() if use_filter else None)
+        return ExpressionAnalyzer(classifier=classifier, smoothing=OneEuroFilter() if use_filter else None,
+                                  crop_shifts=crop_shifts)
     return make
 
 

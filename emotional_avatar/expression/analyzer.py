@@ -59,7 +59,7 @@ class ExpressionAnalyzer:
     Parameters
     ----------
     tracker : None = a ``FaceTracker`` with the classifier's ``crop_shifts`` (a calibration says how its
-        frames were tracked), else the default two-crop tracker.
+        frames were tracked), else with ``crop_shifts`` (None: the default two crops).
     classifier : a ``UserClassifier`` (carries its neutral), a ``PrototypeClassifier`` (FACS rules on the
         geometry alone), or None for the person-independent ``NetworkClassifier``.
     neutral : the neutral reference for the geometric features; None = the first ``neutral_frames`` faces.
@@ -71,8 +71,10 @@ class ExpressionAnalyzer:
     def __init__(self, tracker: FaceTracker | None = None, classifier=None, neutral: Neutral | None = None,
                  smoothing: OneEuroFilter | None = None, temporal: ExpressionFilter | None = None,
                  neutral_frames: int = 1, appearance: AppearanceModel | None = None,
-                 visibility: VisibilityEstimator | None | bool = None):
-        self.tracker = tracker or FaceTracker(crop_shifts=getattr(classifier, "crop_shifts", CROP_SHIFTS))
+                 visibility: VisibilityEstimator | None | bool = None,
+                 crop_shifts: tuple[float, ...] | None = None):
+        crop_shifts = getattr(classifier, "crop_shifts", None) or crop_shifts or CROP_SHIFTS
+        self.tracker = tracker or FaceTracker(crop_shifts=crop_shifts)
         self.classifier = classifier if classifier is not None else NetworkClassifier()
         if appearance is None and getattr(self.classifier, "uses_appearance", False):
             appearance = AppearanceModel()

@@ -49,7 +49,8 @@ class CalibrationWizard:
     """
 
     def __init__(self, make_source, out_path, labels=CLASSES, frames_per_class: int = 30, countdown: float = 3.0,
-                 tracker=None, preview_interval: float = 0.2, folds: int = 5, appearance=None):
+                 tracker=None, preview_interval: float = 0.2, folds: int = 5, appearance=None,
+                 crop_shifts: tuple[float, ...] | None = None):
         labels = [l for l in CLASSES if l in set(labels)]
         if "neutral" not in labels or len(labels) < 2:
             raise InvalidInputError("calibration needs 'neutral' and at least one other expression")
@@ -62,8 +63,8 @@ class CalibrationWizard:
         self.countdown = countdown
         self.preview_interval = preview_interval
         self.folds = folds
-        self._tracker = tracker
-        self._crop_shifts = tracker.crop_shifts if tracker is not None else None   # set when recording
+        self._tracker = tracker                      # None: a FaceTracker with crop_shifts, made on the worker
+        self._crop_shifts = crop_shifts              # replaced by the tracker's own when recording starts
         self.landmarks: dict[str, list[np.ndarray]] = {l: [] for l in labels}
         self.appearance: dict[str, list[np.ndarray]] = {l: [] for l in labels}   # the network's output per frame
         self._appearance_model = appearance
@@ -120,7 +121,8 @@ class CalibrationWizard:
             self._appearance_model = AppearanceModel()
         source = self._make_source()
         try:
-            tracker = self._tracker or FaceTracker()
+            tracker = self._tracker or FaceTracker(**({} if self._crop_shifts is None
+                                                        else {"crop_shifts": self._crop_shifts}))
             tracker.reset()
             self._crop_shifts = tracker.crop_shifts
             step = 0
