@@ -67,6 +67,47 @@ def pct(samples, q):
     return float(values[min(len(values) - 1, int(q * len(values)))]) * 1000 if values else float("nan")
 
 
+def start_live(video: str, fps: float = 30.0, accessories: bool = True):
+    """Live mode on the set-up default avatar (and accessories), ``video`` as a paced, looping camera.
+
+    Returns (the extension's live-operator module, the running LiveRun) once the worker is running.
+    """
+    import bpy
+    from emotional_avatar.cli.blender_layer import register_extension
+    from emotional_avatar.live.paced import PacedSource
+
+    live = sys.modules[f"{register_extension().__name__}.operators.live"]
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.avatar.add_default_avatar()
+    bpy.ops.avatar.setup_avatar()
+    head = bpy.context.active_object
+    if accessories:
+        bpy.ops.avatar.add_default_accessories()
+        bpy.context.view_layer.objects.active = head
+    settings = bpy.context.scene.emotional_avatar
+    settings.source_kind, settings.video_path, settings.loop_video = 'VIDEO', video, True
+    settings.mirror_mix = 0.5                       # exercise both the key values and the per-vertex live key
+    settings.show_preview = True
+    live.source_factory = lambda s, paced=True: (lambda: PacedSource(video, fps=fps, loop=True))
+    assert bpy.ops.avatar.live('EXEC_DEFAULT') == {'RUNNING_MODAL'}
+    run = live.active_run()
+    while run.session.state == "starting":
+        time.sleep(0.01)
+    return live, run
+
+
+def paced_ticks(seconds: float, step: float):
+    """Yield (now, seconds since start) once per ``step`` for ``seconds``, as Blender's timer would."""
+    t0 = time.perf_counter()
+    next_tick = t0
+    while (now := time.perf_counter()) - t0 < seconds:
+        if now < next_tick:
+            time.sleep(next_tick - now)
+            now = time.perf_counter()
+        next_tick += step
+        yield now, now - t0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=120.0, help="length of the live run (default 120)")
@@ -81,42 +122,16 @@ def main() -> int:
     import bpy
 
     cv2.setNumThreads(1)
-    from emotional_avatar.cli.blender_layer import register_extension
-
-    ext = register_extension()
-    live = sys.modules[f"{ext.__name__}.operators.live"]
-    from emotional_avatar.live.paced import PacedSource
-
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    bpy.ops.avatar.add_default_avatar()
-    bpy.ops.avatar.setup_avatar()
-    head = bpy.context.active_object
-    if not args.no_accessories:
-        bpy.ops.avatar.add_default_accessories()
-        bpy.context.view_layer.objects.active = head
-    settings = bpy.context.scene.emotional_avatar
-    settings.source_kind, settings.video_path, settings.loop_video = 'VIDEO', args.video, True
-    settings.mirror_mix = 0.5                       # exercise both the key values and the per-vertex live key
-    settings.show_preview = True
     fps = args.fps
-    live.source_factory = lambda s, paced=True: (lambda: PacedSource(args.video, fps=fps, loop=True))
-
-    assert bpy.ops.avatar.live('EXEC_DEFAULT') == {'RUNNING_MODAL'}
-    run = live.active_run()
+    live, run = start_live(args.video, fps, accessories=not args.no_accessories)
     timer = SimpleNamespace(type='TIMER', value='NOTHING')
-    while run.session.state == "starting":
-        time.sleep(0.01)
-    t0 = time.perf_counter()
-    next_tick, next_mem = t0, t0
+    next_mem = 0.0
     capacity = int(args.seconds / live.TIMER_STEP) + 64   # ticks are paced: at most one per TIMER_STEP
     latencies, ticks, updates = Samples(capacity), Samples(capacity), Samples(capacity)
     memory = []
     seen = 0
-    while time.perf_counter() - t0 < args.seconds:
-        now = time.perf_counter()
-        if now < next_tick:
-            time.sleep(next_tick - now)
-        next_tick += live.TIMER_STEP
+    t0 = time.perf_counter()
+    for _, since in paced_ticks(args.seconds, live.TIMER_STEP):
         applied = run.applied
         s = time.perf_counter()
         result = run.operator.modal(bpy.context, timer)
@@ -129,8 +144,8 @@ def main() -> int:
             s = time.perf_counter()
             bpy.context.view_layer.update()          # what the redraw after the tick evaluates
             updates.append(time.perf_counter() - s)
-        if now >= next_mem:
-            memory.append((round(now - t0, 1), round(rss_mb(), 1)))
+        if since >= next_mem:
+            memory.append((round(since, 1), round(rss_mb(), 1)))
             next_mem += 10.0
         seen = run.session.frames
     elapsed = time.perf_counter() - t0

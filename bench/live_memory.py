@@ -19,7 +19,6 @@ import gc
 import json
 import os
 import sys
-import time
 import tracemalloc
 from pathlib import Path
 from types import SimpleNamespace
@@ -27,7 +26,8 @@ from types import SimpleNamespace
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 SHARED = Path(os.environ.get("EMOTIONAL_AVATAR_SHARED", ROOT.parent / "shared")) / "data"
-WARM_UP = 30.0
+sys.path.insert(0, str(ROOT / "bench"))
+from live_latency import WARM_UP, paced_ticks, start_live  # noqa: E402  (the same live loop)
 
 
 class MallInfo2(ctypes.Structure):
@@ -79,46 +79,24 @@ def main() -> int:
     import bpy
 
     cv2.setNumThreads(1)
-    from emotional_avatar.cli.blender_layer import register_extension
-    from emotional_avatar.live.paced import PacedSource
-
-    live = sys.modules[f"{register_extension().__name__}.operators.live"]
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    bpy.ops.avatar.add_default_avatar()
-    bpy.ops.avatar.setup_avatar()
-    head = bpy.context.active_object
-    bpy.ops.avatar.add_default_accessories()
-    bpy.context.view_layer.objects.active = head
-    settings = bpy.context.scene.emotional_avatar
-    settings.source_kind, settings.video_path, settings.loop_video = 'VIDEO', args.video, True
-    settings.mirror_mix, settings.show_preview = 0.5, True
-    live.source_factory = lambda s, paced=True: (lambda: PacedSource(args.video, fps=30.0, loop=True))
-    assert bpy.ops.avatar.live('EXEC_DEFAULT') == {'RUNNING_MODAL'}
-    run = live.active_run()
+    live, run = start_live(args.video)
     timer = SimpleNamespace(type='TIMER', value='NOTHING')
-    while run.session.state == "starting":
-        time.sleep(0.01)
     if args.trace:
         tracemalloc.start(args.trace)
-    t0 = time.perf_counter()
-    next_tick = next_sample = t0
+    next_sample = 0.0
     samples, types0, snapshot0 = [], None, None
-    while time.perf_counter() - t0 < args.seconds:
-        now = time.perf_counter()
-        if now < next_tick:
-            time.sleep(next_tick - now)
-        next_tick += live.TIMER_STEP
+    for _, since in paced_ticks(args.seconds, live.TIMER_STEP):
         applied = run.applied
         if run.operator.modal(bpy.context, timer) != {'PASS_THROUGH'}:
             print("live mode ended early:", run.last_report, file=sys.stderr)
             return 1
         if run.applied > applied:
             bpy.context.view_layer.update()
-        if now >= next_sample:
+        if since >= next_sample:
             next_sample += 10.0
-            samples.append({"t": round(now - t0, 1), **sample()})
+            samples.append({"t": round(since, 1), **sample()})
             print(json.dumps(samples[-1]), flush=True)
-            if types0 is None and now - t0 >= WARM_UP:
+            if types0 is None and since >= WARM_UP:
                 if args.trim:
                     trim("warm-up")
                 types0 = type_counts()
