@@ -7,8 +7,9 @@ of scikit-learn's private attributes (which change between versions), and nothin
 stored. Schema 2 adds the expression network's probabilities of the same frames ("appearance");
 schema 1 files (geometry only) still load, as geometry-only models. Schema 3 adds the tracker's crop
 setting ("crop_shifts"); older files were recorded with one crop and load with ``(0.0,)``, so live mode
-tracks the way their frames were tracked. To catch a scikit-learn whose libsvm gives a different model, the file also keeps the
-decision values of a few training frames; a reload that differs beyond a tolerance raises.
+tracks the way their frames were tracked. To catch a scikit-learn whose libsvm gives a different model,
+the file also keeps the decision values of a few training frames; a reload that differs beyond a
+tolerance raises.
 """
 
 from __future__ import annotations

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..expression import CLASSES
+from ..landmarks.tracker import CROP_SHIFTS
 
 log = logging.getLogger(__name__)
 
@@ -64,7 +65,7 @@ class CalibrationWizard:
         self.preview_interval = preview_interval
         self.folds = folds
         self._tracker = tracker                      # None: a FaceTracker with crop_shifts, made on the worker
-        self._crop_shifts = crop_shifts              # replaced by the tracker's own when recording starts
+        self._crop_shifts = tracker.crop_shifts if tracker is not None else crop_shifts or CROP_SHIFTS
         self.landmarks: dict[str, list[np.ndarray]] = {l: [] for l in labels}
         self.appearance: dict[str, list[np.ndarray]] = {l: [] for l in labels}   # the network's output per frame
         self._appearance_model = appearance
@@ -121,10 +122,8 @@ class CalibrationWizard:
             self._appearance_model = AppearanceModel()
         source = self._make_source()
         try:
-            tracker = self._tracker or FaceTracker(**({} if self._crop_shifts is None
-                                                        else {"crop_shifts": self._crop_shifts}))
+            tracker = self._tracker or FaceTracker(crop_shifts=self._crop_shifts)
             tracker.reset()
-            self._crop_shifts = tracker.crop_shifts
             step = 0
             begin = None
             next_preview = 0.0
