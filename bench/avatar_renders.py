@@ -145,7 +145,7 @@ def main():
     one_thread()
     from emotional_avatar.expression import CLASSES
     from emotional_avatar.expression.calibration import UserClassifier, cross_validate
-    from emotional_avatar.expression.features import FEATURE_NAMES, features, make_neutral
+    from emotional_avatar.expression.features import FEATURE_NAMES, make_neutral, measure_frames
     from emotional_avatar.expression.prototypes import PrototypeClassifier
     from emotional_avatar.appearance import AppearanceModel, NetworkClassifier
     from emotional_avatar.landmarks import FaceTracker
@@ -174,13 +174,14 @@ def main():
             found[i] = result.face_found
             if result.face_found:
                 marks[i] = result.landmarks
-                X[i] = features(result.landmarks, neutral)[0]
                 net[i] = appearance.read(rgb, result.landmarks).net_probabilities
         print(f"{len(specs)} renders ({render.rendered} new, {render.seconds:.0f} s rendering; "
               f"{time.perf_counter() - start:.0f} s in all), {args.size}x{args.size}; face found in {found.sum()}")
     finally:
         render.close()
 
+    head = np.full((len(specs), 3), np.nan)              # head pose as estimated (degrees), for the SVC
+    X[found], head[found] = measure_frames(marks[found], neutral)
     engine = np.array([s[0] for s in specs])
     labels = np.array([s[1] for s in specs])
     pose = np.array([s[3] for s in specs])
@@ -220,9 +221,10 @@ def main():
         train, test = train & found, test
         ok = found[test]
         for kind, A in (("geometry + network", net), ("geometry only", None)):
-            clf = UserClassifier(neutral, X[train], labels[train], appearance=None if A is None else A[train])
+            clf = UserClassifier(neutral, X[train], labels[train], appearance=None if A is None else A[train],
+                                 head_pose=head[train])
             out = np.full(test.sum(), "none", dtype=object)
-            probabilities = clf.predict_proba(X[test][ok], None if A is None else A[test][ok])
+            probabilities = clf.predict_proba(X[test][ok], None if A is None else A[test][ok], head[test][ok])
             out[ok] = np.array(classes)[probabilities.argmax(axis=1)]
             if A is not None:
                 svc_predicted[name] = (test, out)

@@ -84,15 +84,15 @@ def calibrate_and_test(marks, net, labels, train, test):
     """Predicted labels of the ``test`` renders ("none" where no face) by a calibration on ``train``."""
     from emotional_avatar.expression import CLASSES
     from emotional_avatar.expression.calibration import calibrate
-    from emotional_avatar.expression.features import features
+    from emotional_avatar.expression.features import measure_frames
 
     by_label = {c: marks[train & (labels == c)] for c in CLASSES}
     appearance = {c: net[train & (labels == c)] for c in CLASSES}
     classifier, _ = calibrate(by_label, appearance)
     out = np.full(test.sum(), "none", dtype=object)
     seen = ~np.isnan(net[test, 0])
-    X = np.array([features(m, classifier.neutral)[0] for m in marks[test][seen]])
-    out[seen] = np.array(CLASSES)[classifier.predict_proba(X, net[test][seen]).argmax(axis=1)]
+    X, head_pose = measure_frames(marks[test][seen], classifier.neutral)
+    out[seen] = np.array(CLASSES)[classifier.predict_proba(X, net[test][seen], head_pose).argmax(axis=1)]
     return out, classifier.C
 
 

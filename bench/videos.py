@@ -45,7 +45,7 @@ def main():
     one_thread()
     from emotional_avatar.expression import CLASSES
     from emotional_avatar.expression.calibration import UserClassifier, cross_validate
-    from emotional_avatar.expression.features import features, make_neutral
+    from emotional_avatar.expression.features import FEATURE_NAMES, make_neutral, measure_frames
     from emotional_avatar.expression.prototypes import PrototypeClassifier
     from emotional_avatar.expression.temporal import ExpressionFilter
     from emotional_avatar.appearance import AppearanceModel, NetworkClassifier
@@ -65,7 +65,8 @@ def main():
         print(f"\n===== {video}: {len(labels)} frames, face found in {found.sum()}, "
               f"{occluded.sum()} frames with a hand over the face")
         neutral = make_neutral(marks[NEUTRAL_FRAMES[video]])
-        X = np.array([features(m, neutral)[0] for m in marks])
+        X, head = np.full((len(marks), len(FEATURE_NAMES)), np.nan), np.full((len(marks), 3), np.nan)
+        X[found], head[found] = measure_frames(marks[found], neutral)
         valid = labels != "transition"
         by_net = np.array(classes)[NetworkClassifier().predict_proba(None, net).argmax(axis=1)]
         report(f"person-independent expression network, raw per frame [{video}]", labels[valid], by_net[valid],
@@ -86,13 +87,15 @@ def main():
               f"truth {changes(labels[valid])} (over the labelled frames)")
         for name, train, test in splits(labels):
             for kind, A in (("geometry + network", net), ("geometry only", None)):
-                clf = UserClassifier(neutral, X[train], labels[train], appearance=None if A is None else A[train])
-                predicted = np.array(classes)[clf.predict_proba(X[test], None if A is None else A[test])
+                clf = UserClassifier(neutral, X[train], labels[train], appearance=None if A is None else A[train],
+                                     head_pose=head[train])
+                predicted = np.array(classes)[clf.predict_proba(X[test], None if A is None else A[test], head[test])
                                               .argmax(axis=1)]
                 report(f"per-user SVC ({kind}, C={clf.C:g}), split '{name}': train {len(train)} / test "
                        f"{len(test)} [{video}]", labels[test], predicted, classes)
                 every = np.arange(len(labels))     # the filter runs over the whole clip, scored on the test frames
-                smoothed = filtered_labels(clf.predict_proba(X[every], None if A is None else A[every]), seen)
+                smoothed = filtered_labels(clf.predict_proba(X[every], None if A is None else A[every], head[every]),
+                                           seen)
                 print(f"  filtered with visibility (the analyzer's label): balanced "
                       f"{np.mean([np.mean(smoothed[test][labels[test] == c] == c) for c in set(labels[test])]):.3f}")
                 occ = occluded[test]

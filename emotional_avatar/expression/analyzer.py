@@ -120,8 +120,15 @@ class ExpressionAnalyzer:
         appearance = None
         if self.appearance is not None:
             appearance = self.appearance.read(rgb, landmarks).net_probabilities
-        probabilities = self.classifier.predict_proba(values[None], None if appearance is None else appearance[None])[0]
+        euler = to_euler_degrees(rotation)
+        probabilities = self._classify(values, appearance, euler)
         filtered, label = self.temporal.update(probabilities, 1.0 if seen is None else seen)
-        return FrameAnalysis(time, index, True, landmarks, values, to_quaternion(rotation),
-                             to_euler_degrees(rotation), probabilities, CLASSES[int(probabilities.argmax())],
-                             filtered, CLASSES[label], appearance, seen)
+        return FrameAnalysis(time, index, True, landmarks, values, to_quaternion(rotation), euler, probabilities,
+                             CLASSES[int(probabilities.argmax())], filtered, CLASSES[label], appearance, seen)
+
+    def _classify(self, values: np.ndarray, appearance: np.ndarray | None, euler: np.ndarray) -> np.ndarray:
+        """The classifier's (5,) probabilities of one frame; a pose-compensated calibration also gets the pose."""
+        appearance = None if appearance is None else appearance[None]
+        if getattr(self.classifier, "uses_head_pose", False):
+            return self.classifier.predict_proba(values[None], appearance, head_pose=euler[None])[0]
+        return self.classifier.predict_proba(values[None], appearance)[0]

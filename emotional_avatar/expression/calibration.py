@@ -10,7 +10,8 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..landmarks.tracker import CROP_SHIFTS
 from . import CLASSES
-from .features import FEATURE_NAMES, Neutral, features, make_neutral
+from .features import FEATURE_NAMES, Neutral, make_neutral, measure_frames
+from .pose_compensation import PoseCompensation, check_head_pose, fit_pose_compensation
 from .units import to_au
 
 log = logging.getLogger(__name__)
@@ -217,21 +218,29 @@ def cross_validate(X: np.ndarray, y: np.ndarray, folds: int = 5, C: float | None
 class UserClassifier:
     """The per-user model: the neutral reference, the training features, and the SVC fitted on them.
 
-    ``X`` (n, n_features) named features, ``y`` (n,) labels and ``appearance`` (n, 7) the expression
-    network's probabilities of the same frames (None: a geometry-only model, as files from before the
-    network) are kept: they are what is saved (see ``persist.py``); the SVC sees ``design(X, appearance)``.
+    ``X`` (n, n_features) named features, ``y`` (n,) labels, ``appearance`` (n, 7) the expression network's
+    probabilities of the same frames (None: a geometry-only model, as files from before the network) and
+    ``head_pose`` (n, 3) their head poses in degrees relative to the neutral (None: no pose compensation, as
+    files from before schema 4) are kept: they are what is saved (see ``persist.py``). The SVC sees
+    ``design(compensated X, appearance)``, the pose part of the features removed (``pose_compensation.py``).
     ``C`` None = chosen by ``select_C``. ``crop_shifts`` is the tracker setting the landmarks were taken
     with (``FaceTracker(crop_shifts=...)``): frames to classify must be tracked the same way, since one
     crop and the average of two place the points slightly differently; ``ExpressionAnalyzer`` follows it.
     """
 
     def __init__(self, neutral: Neutral, X: np.ndarray, y: np.ndarray, C: float | None = None,
-                 appearance: np.ndarray | None = None, crop_shifts: tuple[float, ...] = CROP_SHIFTS):
+                 appearance: np.ndarray | None = None, crop_shifts: tuple[float, ...] = CROP_SHIFTS,
+                 head_pose: np.ndarray | None = None):
         self.neutral = neutral
         self.crop_shifts = tuple(float(v) for v in crop_shifts)
         self.X, self.y, self.appearance = _check(X, y, appearance)
-        self.C = select_C(self.X, self.y, appearance=self.appearance) if C is None else float(C)
-        self.model = build_svc(self.C).fit(design(self.X, self.appearance), self.y)
+        self.head_pose = None if head_pose is None else check_head_pose(head_pose, len(self.X))
+        self.compensation: PoseCompensation | None = None
+        if self.head_pose is not None:
+            self.compensation = fit_pose_compensation(self.X, self.y, self.head_pose)
+        self.compensated_X = self._compensated(self.X, self.head_pose)
+        self.C = select_C(self.compensated_X, self.y, appearance=self.appearance) if C is None else float(C)
+        self.model = build_svc(self.C).fit(design(self.compensated_X, self.appearance), self.y)
         self.classes_ = tuple(self.model.classes_)
 
     @property
@@ -239,22 +248,40 @@ class UserClassifier:
         """Whether each frame also needs the expression network's probabilities."""
         return self.appearance is not None
 
-    def _design(self, X: np.ndarray, appearance: np.ndarray | None) -> np.ndarray:
+    @property
+    def uses_head_pose(self) -> bool:
+        """Whether each frame also needs its head pose (the features are pose-compensated)."""
+        return self.compensation is not None
+
+    def _compensated(self, X: np.ndarray, head_pose: np.ndarray | None) -> np.ndarray:
+        if self.compensation is None:
+            return np.asarray(X, dtype=np.float64)
+        if head_pose is None:
+            raise InvalidInputError("this calibration compensates the head pose: pass each frame's head pose")
+        return self.compensation.apply(X, head_pose)
+
+    def _design(self, X: np.ndarray, appearance: np.ndarray | None, head_pose: np.ndarray | None) -> np.ndarray:
         if self.uses_appearance and appearance is None:
             raise InvalidInputError("this calibration uses the expression network: pass its probabilities")
-        return design(X, appearance if self.uses_appearance else None)
+        return design(self._compensated(X, head_pose), appearance if self.uses_appearance else None)
 
-    def predict_proba(self, X: np.ndarray, appearance: np.ndarray | None = None) -> np.ndarray:
-        """Probabilities (n, 5) in ``CLASSES`` order; classes not calibrated get 0."""
-        p = self.model.predict_proba(self._design(X, appearance))
+    def predict_proba(self, X: np.ndarray, appearance: np.ndarray | None = None,
+                      head_pose: np.ndarray | None = None) -> np.ndarray:
+        """Probabilities (n, 5) in ``CLASSES`` order; classes not calibrated get 0.
+
+        ``appearance`` (n, 7) is needed when ``uses_appearance``, ``head_pose`` (n, 3) degrees (pitch, yaw,
+        roll, as ``FrameAnalysis.head_euler``) when ``uses_head_pose``.
+        """
+        p = self.model.predict_proba(self._design(X, appearance, head_pose))
         out = np.zeros((len(p), len(CLASSES)))
         for j, c in enumerate(self.classes_):
             out[:, CLASSES.index(c)] = p[:, j]
         return out
 
-    def decision_function(self, X: np.ndarray, appearance: np.ndarray | None = None) -> np.ndarray:
+    def decision_function(self, X: np.ndarray, appearance: np.ndarray | None = None,
+                          head_pose: np.ndarray | None = None) -> np.ndarray:
         """The SVC's decision values (deterministic for a given fit), used to check reloads."""
-        return self.model.decision_function(self._design(X, appearance))
+        return self.model.decision_function(self._design(X, appearance, head_pose))
 
 
 def calibrate(landmarks: dict, appearance: dict | None = None, folds: int = 5,
@@ -264,16 +291,20 @@ def calibrate(landmarks: dict, appearance: dict | None = None, folds: int = 5,
     ``landmarks`` maps each recorded label (``neutral`` among them: the features are measured against it)
     to its frames' landmarks (n, 468, 3); ``appearance``, if given, maps the same labels to the network's
     (n, 7) probabilities of those frames; ``crop_shifts`` is the tracker setting they were taken with.
-    Used by the ``calibrate`` command and the calibration wizard.
+    The model compensates the head pose (learnt from these frames). Used by the ``calibrate`` command
+    and the calibration wizard.
     """
     if "neutral" not in landmarks:
         raise InvalidInputError("calibration needs neutral frames: the features are measured against them")
     labels = [c for c in CLASSES if c in landmarks]
     neutral = make_neutral(np.asarray(landmarks["neutral"]))
-    X = np.array([features(m, neutral)[0] for label in labels for m in landmarks[label]])
+    X, head_pose = measure_frames(np.concatenate([np.asarray(landmarks[label]).reshape(-1, 468, 3)
+                                                  for label in labels]), neutral)
     y = np.array([label for label in labels for _ in range(len(landmarks[label]))])
     A = None
     if appearance is not None:
         A = np.concatenate([np.asarray(appearance[label]).reshape(-1, N_APPEARANCE) for label in labels])
-    report = cross_validate(X, y, folds, appearance=A)
-    return UserClassifier(neutral, X, y, appearance=A, crop_shifts=crop_shifts), report
+    classifier = UserClassifier(neutral, X, y, appearance=A, crop_shifts=crop_shifts, head_pose=head_pose)
+    # the report describes the saved model: its C, on its pose-compensated features
+    report = cross_validate(classifier.compensated_X, y, folds, C=classifier.C, appearance=A)
+    return classifier, report

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..landmarks import indices as ix
-from ..landmarks.pose import Similarity, align_to_neutral
+from ..landmarks.pose import Similarity, align_to_neutral, head_rotation, to_euler_degrees
 
 # (name, action units, kind, points): kind "dist" = Euclidean distance between two points,
 # "up" = height of point a above point b along the neutral face's up axis (forehead minus chin)
@@ -93,6 +93,14 @@ def features(landmarks: np.ndarray, neutral: Neutral) -> tuple[np.ndarray, Simil
     """
     aligned, fit = align_to_neutral(landmarks, neutral.landmarks)
     return (_measures(aligned, neutral.up) - neutral.measures) / neutral.size, fit
+
+
+def measure_frames(landmarks: np.ndarray, neutral: Neutral) -> tuple[np.ndarray, np.ndarray]:
+    """Features (n, n_features) and head poses (n, 3) degrees (pitch, yaw, roll) of frames (n, 468, 3)."""
+    measured = [features(frame, neutral) for frame in np.asarray(landmarks, dtype=np.float64)]
+    X = np.array([values for values, _ in measured]).reshape(-1, len(FEATURE_NAMES))
+    head_pose = np.array([to_euler_degrees(head_rotation(fit)) for _, fit in measured]).reshape(-1, 3)
+    return X, head_pose
 
 
 def as_dict(values: np.ndarray) -> dict[str, float]:

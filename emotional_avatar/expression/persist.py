@@ -7,7 +7,8 @@ of scikit-learn's private attributes (which change between versions), and nothin
 stored. Schema 2 adds the expression network's probabilities of the same frames ("appearance");
 schema 1 files (geometry only) still load, as geometry-only models. Schema 3 adds the tracker's crop
 setting ("crop_shifts"); older files were recorded with one crop and load with ``(0.0,)``, so live mode
-tracks the way their frames were tracked. To catch a scikit-learn whose libsvm gives a different model,
+tracks the way their frames were tracked. Schema 4 adds each frame's head pose ("head_pose"), from
+which the pose compensation is refitted; older files load without it, as before. To catch a scikit-learn whose libsvm gives a different model,
 the file also keeps the decision values of a few training frames; a reload that differs beyond a
 tolerance raises.
 """
@@ -24,8 +25,8 @@ from . import CLASSES
 from .calibration import N_APPEARANCE, SVC_PARAMS, UserClassifier
 from .features import FEATURE_NAMES, make_neutral
 
-SCHEMA = 3
-READABLE_SCHEMAS = (1, 2, 3)
+SCHEMA = 4
+READABLE_SCHEMAS = (1, 2, 3, 4)
 SINGLE_CROP = (0.0,)      # how every file before schema 3 was tracked
 MAX_CROP_SHIFT = 0.25     # a crop moved further than a quarter of its side loses the face
 KIND = "emotional_avatar.calibration"
@@ -54,6 +55,7 @@ def to_json(classifier: UserClassifier, report=None) -> dict:
     rows = slice(None, None, max(1, len(classifier.X) // N_CHECK))
     check = classifier.X[rows][:N_CHECK]
     check_appearance = None if classifier.appearance is None else classifier.appearance[rows][:N_CHECK]
+    check_pose = None if classifier.head_pose is None else classifier.head_pose[rows][:N_CHECK]
     doc = {
         "schema": SCHEMA, "kind": KIND,
         "feature_names": list(FEATURE_NAMES), "classes": list(CLASSES), "svc": {**SVC_PARAMS, "C": classifier.C},
@@ -61,11 +63,14 @@ def to_json(classifier: UserClassifier, report=None) -> dict:
         "neutral_landmarks": _array(classifier.neutral.landmarks),
         "features": _array(classifier.X), "labels": [str(v) for v in classifier.y],
         "check": {"features": _array(check),
-                  "decision": _array(classifier.decision_function(check, check_appearance))},
+                  "decision": _array(classifier.decision_function(check, check_appearance, check_pose))},
     }
     if classifier.appearance is not None:
         doc["appearance"] = _array(classifier.appearance)
         doc["check"]["appearance"] = _array(check_appearance)
+    if classifier.head_pose is not None:
+        doc["head_pose"] = _array(classifier.head_pose)
+        doc["check"]["head_pose"] = _array(check_pose)
     if report is not None:
         doc["report"] = {"accuracy": report.accuracy, "recall": report.recall, "folds": report.folds,
                          "classes": list(report.classes), "confusion": report.confusion.tolist()}
@@ -96,16 +101,23 @@ def from_json(doc: dict) -> UserClassifier:
         appearance = _read_array(doc["appearance"], (N_APPEARANCE,), "appearance")
         if len(appearance) != len(X):
             raise InvalidInputError("calibration file: 'appearance' must have one row per feature row")
+    head_pose = None
+    if doc.get("head_pose") is not None:
+        head_pose = _read_array(doc["head_pose"], (3,), "head_pose")
+        if len(head_pose) != len(X):
+            raise InvalidInputError("calibration file: 'head_pose' must have one row per feature row")
     classifier = UserClassifier(neutral, X, np.array(labels, dtype=str), C=C, appearance=appearance,
-                                crop_shifts=_crop_shifts(doc))
+                                crop_shifts=_crop_shifts(doc), head_pose=head_pose)
     check = doc.get("check")
     if isinstance(check, dict):
         features = _read_array(check.get("features"), (n,), "check.features")
-        check_appearance = None
+        check_appearance = check_pose = None
         if appearance is not None:
             check_appearance = _read_array(check.get("appearance"), (N_APPEARANCE,), "check.appearance")
+        if head_pose is not None:
+            check_pose = _read_array(check.get("head_pose"), (3,), "check.head_pose")
         stored = np.asarray(check.get("decision", {}).get("data", []), dtype=np.float64)
-        again = classifier.decision_function(features, check_appearance).ravel()
+        again = classifier.decision_function(features, check_appearance, check_pose).ravel()
         if stored.shape != again.shape or np.abs(stored - again).max() > CHECK_TOLERANCE:
             raise InvalidInputError("calibration does not reproduce with this scikit-learn version; calibrate again")
     return classifier

@@ -133,3 +133,34 @@ def test_calibrated_svc_recognises_held_out_renders(studio, tracker, neutral):
     # ~0.9 held-out accuracy over wider poses), so allow two misses among all 15
     assert not [t for t, _ in wrong if t in ("happy", "surprised")], wrong
     assert len(wrong) <= 2, f"held-out renders misrecognised (true, predicted): {wrong} (C={clf.C})"
+
+
+def test_pose_compensation_keeps_turned_heads_from_reading_as_expressions(studio, tracker, neutral):
+    """Calibrated on renders with the head turned (yaw +-15, pitch +-9) at 60-80% intensity, tested on other
+    turns under another light: without the compensation a turned neutral reads as angry or sad."""
+    import itertools
+
+    from emotional_avatar.expression.calibration import UserClassifier
+    from emotional_avatar.expression.features import measure_frames
+
+    L = studio.Light
+    lights = [L(), L(studio_light="studio.sl", studio_rotation=40), L(studio_light="basic.sl", studio_rotation=-40)]
+    train_views = [((yaw, pitch, 0.0), lights[i % 3], 0.6 + 0.1 * (i % 3))
+                   for i, (yaw, pitch) in enumerate(itertools.product((-15, 0, 15), (-9, 9)))]
+    test_views = [((yaw, pitch, 2.0), L(studio_light="outdoor.sl", studio_rotation=-30 + 20 * i), 0.65 + 0.05 * (i % 3))
+                  for i, (yaw, pitch) in enumerate(itertools.product((-8, 8), (-7, 7)))]
+
+    def sample(views):
+        marks = [_landmarks(studio, tracker, label, intensity, pose, light)
+                 for label in CLASSES for pose, light, intensity in views]
+        X, head_pose = measure_frames(np.array(marks), neutral)
+        return X, np.repeat(CLASSES, len(views)), head_pose
+
+    X_train, y_train, pose_train = sample(train_views)
+    X_test, y_test, pose_test = sample(test_views)
+    plain = UserClassifier(neutral, X_train, y_train)
+    compensated = UserClassifier(neutral, X_train, y_train, head_pose=pose_train)
+    miss_plain = np.sum(np.array(CLASSES)[plain.predict_proba(X_test).argmax(axis=1)] != y_test)
+    predicted = np.array(CLASSES)[compensated.predict_proba(X_test, head_pose=pose_test).argmax(axis=1)]
+    # measured: 8 of 20 missed without the compensation, 3 with it
+    assert np.sum(predicted != y_test) <= min(4, miss_plain // 2), (miss_plain, list(zip(y_test, predicted)))

@@ -182,7 +182,7 @@ def test_calibration_with_the_network_round_trips_and_old_files_still_load(tmp_p
     path = tmp_path / "with_network.json"
     save(clf, path)
     doc = json.loads(path.read_text())
-    assert doc["schema"] == 3 and doc["appearance"]["shape"] == [int(keep.sum()), 7]
+    assert doc["schema"] == 4 and doc["appearance"]["shape"] == [int(keep.sum()), 7]
     again = load(path)
     assert np.allclose(again.predict_proba(X[keep], A), clf.predict_proba(X[keep], A), atol=1e-9)
     tampered = json.loads(json.dumps(doc))
