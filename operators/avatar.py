@@ -6,11 +6,12 @@ import json
 import math
 
 import bpy
+import numpy as np
 from mathutils import Matrix
 
 from ..emotional_avatar.avatar import load_default_avatar
 from ..emotional_avatar.avatar.eyes import uv_sphere
-from .materials import make_eye_material, make_skin_material
+from .materials import make_eye_material, make_mouth_material, make_skin_material
 from .meshes import add_shape_keys, mesh_from_polymesh
 
 AVATAR_PROP = "emotional_avatar"           # JSON on the head object: what it is, for later set-up
@@ -21,12 +22,21 @@ HEAD_NAME = "Avatar Head"
 CORE_TO_BLENDER = Matrix.Rotation(math.pi / 2, 4, 'X') @ Matrix.Scale(0.1, 4)
 
 
+def _give_the_mouth_its_material(mesh: bpy.types.Mesh, polygons) -> None:
+    """The mouth's inside (polygons behind the lips) takes the second material slot: dark, as a real mouth."""
+    mesh.materials.append(make_mouth_material())
+    index = np.zeros(len(mesh.polygons), dtype=np.int32)
+    index[polygons] = 1
+    mesh.polygons.foreach_set("material_index", index)
+
+
 def add_default_avatar(collection: bpy.types.Collection) -> bpy.types.Object:
     """Create the default avatar in ``collection``; returns the head object (eyes are its children)."""
     avatar = load_default_avatar()
     head = bpy.data.objects.new(HEAD_NAME, mesh_from_polymesh(HEAD_NAME, avatar.head))
     head.matrix_world = CORE_TO_BLENDER
     head.data.materials.append(make_skin_material())
+    _give_the_mouth_its_material(head.data, avatar.mouth_polygons)
     collection.objects.link(head)
     add_shape_keys(head, avatar.face_units)
     head[AVATAR_PROP] = json.dumps({"kind": "default_avatar", "format": 1,

@@ -26,8 +26,10 @@ from .rig import write_accessory_keys_for
 STUDIO_LIGHTS = ("Default", "basic.sl", "outdoor.sl", "paint.sl", "rim.sl", "studio.sl")
 
 # What the studio's avatar looks like: part of the key of cached renders (bench/avatar_renders.py), so a
-# change here is never mixed with renders of the old look. 2: with the default eyebrows.
-STUDIO_VERSION = 2
+# change here is never mixed with renders of the old look. 2: with the default eyebrows; 3: the inside of
+# the mouth dark (it was lit skin, which FaceMesh took for a closed mouth).
+STUDIO_VERSION = 3
+MOUTH = "Avatar Mouth"      # the mouth material's name (operators/materials.py)
 
 
 @dataclass(frozen=True)
@@ -77,9 +79,9 @@ class ExpressionStudio:
         configure_render(self.scene, engine, (size, size), samples)      # Workbench: material colours
         self.keys = self.head.data.shape_keys.key_blocks
         # the materials that take the Light's skin colour in Workbench: skin and eyes (the eyes were the
-        # skin's colour when Workbench rendered one colour for everything; kept so, as before)
+        # skin's colour when Workbench rendered one colour for everything; kept so, as before), not the mouth
         self.skin_materials = [m for o in (self.head, *self.head.children) if o not in self.accessories
-                               for m in o.data.materials if m is not None]
+                               for m in o.data.materials if m is not None and not m.name.startswith(MOUTH)]
         low, high = world_bounds(self.head)
         height = high.z - low.z
         # the head turns about the top of the neck, not its bounding-box centre

@@ -1,4 +1,4 @@
-"""Materials the project makes by nodes: skin and eyes (no textures of unclear licence)."""
+"""Materials the project makes by nodes: skin, mouth and eyes (no textures of unclear licence)."""
 
 from __future__ import annotations
 
@@ -59,6 +59,17 @@ def make_skin_material(name: str = "Avatar Skin") -> bpy.types.Material:
     set_input(bsdf, ("Subsurface Scale",), 0.05)
     set_input(bsdf, ("Specular IOR Level", "Specular"), 0.4)
     mat.diffuse_color = (0.78, 0.55, 0.45, 1.0)          # Workbench / viewport colour
+    return mat
+
+
+def make_mouth_material(name: str = "Avatar Mouth") -> bpy.types.Material:
+    """The inside of the mouth: dark, moist red-brown, so an open mouth reads as a cavity in any light."""
+    mat = new_node_material(name)
+    bsdf = principled_node(mat.node_tree)
+    set_input(bsdf, ("Base Color",), (0.04, 0.01, 0.008, 1.0))
+    set_input(bsdf, ("Roughness",), 0.35)
+    set_input(bsdf, ("Specular IOR Level", "Specular"), 0.3)
+    mat.diffuse_color = (0.04, 0.01, 0.008, 1.0)          # Workbench / viewport colour
     return mat
 
 

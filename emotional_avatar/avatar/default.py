@@ -1,5 +1,5 @@
 """The default avatar: the MakeHuman base mesh (CC0) cut to head and neck, with eyeballs and
-the 52 ARKit face units as sparse offsets.
+the 52 ARKit face units as sparse offsets, and which polygons are the inside of the mouth (``mouth.py``).
 
 ``build_default_avatar`` runs once at set-up (from the files ``assets.fetch`` extracted) and writes
 ``avatar/default_head.npz``; ``load_default_avatar`` reads and validates it at run time.
@@ -21,10 +21,13 @@ from ..assets.paths import data_dir, require_file
 from ..errors import InvalidInputError
 from ..mesh import PolyMesh, read_obj, read_target
 from .eyes import fit_sphere
+from .mouth import mouth_interior
 
 BODY_VERTEX_COUNT = 13380        # hm08: vertices 0..13379 are the skin, the rest helper geometry
+#: helper geometry (dropped) that marks where the mouth is
+MOUTH_HELPERS = ("helper-tongue", "helper-upper-teeth", "helper-lower-teeth")
 NECK_BASE_Y = 5.75               # under the neck joint (5.89), above the shoulders (|x| < 0.8 here)
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2        # 2: with the mouth's inside
 
 
 @dataclass
@@ -36,6 +39,7 @@ class DefaultAvatar:
     eye_centres: np.ndarray             # (2, 3) left, right (the avatar's own left: +x)
     eye_radius: float
     face_units: dict[str, tuple[np.ndarray, np.ndarray]]   # ARKit name -> (head vertex idx, offsets)
+    mouth_polygons: np.ndarray          # (m,) polygons inside the mouth (the bag behind the lips)
 
     def face_unit_dense(self, name: str) -> np.ndarray:
         """The face unit ``name`` as an (n, 3) displacement field on the head."""
@@ -98,6 +102,8 @@ def build_default_avatar(source_dir: Path | None = None, out_path: Path | None =
     flatten_neck_cut(head)
 
     eyes = [fit_sphere(base.vertices[_group_vertices(groups, g)]) for g in ("helper-l-eye", "helper-r-eye")]
+    mouth_helpers = base.vertices[np.concatenate([_group_vertices(groups, g) for g in MOUTH_HELPERS])]
+    mouth = np.flatnonzero(mouth_interior(head, mouth_helpers.min(axis=0), mouth_helpers.max(axis=0)))
     new_of_base = np.full(base.n_vertices, -1, dtype=np.int64)
     new_of_base[base_index] = np.arange(len(base_index))
 
@@ -122,7 +128,7 @@ def build_default_avatar(source_dir: Path | None = None, out_path: Path | None =
         corner_verts=head.corner_verts, corner_uvs=head.corner_uvs, base_index=base_index,
         eye_centres=np.array([c for c, _ in eyes]), eye_radius=np.mean([r for _, r in eyes]),
         unit_names=np.array(names), unit_count=np.array(unit_count),
-        unit_vertex=np.concatenate(unit_vertex), unit_delta=np.concatenate(unit_delta))
+        unit_vertex=np.concatenate(unit_vertex), unit_delta=np.concatenate(unit_delta), mouth_polygons=mouth)
     return out_path
 
 
@@ -144,4 +150,7 @@ def load_default_avatar(path: Path | None = None) -> DefaultAvatar:
     splits = np.cumsum(counts)[:-1]
     units = {str(n): (i, d) for n, i, d in zip(data["unit_names"], np.split(data["unit_vertex"], splits),
                                                np.split(data["unit_delta"], splits))}
-    return DefaultAvatar(head, data["base_index"], data["eye_centres"], float(data["eye_radius"]), units)
+    mouth = data["mouth_polygons"]
+    if mouth.ndim != 1 or (len(mouth) and (mouth.min() < 0 or mouth.max() >= head.n_polygons)):
+        raise InvalidInputError(f"default avatar {path}: mouth polygons do not match the head")
+    return DefaultAvatar(head, data["base_index"], data["eye_centres"], float(data["eye_radius"]), units, mouth)

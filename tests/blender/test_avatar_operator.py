@@ -42,3 +42,28 @@ def test_missing_avatar_file_is_reported_and_changes_nothing(ext, empty_scene, t
     else:
         raise AssertionError("the operator should have reported an error")
     assert _snapshot() == before
+
+
+def test_the_open_mouth_is_dark_inside(ext, empty_scene):
+    """The mouth bag has its own dark material: an open mouth renders as a cavity, not as lit skin."""
+    from emotional_avatar.cli.blender_layer import import_blender_module
+
+    assert bpy.ops.avatar.add_default_avatar() == {'FINISHED'}
+    head = bpy.data.objects["Avatar Head"]
+    index = np.empty(len(head.data.polygons), dtype=np.int32)
+    head.data.polygons.foreach_get("material_index", index)
+    assert np.array_equal(np.flatnonzero(index == 1), np.sort(load_default_avatar().mouth_polygons))
+    assert head.data.materials[1].name.startswith("Avatar Mouth") and max(head.data.materials[1].diffuse_color[:3]) < 0.2
+
+    studio = import_blender_module("operators.expression_render").ExpressionStudio("workbench", 256)
+    try:
+        studio.set_units({"jawOpen": 0.6})
+        dark = studio.render().mean(axis=2)
+        mouth = next(m for m in studio.head.data.materials if m.name.startswith("Avatar Mouth"))
+        mouth.diffuse_color = studio.skin_materials[0].diffuse_color       # as before: the skin's colour
+        lit = studio.render().mean(axis=2)
+    finally:
+        studio.close()
+    inside = np.abs(dark - lit) > 10                                   # the mouth's inside, as the camera sees it
+    assert inside.sum() > 100
+    assert np.median(dark[inside]) < 0.5 * np.median(lit[inside])

@@ -71,3 +71,25 @@ def test_build_from_the_shared_sources_matches_the_installed_avatar(tmp_path, ma
     rebuilt = load_default_avatar(build_default_avatar(source, tmp_path / "head.npz"))
     assert np.array_equal(rebuilt.head.vertices, avatar.head.vertices)
     assert np.array_equal(rebuilt.face_units["jawOpen"][1], avatar.face_units["jawOpen"][1])
+
+
+def test_the_inside_of_the_mouth_is_found_behind_the_lips(avatar):
+    """The mouth bag: a few hundred polygons between the mouth corners, behind the lips, facing inwards;
+    none of the outer face (seen from the front with the mouth closed, nothing of it shows)."""
+    head = avatar.head
+    mouth = avatar.mouth_polygons
+    assert 200 < len(mouth) < 800
+    corners = np.repeat(np.arange(head.n_polygons), head.loop_totals)
+    centres = np.array([np.bincount(corners, head.vertices[head.corner_verts, k]) / head.loop_totals
+                        for k in range(3)]).T
+    face_front = head.vertices[:, 2].max()                         # the nose tip
+    lips = centres[mouth]
+    assert np.abs(lips[:, 0]).max() < 0.6                            # within the cheeks
+    assert lips[:, 2].max() < face_front - 0.05                      # behind the front of the face
+    outer = np.setdiff1d(np.arange(head.n_polygons), mouth)
+    chin_and_lips = outer[(np.abs(centres[outer, 0]) < 0.2) & (centres[outer, 2] > face_front - 0.3)]
+    assert len(np.intersect1d(chin_and_lips, mouth)) == 0 and len(chin_and_lips) > 10
+    # symmetric, as the mesh is: every mouth polygon's mirror image is a mouth polygon too
+    mirrored = lips * [-1, 1, 1]
+    nearest = np.min(np.linalg.norm(mirrored[:, None] - lips[None], axis=2), axis=1)
+    assert np.percentile(nearest, 95) < 0.02

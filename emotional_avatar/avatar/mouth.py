@@ -1,0 +1,74 @@
+"""The inside of the default avatar's mouth: the skin that folds in behind the lips.
+
+MakeHuman's body continues past the lips into a short mouth bag (its teeth and tongue are helper geometry,
+dropped with the other helpers). Shaded as skin, an open mouth shows a bright, flat inside where a real
+one is dark; FaceMesh then places the inner lip points on that bright patch and reads a mouth opened by a
+surprise as nearly closed. The bag's polygons get a dark material of their own (``operators/avatar.py``).
+
+Which polygons: inside the box around the teeth and tongue helpers, the skin whose normal points into an
+enclosed space, i.e. a ray along the normal meets the head again within ``MAX_DEPTH``; the face's outer
+skin looks out into open space.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..mesh import PolyMesh
+
+#: the mouth region: the teeth and tongue helpers' box, grown by this much (decimetres)
+MARGIN = 0.15
+#: a ray along an inner normal meets the opposite wall of the bag within this distance (decimetres)
+MAX_DEPTH = 1.2
+
+
+def _triangles(mesh: PolyMesh) -> np.ndarray:
+    """(t, 3) vertex indices of a fan triangulation of every polygon."""
+    tris = []
+    for start, total in zip(mesh.loop_starts, mesh.loop_totals):
+        loop = mesh.corner_verts[start:start + total]
+        tris += [(loop[0], loop[k], loop[k + 1]) for k in range(1, total - 1)]
+    return np.array(tris, dtype=np.int64)
+
+
+def vertex_normals(mesh: PolyMesh, triangles: np.ndarray) -> np.ndarray:
+    """(n, 3) unit area-weighted vertex normals."""
+    p = mesh.vertices[triangles]
+    face = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    normals = np.zeros_like(mesh.vertices)
+    for k in range(3):
+        np.add.at(normals, triangles[:, k], face)
+    return normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+
+
+def _ray_hits(origins: np.ndarray, directions: np.ndarray, p: np.ndarray, max_depth: float) -> np.ndarray:
+    """Whether each ray (origins, directions (m, 3)) meets a triangle of ``p`` (t, 3, 3) within the depth."""
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    hit = np.zeros(len(origins), bool)
+    for i, (o, d) in enumerate(zip(origins, directions)):          # Moller-Trumbore against all triangles
+        h = np.cross(d, e2)
+        a = np.einsum("ij,ij->i", e1, h)
+        ok = np.abs(a) > 1e-12
+        f = np.where(ok, 1.0 / np.where(ok, a, 1.0), 0.0)
+        s = o - p[:, 0]
+        u = f * np.einsum("ij,ij->i", s, h)
+        q = np.cross(s, e1)
+        v = f * (q @ d)
+        t = f * np.einsum("ij,ij->i", e2, q)
+        hit[i] = np.any(ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 1e-4) & (t < max_depth))
+    return hit
+
+
+def mouth_interior(mesh: PolyMesh, low: np.ndarray, high: np.ndarray, margin: float = MARGIN,
+                   max_depth: float = MAX_DEPTH) -> np.ndarray:
+    """Polygon mask (n_polygons,) of the mouth bag inside the box ``low``-``high`` (3,) grown by ``margin``."""
+    triangles = _triangles(mesh)
+    normals = vertex_normals(mesh, triangles)
+    v = mesh.vertices
+    inside_box = np.all((v >= np.asarray(low) - margin) & (v <= np.asarray(high) + margin), axis=1)
+    candidates = np.flatnonzero(inside_box)
+    near = np.any(inside_box[triangles], axis=1)                    # only walls near the mouth can close it
+    inner = np.zeros(len(v), bool)
+    start = v[candidates] + 1e-3 * normals[candidates]
+    inner[candidates] = _ray_hits(start, normals[candidates], v[triangles[near]], max_depth)
+    return np.logical_and.reduceat(inner[mesh.corner_verts], mesh.loop_starts)
