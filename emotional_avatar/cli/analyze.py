@@ -25,6 +25,9 @@ def add_arguments(parser):
     parser.add_argument("--sheet-frames", type=int, default=24, help="frames on the contact sheet (default 24)")
     parser.add_argument("--neutral-frames", type=int, default=1,
                         help="without calibration: faces averaged as the neutral (default 1)")
+    parser.add_argument("--one-crop", action="store_true",
+                        help="one FaceMesh pass a frame instead of two (~3 ms faster, a little shakier); a "
+                        "calibration is always tracked as it was recorded")
     parser.add_argument("--smooth", action="store_true", help="One Euro smoothing of the landmarks")
     parser.add_argument("--min-cutoff", type=float, default=1.0, help="One Euro min cut-off, Hz (default 1.0)")
     parser.add_argument("--beta", type=float, default=0.05, help="One Euro speed coefficient (default 0.05)")
@@ -63,13 +66,15 @@ def run(args) -> int:
     from ..expression.persist import load
     from ..expression.sheet import contact_sheet, draw
     from ..landmarks.smoothing import OneEuroFilter
+    from ..landmarks.tracker import ONE_CROP
 
     cv2.setNumThreads(1)
     from ..expression.prototypes import PrototypeClassifier
 
     classifier = load(args.calibration) if args.calibration else (PrototypeClassifier() if args.rules else None)
     smoothing = OneEuroFilter(args.min_cutoff, args.beta) if args.smooth else None
-    analyzer = ExpressionAnalyzer(classifier=classifier, smoothing=smoothing, neutral_frames=args.neutral_frames)
+    analyzer = ExpressionAnalyzer(classifier=classifier, smoothing=smoothing, neutral_frames=args.neutral_frames,
+                                  crop_shifts=ONE_CROP if args.one_crop else None)
     source = open_source(args.video)
     live = isinstance(source, CameraSource)
     if live:

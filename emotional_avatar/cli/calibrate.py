@@ -14,6 +14,8 @@ def add_arguments(parser):
     parser.add_argument("--out", required=True, help="calibration JSON to write")
     parser.add_argument("--max-frames", type=int, default=300, help="frames used per expression (default 300)")
     parser.add_argument("--folds", type=int, default=5, help="cross-validation folds (default 5)")
+    parser.add_argument("--one-crop", action="store_true",
+                        help="track with one FaceMesh pass a frame (~3 ms faster); the calibration keeps it")
     parser.add_argument("--geometry-only", action="store_true",
                         help="train on the landmark geometry alone, without the expression network")
 
@@ -26,10 +28,10 @@ def run(args) -> int:
     from ..expression.calibration import calibrate
     from ..expression.collect import collect_faces
     from ..expression.persist import save
-    from ..landmarks.tracker import FaceTracker
+    from ..landmarks.tracker import ONE_CROP, FaceTracker
 
     cv2.setNumThreads(1)
-    tracker = FaceTracker()
+    tracker = FaceTracker(crop_shifts=ONE_CROP) if args.one_crop else FaceTracker()
     appearance = None if args.geometry_only else AppearanceModel()
     per_class = {label: collect_faces(getattr(args, label), tracker, args.max_frames, appearance)
                  for label in CLASSES}

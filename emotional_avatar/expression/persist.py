@@ -8,9 +8,9 @@ stored. Schema 2 adds the expression network's probabilities of the same frames 
 schema 1 files (geometry only) still load, as geometry-only models. Schema 3 adds the tracker's crop
 setting ("crop_shifts"); older files were recorded with one crop and load with ``(0.0,)``, so live mode
 tracks the way their frames were tracked. Schema 4 adds each frame's head pose ("head_pose"), from
-which the pose compensation is refitted; older files load without it, as before. To catch a scikit-learn whose libsvm gives a different model,
-the file also keeps the decision values of a few training frames; a reload that differs beyond a
-tolerance raises.
+which the pose compensation is refitted; older files load without it, as they were made. To catch a
+scikit-learn whose libsvm gives a different model, the file also keeps the decision values of a few
+training frames; a reload that differs beyond a tolerance raises.
 """
 
 from __future__ import annotations
@@ -21,13 +21,14 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..landmarks.tracker import ONE_CROP
 from . import CLASSES
 from .calibration import N_APPEARANCE, SVC_PARAMS, UserClassifier
 from .features import FEATURE_NAMES, make_neutral
 
 SCHEMA = 4
 READABLE_SCHEMAS = (1, 2, 3, 4)
-SINGLE_CROP = (0.0,)      # how every file before schema 3 was tracked
+SINGLE_CROP = ONE_CROP    # how every file before schema 3 was tracked
 MAX_CROP_SHIFT = 0.25     # a crop moved further than a quarter of its side loses the face
 KIND = "emotional_avatar.calibration"
 N_CHECK = 8          # training frames whose decision values are stored to verify the refit

@@ -43,6 +43,8 @@ REFINE_PASSES = 2
 #: On the avatar's per-session renders this lifts per-user accuracy from 0.93 to 0.96 (bench/NOTES.md);
 #: it costs one more FaceMesh pass (~3 ms) a frame. ``crop_shifts=(0.0,)`` is the single-crop tracker.
 CROP_SHIFTS = (0.03, -0.03)
+#: one crop as the landmarks give it: ~3 ms a frame faster, a little shakier
+ONE_CROP = (0.0,)
 
 
 class FaceTracker:

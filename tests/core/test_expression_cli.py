@@ -95,3 +95,32 @@ def test_calibrate_then_analyze_with_the_calibration(tmp_path, capsys):
     test = [i for i in range(len(frames)) if labels[i] in ("sad", "happy") and i % 6 == 3]   # not calibrated on
     recall = {c: np.mean([frames[i]["raw_label"] == c for i in test if labels[i] == c]) for c in ("sad", "happy")}
     assert min(recall.values()) > 0.8, recall
+
+
+def test_one_crop_switch_for_analyze_and_calibrate(tmp_path):
+    """--one-crop tracks with one FaceMesh pass: analyze's points move by a fraction of a pixel, and a
+    calibration recorded so keeps the setting in its file."""
+    two, one = tmp_path / "two.json", tmp_path / "one.json"
+    video = str(shared("video", SMILE))
+    assert main(["analyze", "--video", video, "--max-frames", "8", "--out", str(two)]) == 0
+    assert main(["analyze", "--video", video, "--max-frames", "8", "--out", str(one), "--one-crop"]) == 0
+    a, b = (np.array([f["landmarks"] for f in json.loads(p.read_text())["frames"]]) for p in (two, one))
+    moved = np.linalg.norm(a[..., :2] - b[..., :2], axis=-1)
+    assert 0.05 < moved.mean() < 3.0, moved.mean()
+
+    photos = shared("faces", "labelled")
+    folders = {}
+    for label in ("angry", "surprised"):
+        folders[label] = tmp_path / label
+        folders[label].mkdir()
+        for source in ("faceapi", "pyfeat"):
+            photo = photos / source / f"{label}.jpg"
+            shutil.copy(photo, folders[label] / f"{source}.jpg")
+            cv2.imwrite(str(folders[label] / f"{source}_flipped.png"), cv2.flip(cv2.imread(str(photo)), 1))
+    folders["neutral"] = _frames_to_folder(SAD, 228, 247, tmp_path / "neutral", step=4)
+    folders["sad"] = _frames_to_folder(SAD, 0, 227, tmp_path / "sad", step=38)
+    folders["happy"] = _frames_to_folder(SAD, 248, 471, tmp_path / "happy", step=38)
+    out = tmp_path / "c.json"
+    assert main(["calibrate", *[a for label in CLASSES for a in (f"--{label}", str(folders[label]))],
+                 "--out", str(out), "--one-crop"]) == 0
+    assert json.loads(out.read_text())["crop_shifts"] == [0.0]
