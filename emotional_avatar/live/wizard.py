@@ -22,6 +22,8 @@ log = logging.getLogger(__name__)
 
 PROMPTS = {"neutral": "Relax: a neutral face", "happy": "Make a happy face", "angry": "Make an angry face",
            "surprised": "Make a surprised face", "sad": "Make a sad face"}
+#: while recording: the calibration learns how the user's head turns move the measures (pose compensation)
+RECORDING_HINT = ", turning your head a little"
 
 
 @dataclass
@@ -147,8 +149,8 @@ class CalibrationWizard:
                             self.appearance[label].append(
                                 self._appearance_model.read(frame.rgb, result.landmarks).net_probabilities)
                     recorded = len(self.landmarks[label])
-                    self._set(stage="recording", label=label, prompt=PROMPTS[label], countdown=0.0,
-                              recorded=recorded)
+                    self._set(stage="recording", label=label, prompt=PROMPTS[label] + RECORDING_HINT,
+                              countdown=0.0, recorded=recorded)
                     caption = f"{label}: {recorded}/{self.frames_per_class}"
                     if recorded >= self.frames_per_class:
                         step, begin = step + 1, None
