@@ -27,7 +27,7 @@ def face_crop(rgb: np.ndarray, landmarks: np.ndarray, scale: float = CROP_SCALE,
     turned = points @ upright[:, :2].T
     low, high = turned.min(axis=0), turned.max(axis=0)
     side = max(float((high - low).max()) * scale, 1.0)
-    centre = np.linalg.inv(upright[:, :2]) @ ((low + high) / 2)
+    centre = upright[:, :2].T @ ((low + high) / 2)          # a rotation: its inverse is its transpose
     warp = cv2.getRotationMatrix2D((float(centre[0]), float(centre[1])), angle, size / side)
     warp[:, 2] += size / 2 - centre
     return cv2.warpAffine(rgb, warp, (size, size), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)

@@ -95,6 +95,7 @@ class FaceDetector:
         self.score_threshold = score_threshold
         self.nms_threshold = nms_threshold
         self.net = load_tflite(path or model_path("face_detector"))
+        self._outputs = self.net.getUnconnectedOutLayersNames()
         self.anchors = make_anchors()
 
     def _letterbox(self, rgb: np.ndarray):
@@ -112,7 +113,7 @@ class FaceDetector:
     def detect(self, rgb: np.ndarray) -> list[Detection]:
         """Faces in an RGB uint8 image (h, w, 3), best score first."""
         blob, side, pad_x, pad_y = self._letterbox(rgb)
-        out = outputs_by_size(self.net, blob, {"scores": N_ANCHORS, "boxes": N_ANCHORS * 16})
+        out = outputs_by_size(self.net, blob, {"scores": N_ANCHORS, "boxes": N_ANCHORS * 16}, self._outputs)
         raw = out["boxes"].reshape(N_ANCHORS, 16)
         logits = out["scores"].reshape(N_ANCHORS).astype(np.float64)
         scores = 1.0 / (1.0 + np.exp(-np.clip(logits, -100, 100)))

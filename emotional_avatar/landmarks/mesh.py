@@ -17,6 +17,7 @@ class FaceMesh:
 
     def __init__(self, path=None):
         self.net = load_tflite(path or model_path("face_landmarks"))
+        self._outputs = self.net.getUnconnectedOutLayersNames()
 
     def crop(self, rgb: np.ndarray, roi: Roi) -> np.ndarray:
         """The upright 192x192 RGB crop the network sees (uint8)."""
@@ -29,7 +30,7 @@ class FaceMesh:
         """Landmarks (468, 3) float64 in image pixels (z in the same scale) and the presence score in [0, 1]."""
         crop = self.crop(rgb, roi)
         blob = crop.astype(np.float32).transpose(2, 0, 1)[None] * (1.0 / 255.0)   # RGB in [0, 1], NCHW
-        out = outputs_by_size(self.net, blob, {"landmarks": N_LANDMARKS * 3, "presence": 1})
+        out = outputs_by_size(self.net, blob, {"landmarks": N_LANDMARKS * 3, "presence": 1}, self._outputs)
         points = out["landmarks"].reshape(N_LANDMARKS, 3).astype(np.float64)
         presence = 1.0 / (1.0 + np.exp(-float(np.clip(out["presence"].ravel()[0], -100, 100))))
         return roi.crop_to_image(points, CROP_SIZE), presence

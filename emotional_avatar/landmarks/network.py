@@ -22,14 +22,16 @@ def load_tflite(path: Path):
     return net
 
 
-def outputs_by_size(net, blob: np.ndarray, sizes: dict[str, int]) -> dict[str, np.ndarray]:
+def outputs_by_size(net, blob: np.ndarray, sizes: dict[str, int],
+                    names: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
     """Run ``net`` on ``blob`` and return its outputs keyed by name from ``sizes`` (name -> element count).
 
     OpenCV 4.11 and 5.x list the outputs in different orders, so each output is identified by
     how many values it holds (e.g. 896*16 regressors vs 896 scores), never by position.
+    ``names``: the net's ``getUnconnectedOutLayersNames()``, if the caller keeps them (None: asked here).
     """
     net.setInput(blob)
-    raw = net.forward(net.getUnconnectedOutLayersNames())
+    raw = net.forward(names or net.getUnconnectedOutLayersNames())
     by_size = {int(np.prod(out.shape)): out for out in raw}
     missing = [name for name, size in sizes.items() if size not in by_size]
     if missing:

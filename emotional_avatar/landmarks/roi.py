@@ -37,7 +37,9 @@ class Roi:
     def crop_to_image(self, points: np.ndarray, crop_size: int) -> np.ndarray:
         """Map crop points (n, 3) (x, y, z in crop pixels) to image pixels; z is scaled like x and y."""
         m = self.image_to_crop(crop_size)
-        inv = np.linalg.inv(m[:, :2])
+        # m[:, :2] is k * rotation, so its inverse is the transpose / k^2; np.linalg.inv is avoided because
+        # the OpenBLAS in Blender 4.5's numpy (0.3.23) wakes its worker threads even for a 2x2 inverse
+        inv = m[:, :2].T * (self.size / crop_size) ** 2
         xy = (points[:, :2] - m[:, 2]) @ inv.T
         z = points[:, 2:3] * (self.size / crop_size)
         return np.hstack([xy, z])

@@ -89,3 +89,14 @@ def test_shifted_crop_moves_towards_the_forehead():
     assert np.allclose(upright.center, [100.0, 95.0])          # image y points down
     turned = Roi(np.array([100.0, 100.0]), 50.0, np.pi / 2).shifted(0.1)
     assert np.allclose(turned.center, [105.0, 100.0])          # face rolled 90 degrees: its up is +x
+
+
+def test_crop_points_map_back_to_the_image_points():
+    """``crop_to_image`` undoes ``image_to_crop`` on a rolled, real-sized crop (its inverse is closed-form)."""
+    from emotional_avatar.landmarks.roi import Roi
+
+    roi = Roi(np.array([321.5, 207.25]), 173.0, 0.4)
+    image = np.random.default_rng(0).uniform(150, 450, (50, 3))
+    m = roi.image_to_crop(192)
+    crop = np.hstack([image[:, :2] @ m[:, :2].T + m[:, 2], image[:, 2:] * 192 / 173.0])
+    assert np.allclose(roi.crop_to_image(crop, 192), image, atol=1e-9)
