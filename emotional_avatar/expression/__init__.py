@@ -5,6 +5,7 @@
 - ``prototypes.py``  FACS/EMFACS prototype rules from one neutral frame (the geometry-only option; the
                      default before calibration is the expression network, ``appearance.NetworkClassifier``).
 - ``calibration.py`` per-user SVC (libsvm) on the user's own frames (geometry + the network's output).
+- ``libsvm_proba.py`` libsvm's probability estimates of the fitted SVC, recomputed in numpy (per frame).
 - ``persist.py``     calibration as validated JSON (no pickle): stored features, retrained on load.
 - ``temporal.py``    HMM-style filter with hysteresis so the label does not flicker.
 - ``analyzer.py``    the per-frame pipeline: tracking -> head pose -> features -> probabilities -> label.

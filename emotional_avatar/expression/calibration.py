@@ -11,6 +11,7 @@ from ..errors import InvalidInputError
 from ..landmarks.tracker import CROP_SHIFTS
 from . import CLASSES
 from .features import FEATURE_NAMES, Neutral, features, make_neutral
+from .libsvm_proba import LibsvmProbabilities
 from .units import to_au
 
 log = logging.getLogger(__name__)
@@ -100,7 +101,9 @@ def _estimator_bases():
 class ExpressionSVC(*_estimator_bases()):
     """scikit-learn estimator: libsvm's SVC with Platt probabilities (the paper's LIBSVM classifier).
 
-    ``__init__`` only stores the hyper-parameters; ``fit`` validates and sets ``classes_`` and ``svm_``.
+    ``__init__`` only stores the hyper-parameters; ``fit`` validates and sets ``classes_``, ``svm_`` (the
+    libsvm model) and ``proba_``: libsvm's probability formulas on that model in numpy (``libsvm_proba``),
+    which give ``svm_.predict_proba``'s numbers in a fraction of its per-call time on one frame.
     The fixed ``random_state`` makes the Platt fit, and so a refit on the same data, reproducible.
     """
 
@@ -119,6 +122,7 @@ class ExpressionSVC(*_estimator_bases()):
         check_classification_targets(y)
         self.svm_ = SVC(C=self.C, kernel="rbf", gamma=self.gamma, probability=True,
                         random_state=self.random_state).fit(X, y)
+        self.proba_ = LibsvmProbabilities.from_svc(self.svm_)
         self.classes_ = self.svm_.classes_
         self.n_features_in_ = X.shape[1]
         return self
@@ -127,18 +131,16 @@ class ExpressionSVC(*_estimator_bases()):
         from sklearn.utils.validation import check_array, check_is_fitted
 
         check_is_fitted(self)
-        checked = check_array(X, dtype=np.float64, order="C")
-        if not checked.flags.writeable:
-            checked = checked.copy()          # libsvm's prediction takes writable buffers only
+        checked = check_array(X, dtype=np.float64)
         if checked.shape[1] != self.n_features_in_:
             raise ValueError(f"X has {checked.shape[1]} features, but ExpressionSVC is expecting "
                              f"{self.n_features_in_} features as input")
         return checked
 
     def predict_proba(self, X):
-        """Probabilities (n, n_classes) in ``classes_`` order."""
-        X = self._checked(X)
-        return self.svm_.predict_proba(X)
+        """Probabilities (n, n_classes) in ``classes_`` order (libsvm's, ``svm_.predict_proba``)."""
+        X = self._checked(X)                  # first: unfitted raises NotFittedError, not AttributeError
+        return self.proba_(X)
 
     def predict(self, X):
         """Labels (n,): the most probable class.
@@ -233,6 +235,7 @@ class UserClassifier:
         self.C = select_C(self.X, self.y, appearance=self.appearance) if C is None else float(C)
         self.model = build_svc(self.C).fit(design(self.X, self.appearance), self.y)
         self.classes_ = tuple(self.model.classes_)
+        self._columns = [CLASSES.index(c) for c in self.classes_]
 
     @property
     def uses_appearance(self) -> bool:
@@ -246,10 +249,11 @@ class UserClassifier:
 
     def predict_proba(self, X: np.ndarray, appearance: np.ndarray | None = None) -> np.ndarray:
         """Probabilities (n, 5) in ``CLASSES`` order; classes not calibrated get 0."""
-        p = self.model.predict_proba(self._design(X, appearance))
+        # straight to the fitted probability model: the design matrix is built here, so scikit-learn's input
+        # checks in ExpressionSVC.predict_proba (~0.04 ms a call, a frame's whole SVC costs ~0.02) are skipped
+        p = self.model.proba_(self._design(X, appearance))
         out = np.zeros((len(p), len(CLASSES)))
-        for j, c in enumerate(self.classes_):
-            out[:, CLASSES.index(c)] = p[:, j]
+        out[:, self._columns] = p
         return out
 
     def decision_function(self, X: np.ndarray, appearance: np.ndarray | None = None) -> np.ndarray:

@@ -264,3 +264,59 @@ def test_a_calibration_keeps_how_its_frames_were_tracked():
     for bad in ([], [0.5], ["up"], [True], None):
         with pytest.raises(InvalidInputError, match="crop_shifts"):
             from_json({**doc, "crop_shifts": bad})
+
+
+def _svc_fits():
+    """Real calibration sets: neutral/happy (the man, with the network), sad/happy (the woman), and the
+    three classes of both together, each at the smallest and the largest C (many and few support vectors)."""
+    from emotional_avatar.expression.calibration import C_CHOICES, build_svc, design
+    from trackdata import network_outputs
+
+    neutral_x, X1, y1 = _video_features(SMILE, slice(0, 8))
+    _, X2, y2 = _video_features(SAD, slice(228, 248))
+    k1, k2 = np.isin(y1, CLASSES), np.isin(y2, CLASSES)
+    sets = {"neutral/happy": (design(X1[k1], network_outputs(SMILE)[k1]), y1[k1]),
+            "sad/happy": (design(X2[k2]), y2[k2]),
+            "neutral/happy/sad": (design(np.vstack([X1[k1], X2[k2]])), np.concatenate([y1[k1], y2[k2]]))}
+    for name, (Z, y) in sets.items():
+        for C in (C_CHOICES[0], C_CHOICES[-1]):
+            yield name, C, Z, build_svc(C).fit(Z, y.astype(str))
+
+
+def test_numpy_probabilities_are_libsvms():
+    """ExpressionSVC's probabilities (numpy, libsvm_proba) are libsvm's own, row by row and in a batch."""
+    seen = set()
+    for name, C, Z, svc in _svc_fits():
+        libsvm = svc.svm_.predict_proba(Z)
+        assert np.abs(svc.predict_proba(Z) - libsvm).max() < 1e-9, (name, C)
+        rows = np.array([svc.proba_(z[None])[0] for z in Z[::7]])
+        assert np.abs(rows - libsvm[::7]).max() < 1e-9, (name, C)
+        seen.add(len(svc.classes_))
+        # the tolerance is tight enough to tell: the exact solution of the coupling is further from libsvm's
+        assert np.abs(_exact_coupling(svc, Z) - libsvm).max() > 1e-6, (name, C)
+    assert seen == {2, 3}
+
+
+def _exact_coupling(svc, Z):
+    """Wu-Lin-Weng method 2 solved exactly (min p'Qp with sum(p) = 1), not iterated to libsvm's tolerance."""
+    k = len(svc.classes_)
+    out = []
+    for z in Z:
+        r = np.zeros((k, k))
+        r[np.triu_indices(k, 1)] = svc.proba_.pairwise(z)
+        r = r + np.tril(1 - r.T, -1)
+        Q = -r.T * r
+        np.fill_diagonal(Q, [sum(r[j, t] ** 2 for j in range(k) if j != t) for t in range(k)])
+        system = np.block([[Q, np.ones((k, 1))], [np.ones((1, k)), np.zeros((1, 1))]])
+        out.append(np.linalg.solve(system, np.r_[np.zeros(k), 1.0])[:k])
+    return np.array(out)
+
+
+def test_numpy_probabilities_reject_what_libsvm_would_not_take():
+    _, _, Z, svc = next(_svc_fits())
+    with pytest.raises(ValueError):
+        svc.proba_(Z[:1, :-1])
+    bad = Z[:2].copy()
+    bad[1, 0] = np.nan
+    with pytest.raises(ValueError):
+        svc.proba_(bad)

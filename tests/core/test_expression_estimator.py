@@ -6,12 +6,9 @@ from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from emotional_avatar.expression.calibration import ExpressionSVC
 
-# a fitted SVC(probability=True) reloaded from a read-only memory map cannot predict probabilities
-# (libsvm wants writable buffers): pickling is never used here (calibrations are JSON), so that one
-# check is expected to fail
-EXPECTED_FAILURES = {"check_estimators_pickle": "libsvm's predict_proba needs writable buffers; no pickle is used"}
 
-
-@parametrize_with_checks([ExpressionSVC()], expected_failed_checks=lambda est: EXPECTED_FAILURES)
+# every check passes, pickling from a read-only memory map included: the probabilities come from numpy
+# (libsvm_proba), not from libsvm's prediction, which wanted writable buffers
+@parametrize_with_checks([ExpressionSVC()])
 def test_sklearn_contract(estimator, check):
     check(estimator)
