@@ -41,8 +41,10 @@ REFINE_PASSES = 2
 #: the features by 0.002-0.01 eye spans, as much as a subtle expression. So every crop taken from landmarks
 #: is run twice, moved this far towards the forehead and towards the chin, and the two answers averaged.
 #: On the avatar's per-session renders this lifts per-user accuracy from 0.93 to 0.96 (bench/NOTES.md);
-#: it costs one more FaceMesh pass (~3 ms) a frame. ``crop_shifts=(0.0,)`` is the single-crop tracker.
-CROP_SHIFTS = (0.03, -0.03)
+#: it costs one more FaceMesh pass (~2.5 ms) a frame. ``crop_shifts=(0.0,)`` is the single-crop tracker.
+#: 6 of the crop's 192 pixels (3.1%; 3% until calibration schema 4): the two crops are then rows of one
+#: warp (``FaceMesh.shifted_crops``).
+CROP_SHIFTS = (6 / 192, -6 / 192)
 #: one crop as the landmarks give it: ~3 ms a frame faster, a little shakier
 ONE_CROP = (0.0,)
 
@@ -74,7 +76,8 @@ class FaceTracker:
     def _run_from_landmarks(self, rgb: np.ndarray, landmarks: np.ndarray) -> tuple[np.ndarray, float]:
         """FaceMesh on the crop these landmarks define, once per crop shift: (mean landmarks, lowest presence)."""
         roi = roi_from_landmarks(landmarks)
-        runs = [self.mesh.run(rgb, roi.shifted(up)) for up in self.crop_shifts]
+        crops = self.mesh.shifted_crops(rgb, roi, self.crop_shifts)
+        runs = [self.mesh.run(rgb, roi.shifted(up), crop) for up, crop in zip(self.crop_shifts, crops)]
         if len(runs) == 1:
             return runs[0]
         return np.mean([points for points, _ in runs], axis=0), min(presence for _, presence in runs)

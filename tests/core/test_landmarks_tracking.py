@@ -91,6 +91,21 @@ def test_shifted_crop_moves_towards_the_forehead():
     assert np.allclose(turned.center, [105.0, 100.0])          # face rolled 90 degrees: its up is +x
 
 
+def test_shifted_crops_from_one_warp_are_the_crops_warped_one_by_one():
+    """The default two crops are rows of one taller warp: the same pixels as two warps (a rolled face)."""
+    from emotional_avatar.landmarks.roi import Roi
+    from emotional_avatar.landmarks.tracker import CROP_SHIFTS
+
+    frame = next(iter(VideoSource(shared("video", SAD)))).rgb
+    roi = Roi(np.array([330.0, 170.0]), 190.0, 0.3)
+    mesh = tracker().mesh
+    for shifts in (CROP_SHIFTS, (0.05, 0.0, -0.05), (0.03, -0.03)):       # the last: 11.52 px apart, one by one
+        crops = mesh.shifted_crops(frame, roi, shifts)
+        for s, crop in zip(shifts, crops):
+            alone = mesh.crop(frame, roi.shifted(s)).astype(int)
+            assert crop.shape == (192, 192, 3) and np.abs(crop.astype(int) - alone).max() <= 1, s
+
+
 def test_crop_points_map_back_to_the_image_points():
     """``crop_to_image`` undoes ``image_to_crop`` on a rolled, real-sized crop (its inverse is closed-form)."""
     from emotional_avatar.landmarks.roi import Roi
