@@ -14,7 +14,8 @@ build/avatar_renders/sessions_<size>_seed<seed>.npz.
 
 The product's own path does the rest: ``calibration.calibrate`` on the calibration renders (their neutral
 renders averaged into the neutral reference, as the wizard and the ``calibrate`` command do), then the
-``UserClassifier`` on held-out renders, features measured against that neutral.
+``UserClassifier`` on held-out renders, features measured against that neutral: the geometry alone with the
+head pose compensated (the default), or with the network's probabilities too (``--with-network``).
 1. within a session: calibrate on the even renders, test on the odd ones (the target: >= 95% per user);
 2. within a session, small head turns -> large ones (calibrate on |yaw| < 10, test on |yaw| >= 10);
 3. across sessions: calibrate in one session, test in every other (another day, other lamps).
@@ -80,19 +81,21 @@ def track(specs, size: int, samples: int):
     return marks, net, found
 
 
-def calibrate_and_test(marks, net, labels, train, test):
-    """Predicted labels of the ``test`` renders ("none" where no face) by a calibration on ``train``."""
+def calibrate_and_test(marks, net, labels, train, test, with_network=False):
+    """Predicted labels of the ``test`` renders ("none" where no face) by a calibration on ``train``
+    (geometry alone, the product's default, or ``with_network``: also the network's probabilities)."""
     from emotional_avatar.expression import CLASSES
     from emotional_avatar.expression.calibration import calibrate
     from emotional_avatar.expression.features import measure_frames
 
     by_label = {c: marks[train & (labels == c)] for c in CLASSES}
-    appearance = {c: net[train & (labels == c)] for c in CLASSES}
+    appearance = {c: net[train & (labels == c)] for c in CLASSES} if with_network else None
     classifier, _ = calibrate(by_label, appearance)
     out = np.full(test.sum(), "none", dtype=object)
     seen = ~np.isnan(net[test, 0])
     X, head_pose = measure_frames(marks[test][seen], classifier.neutral)
-    out[seen] = np.array(CLASSES)[classifier.predict_proba(X, net[test][seen], head_pose).argmax(axis=1)]
+    network = net[test][seen] if with_network else None
+    out[seen] = np.array(CLASSES)[classifier.predict_proba(X, network, head_pose).argmax(axis=1)]
     return out, classifier.C
 
 
@@ -103,6 +106,7 @@ def main():
     parser.add_argument("--size", type=int, default=384)
     parser.add_argument("--samples", type=int, default=8, help="Cycles samples")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--with-network", action="store_true", help="calibrate as `calibrate --with-network`")
     args = parser.parse_args()
 
     one_thread()
@@ -127,7 +131,7 @@ def main():
         truth, predicted, per_session = [], [], []
         for s in range(args.sessions):
             train, test = (session == s) & first & found, (session == s) & second
-            out, C = calibrate_and_test(marks, net, labels, train, test)
+            out, C = calibrate_and_test(marks, net, labels, train, test, args.with_network)
             truth.append(labels[test]), predicted.append(out)
             per_session.append(f"session {s} ({specs[np.argmax(session == s)][1]}, C={C:g}): "
                                f"{np.mean(out == labels[test]):.3f}")
@@ -143,7 +147,7 @@ def main():
     for a in range(args.sessions):
         for b in range(args.sessions):
             if a != b:
-                out, _ = calibrate_and_test(marks, net, labels, (session == a) & found, session == b)
+                out, _ = calibrate_and_test(marks, net, labels, (session == a) & found, session == b, args.with_network)
                 truth.append(labels[session == b]), predicted.append(out)
     report("per-user, calibrated in one session, tested in each other one (all pairs pooled)",
            np.concatenate(truth), np.concatenate(predicted), classes)

@@ -60,7 +60,7 @@ def main():
     show("  of which the crop", timed(lambda f: face_crop(f, landmarks), frames))
     analyzer = ExpressionAnalyzer(tracker=tracker)
     analyzer.analyze(frames[0])
-    show("tracking + features + network + filter (default)", timed(analyzer.analyze, frames))
+    show("uncalibrated (default): tracking + features + network + filter", timed(analyzer.analyze, frames))
     rules = ExpressionAnalyzer(tracker=FaceTracker(), classifier=PrototypeClassifier())
     show("tracking + features + rules + filter (no network)", timed(rules.analyze, frames))
     smooth = ExpressionAnalyzer(tracker=FaceTracker(), smoothing=OneEuroFilter())
@@ -68,19 +68,20 @@ def main():
     show("  ... with One Euro smoothing", timed(lambda f: smooth.analyze(f, next(clock)), frames))
     # per-user SVC path: calibrate on this video's own frames (neutral 0-16, happy 20-67)
     from emotional_avatar.expression.calibration import UserClassifier
-    from emotional_avatar.expression.features import features, make_neutral
+    from emotional_avatar.expression.features import make_neutral, measure_frames
 
     marks = np.array([tracker.process_image(f).landmarks for f in frames])
     net = np.array([model.read(f, m).net_probabilities for f, m in zip(frames, marks)])
     neutral = make_neutral(marks[:8])
-    X = np.array([features(m, neutral)[0] for m in marks])
+    X, head_pose = measure_frames(marks, neutral)
     y = np.array(["neutral"] * 17 + ["transition"] * 3 + ["happy"] * 48 + ["transition"] * 4)
     keep = y != "transition"
-    user = ExpressionAnalyzer(tracker=FaceTracker(),
-                              classifier=UserClassifier(neutral, X[keep], y[keep], appearance=net[keep]))
-    show("tracking + features + network + user SVC + filter", timed(user.analyze, frames))
-    geometric = ExpressionAnalyzer(tracker=FaceTracker(), classifier=UserClassifier(neutral, X[keep], y[keep]))
-    show("tracking + features + user SVC (geometry only) + filter", timed(geometric.analyze, frames))
+    geometric = ExpressionAnalyzer(tracker=FaceTracker(), classifier=UserClassifier(
+        neutral, X[keep], y[keep], head_pose=head_pose[keep]))
+    show("calibrated (default): tracking + features + pose-compensated SVC + filter", timed(geometric.analyze, frames))
+    user = ExpressionAnalyzer(tracker=FaceTracker(), classifier=UserClassifier(
+        neutral, X[keep], y[keep], appearance=net[keep], head_pose=head_pose[keep]))
+    show("calibrated --with-network: ... + network + SVC + filter", timed(user.analyze, frames))
 
 
 if __name__ == "__main__":

@@ -16,8 +16,11 @@ def add_arguments(parser):
     parser.add_argument("--folds", type=int, default=5, help="cross-validation folds (default 5)")
     parser.add_argument("--one-crop", action="store_true",
                         help="track with one FaceMesh pass a frame (~3 ms faster); the calibration keeps it")
+    parser.add_argument("--with-network", action="store_true",
+                        help="also train on the expression network's probabilities (measured no better once the "
+                        "head pose is compensated, and ~2.7 ms a frame slower; bench/NOTES.md)")
     parser.add_argument("--geometry-only", action="store_true",
-                        help="train on the landmark geometry alone, without the expression network")
+                        help="the landmark geometry alone: the default now, kept for older scripts")
 
 
 def run(args) -> int:
@@ -32,7 +35,7 @@ def run(args) -> int:
 
     cv2.setNumThreads(1)
     tracker = FaceTracker(crop_shifts=ONE_CROP) if args.one_crop else FaceTracker()
-    appearance = None if args.geometry_only else AppearanceModel()
+    appearance = AppearanceModel() if args.with_network and not args.geometry_only else None
     per_class = {label: collect_faces(getattr(args, label), tracker, args.max_frames, appearance)
                  for label in CLASSES}
     for label, faces in per_class.items():

@@ -47,12 +47,13 @@ class CalibrationWizard:
     after a ``countdown`` (seconds of frame time). Training runs cross-validation, fits the
     ``UserClassifier`` and saves it to ``out_path`` as JSON; ``report`` and ``status`` tell the result.
     ``preview_interval`` (frame-time seconds) sets how often ``latest_preview()`` gets a new image.
-    ``appearance``: the ``AppearanceModel`` whose output is recorded beside the landmarks (loaded on the
-    worker when None); pass ``False`` to calibrate on the geometry alone.
+    ``appearance``: False (default) calibrates on the geometry alone; an ``AppearanceModel``, or True to
+    load one on the worker, also records the expression network's output beside the landmarks (no better
+    once the head pose is compensated, and slower a frame: bench/NOTES.md).
     """
 
     def __init__(self, make_source, out_path, labels=CLASSES, frames_per_class: int = 30, countdown: float = 3.0,
-                 tracker=None, preview_interval: float = 0.2, folds: int = 5, appearance=None,
+                 tracker=None, preview_interval: float = 0.2, folds: int = 5, appearance=False,
                  crop_shifts: tuple[float, ...] | None = None):
         labels = [l for l in CLASSES if l in set(labels)]
         if "neutral" not in labels or len(labels) < 2:
@@ -120,7 +121,7 @@ class CalibrationWizard:
         from ..landmarks.tracker import FaceTracker
         from .preview import preview_rgb, to_blender_pixels
 
-        if self._appearance_model is None:
+        if self._appearance_model is True:
             self._appearance_model = AppearanceModel()
         source = self._make_source()
         try:
