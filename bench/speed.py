@@ -50,7 +50,7 @@ def main():
     show("detector only (BlazeFace + decode)", timed(tracker.detector.detect, frames))
     roi = roi_from_landmarks(tracker.process_image(frames[0]).landmarks)
     show("landmarks only (crop + FaceMesh)", timed(lambda f: tracker.mesh.run(f, roi), frames))
-    show("re-detection frame (detector + 3 FaceMesh passes)", timed(tracker.process_image, frames, repeats=2))
+    show("re-detection frame (detector + FaceMesh, refined twice on 2 crops)", timed(tracker.process_image, frames, repeats=2))
     from emotional_avatar.appearance import AppearanceModel, face_crop
     from emotional_avatar.expression.prototypes import PrototypeClassifier
 

@@ -3,8 +3,8 @@
 1. Person-independent: the expression network (the shipped default; no neutral needed), and the FACS
    rules with neutral = the first frames with a face (smile_neutral: frame 0, as a user would start;
    sad_to_happy has no neutral, so its calm transition frames 228-247 stand in).
-2. Per-user SVC calibrated on *other* frames of the same person (geometry + network, the default, and
-   geometry only), two splits:
+2. Per-user SVC calibrated on *other* frames of the same person, the head pose compensated (geometry only,
+   the default, and geometry + network, as ``calibrate --with-network``), two splits:
    - blocks: alternate 12-frame blocks (train on even blocks, test on odd ones);
    - halves: first half of each labelled segment for training, second half for testing (harder: the
      second half of the sad part has her looking up with a hand over the mouth; the happy part ends
