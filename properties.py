@@ -98,6 +98,10 @@ class SceneSettings(bpy.types.PropertyGroup):
     calibration_frames: IntProperty(name="Frames per Expression", default=30, min=3, max=600)
     calibration_countdown: FloatProperty(name="Countdown", default=3.0, min=0.0, max=10.0, unit='TIME_ABSOLUTE')
     calibration_classes: BoolVectorProperty(name="Expressions", size=5, default=(True,) * 5)
+    calibration_network: BoolProperty(
+        name="With the Expression Network", default=False,
+        description="Also train on the expression network's output (measured no better once the head pose is "
+                    "compensated, and ~3 ms a frame slower in live mode and bake)")
     calibration_running: BoolProperty(default=False)
     calibration_stage: StringProperty(default="")
     calibration_prompt: StringProperty(default="")

@@ -51,7 +51,7 @@ def start_calibration(context) -> CalibrationRun:
     # every frame of a video (unpaced), in order: the countdown runs in the video's own time
     wizard = CalibrationWizard(source_factory(settings, paced=False), out, labels,
                                settings.calibration_frames, settings.calibration_countdown,
-                               crop_shifts=landmark_crop_shifts())
+                               crop_shifts=landmark_crop_shifts(), appearance=settings.calibration_network)
     run = CalibrationRun(wizard)
     _active.append(run)
     wizard.start()

@@ -30,6 +30,7 @@ class VIEW3D_PT_emotional_avatar_calibration(SidebarPanel, bpy.types.Panel):
             row.prop(settings, "calibration_classes", index=i, text=name[:3].title(), toggle=True)
         layout.prop(settings, "calibration_frames")
         layout.prop(settings, "calibration_countdown")
+        layout.prop(settings, "calibration_network")
         layout.prop(settings, "calibration_path")
         layout.operator("avatar.calibrate", icon='REC', text="Calibrate" if not settings.calibration_path
                         else "Calibrate Again")
