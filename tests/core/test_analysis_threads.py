@@ -21,7 +21,17 @@ def _process_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def test_the_per_frame_analysis_uses_no_other_thread():
+def _calibration():
+    """A pose-compensated calibration on the man's own frames (neutral 0-16, happy 20-67)."""
+    from emotional_avatar.expression.calibration import calibrate
+    from trackdata import landmarks
+
+    marks = landmarks(SMILE)
+    return calibrate({"neutral": marks[0:17], "happy": marks[20:68]})[0]
+
+
+@pytest.mark.parametrize("calibrated", [False, True], ids=["uncalibrated", "calibrated"])
+def test_the_per_frame_analysis_uses_no_other_thread(calibrated):
     from threadpoolctl import threadpool_info
 
     from emotional_avatar.capture import VideoSource
@@ -30,7 +40,7 @@ def test_the_per_frame_analysis_uses_no_other_thread():
     if max((p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"), default=1) < 2:
         pytest.skip("BLAS runs one thread here: nothing could spin")
     frames = [f.rgb for _, f in zip(range(40), VideoSource(shared("video", SMILE)))]
-    analyzer = ExpressionAnalyzer(tracker=tracker())
+    analyzer = ExpressionAnalyzer(tracker=tracker(), classifier=_calibration() if calibrated else None)
     tracker().reset()
     for frame in frames[:5]:              # detection, then tracking; BLAS threads woken here have time to sleep
         analyzer.analyze(frame)
