@@ -117,3 +117,26 @@ def make_avatar(accessories: bool = False):
         head.select_set(True)
         bpy.context.view_layer.objects.active = head
     return bpy.context.active_object
+
+
+def run_panel_calibration(video: str, classes=(True, True, False, False, False), frames: int = 4, **settings):
+    """Start a calibration as the panel's button does, on a shared video, wait for it and return the wizard.
+
+    ``settings``: more scene settings to set first (e.g. ``calibration_network=True``).
+    """
+    from emotional_avatar_extension.operators import calibrate
+    from testdata import shared
+
+    scene = bpy.context.scene.emotional_avatar
+    scene.source_kind = 'VIDEO'
+    scene.video_path = str(shared("video", video))
+    scene.calibration_frames, scene.calibration_countdown, scene.calibration_classes = frames, 0.0, classes
+    for name, value in settings.items():
+        setattr(scene, name, value)
+    run = calibrate.start_calibration(bpy.context)
+    try:
+        run.wizard._thread.join(90)
+    finally:
+        calibrate.stop_calibration()
+    assert run.wizard.status.stage == "done", run.wizard.status.message
+    return run.wizard

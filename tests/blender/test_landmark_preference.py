@@ -3,7 +3,7 @@ keeps the setting it was recorded with."""
 
 import numpy as np
 
-from testdata import shared
+from panelkit import run_panel_calibration
 
 
 class _Prefs:
@@ -19,7 +19,7 @@ class _Prefs:
 def test_precise_landmarks_off_gives_one_crop_and_the_calibration_keeps_it(ext, empty_scene, monkeypatch):
     import bpy
     import emotional_avatar_extension.properties as properties
-    from emotional_avatar_extension.operators import calibrate, live
+    from emotional_avatar_extension.operators import live
     from emotional_avatar.landmarks.tracker import CROP_SHIFTS
 
     settings = bpy.context.scene.emotional_avatar
@@ -29,22 +29,13 @@ def test_precise_landmarks_off_gives_one_crop_and_the_calibration_keeps_it(ext, 
     settings.calibration_path = ""
     assert live.analyzer_factory(settings)().tracker.crop_shifts == (0.0,)
 
-    settings.source_kind = 'VIDEO'
-    settings.video_path = str(shared("video", "smile_neutral_640x360.mp4"))
-    settings.calibration_frames, settings.calibration_countdown = 3, 0.0
-    settings.calibration_classes = (True, True, False, False, False)
-    run = calibrate.start_calibration(bpy.context)
-    try:
-        run.wizard._thread.join(60)
-    finally:
-        calibrate.stop_calibration()
-    assert run.wizard.status.stage == "done", run.wizard.status.message
+    wizard = run_panel_calibration("smile_neutral_640x360.mp4", frames=3)
     from emotional_avatar.expression.persist import load
 
-    recorded = load(run.wizard.out_path)
+    recorded = load(wizard.out_path)
     assert recorded.crop_shifts == (0.0,)
     # with the preference back on, the calibration still decides how live mode tracks
     monkeypatch.setattr(properties, "preferences", lambda context=None: _Prefs(True))
-    settings.calibration_path = str(run.wizard.out_path)
+    settings.calibration_path = str(wizard.out_path)
     assert live.analyzer_factory(settings)().tracker.crop_shifts == (0.0,)
     assert np.isfinite(recorded.X).all()
