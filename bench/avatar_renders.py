@@ -132,13 +132,18 @@ def contact_sheet(images, captions, out, tile=160, columns=10):
     print(f"wrote {out}")
 
 
+def add_render_arguments(parser) -> None:
+    """The options every render bench shares: image size, Cycles samples, the random draw."""
+    parser.add_argument("--size", type=int, default=384)
+    parser.add_argument("--samples", type=int, default=8, help="Cycles samples")
+    parser.add_argument("--seed", type=int, default=0)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--per-class", type=int, default=24, help="Workbench renders per class")
     parser.add_argument("--cycles-per-class", type=int, default=8, help="Cycles renders per class")
-    parser.add_argument("--size", type=int, default=384)
-    parser.add_argument("--samples", type=int, default=8, help="Cycles samples")
-    parser.add_argument("--seed", type=int, default=0)
+    add_render_arguments(parser)
     parser.add_argument("--sheet", default=str(CACHE / "sheet.png"), help="contact sheet PNG")
     args = parser.parse_args()
 

@@ -29,7 +29,7 @@ import time
 
 import numpy as np
 
-from avatar_renders import CACHE, SKIN, Renderer, studio_module
+from avatar_renders import CACHE, SKIN, Renderer, add_render_arguments, studio_module
 from common import one_thread, report
 
 
@@ -103,9 +103,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--sessions", type=int, default=4, help="sessions (engines alternate, Workbench first)")
     parser.add_argument("--per-class", type=int, default=20, help="renders per class and session")
-    parser.add_argument("--size", type=int, default=384)
-    parser.add_argument("--samples", type=int, default=8, help="Cycles samples")
-    parser.add_argument("--seed", type=int, default=0)
+    add_render_arguments(parser)
     parser.add_argument("--with-network", action="store_true", help="calibrate as `calibrate --with-network`")
     args = parser.parse_args()
 

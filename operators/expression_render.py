@@ -19,6 +19,7 @@ from mathutils import Matrix, Vector
 from ..emotional_avatar.errors import AvatarError
 from .accessories import add_default_accessories
 from .avatar import CORE_TO_BLENDER, add_default_avatar
+from .materials import MOUTH_MATERIAL
 from .preview import add_camera_and_lights, configure_render, world_bounds
 from .rig import write_accessory_keys_for
 
@@ -29,7 +30,6 @@ STUDIO_LIGHTS = ("Default", "basic.sl", "outdoor.sl", "paint.sl", "rim.sl", "stu
 # change here is never mixed with renders of the old look. 2: with the default eyebrows; 3: the inside of
 # the mouth dark (it was lit skin, which FaceMesh took for a closed mouth).
 STUDIO_VERSION = 3
-MOUTH = "Avatar Mouth"      # the mouth material's name (operators/materials.py)
 
 
 @dataclass(frozen=True)
@@ -81,7 +81,7 @@ class ExpressionStudio:
         # the materials that take the Light's skin colour in Workbench: skin and eyes (the eyes were the
         # skin's colour when Workbench rendered one colour for everything; kept so, as before), not the mouth
         self.skin_materials = [m for o in (self.head, *self.head.children) if o not in self.accessories
-                               for m in o.data.materials if m is not None and not m.name.startswith(MOUTH)]
+                               for m in o.data.materials if m is not None and not m.name.startswith(MOUTH_MATERIAL)]
         low, high = world_bounds(self.head)
         height = high.z - low.z
         # the head turns about the top of the neck, not its bounding-box centre

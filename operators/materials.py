@@ -62,7 +62,10 @@ def make_skin_material(name: str = "Avatar Skin") -> bpy.types.Material:
     return mat
 
 
-def make_mouth_material(name: str = "Avatar Mouth") -> bpy.types.Material:
+MOUTH_MATERIAL = "Avatar Mouth"
+
+
+def make_mouth_material(name: str = MOUTH_MATERIAL) -> bpy.types.Material:
     """The inside of the mouth: dark, moist red-brown, so an open mouth reads as a cavity in any light."""
     mat = new_node_material(name)
     bsdf = principled_node(mat.node_tree)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..accessories.closest import vertex_normals
 from ..mesh import PolyMesh
 
 #: the mouth region: the teeth and tongue helpers' box, grown by this much (decimetres)
@@ -22,27 +23,12 @@ MARGIN = 0.15
 MAX_DEPTH = 1.2
 
 
-def _triangles(mesh: PolyMesh) -> np.ndarray:
-    """(t, 3) vertex indices of a fan triangulation of every polygon."""
-    tris = []
-    for start, total in zip(mesh.loop_starts, mesh.loop_totals):
-        loop = mesh.corner_verts[start:start + total]
-        tris += [(loop[0], loop[k], loop[k + 1]) for k in range(1, total - 1)]
-    return np.array(tris, dtype=np.int64)
-
-
-def vertex_normals(mesh: PolyMesh, triangles: np.ndarray) -> np.ndarray:
-    """(n, 3) unit area-weighted vertex normals."""
-    p = mesh.vertices[triangles]
-    face = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    normals = np.zeros_like(mesh.vertices)
-    for k in range(3):
-        np.add.at(normals, triangles[:, k], face)
-    return normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
-
-
 def _ray_hits(origins: np.ndarray, directions: np.ndarray, p: np.ndarray, max_depth: float) -> np.ndarray:
-    """Whether each ray (origins, directions (m, 3)) meets a triangle of ``p`` (t, 3, 3) within the depth."""
+    """Whether each ray (origins, directions (m, 3)) meets a triangle of ``p`` (t, 3, 3) within the depth.
+
+    Any wall counts, not only the nearest (``handles.raycast`` keeps the nearest hit, and a ray through a
+    shared edge can round the other way there: the bag's polygons were chosen with this test).
+    """
     e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
     hit = np.zeros(len(origins), bool)
     for i, (o, d) in enumerate(zip(origins, directions)):          # Moller-Trumbore against all triangles
@@ -62,8 +48,8 @@ def _ray_hits(origins: np.ndarray, directions: np.ndarray, p: np.ndarray, max_de
 def mouth_interior(mesh: PolyMesh, low: np.ndarray, high: np.ndarray, margin: float = MARGIN,
                    max_depth: float = MAX_DEPTH) -> np.ndarray:
     """Polygon mask (n_polygons,) of the mouth bag inside the box ``low``-``high`` (3,) grown by ``margin``."""
-    triangles = _triangles(mesh)
-    normals = vertex_normals(mesh, triangles)
+    triangles, _ = mesh.triangulate()
+    normals = vertex_normals(mesh.vertices, triangles)
     v = mesh.vertices
     inside_box = np.all((v >= np.asarray(low) - margin) & (v <= np.asarray(high) + margin), axis=1)
     candidates = np.flatnonzero(inside_box)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from emotional_avatar.errors import InvalidInputError
-from emotional_avatar.expression.calibration import UserClassifier, calibrate
+from emotional_avatar.expression.calibration import calibrate
 from emotional_avatar.expression.features import make_neutral, measure_frames
 from emotional_avatar.expression.persist import from_json, to_json
 from emotional_avatar.expression.pose_compensation import TERMS, fit_pose_compensation, pose_terms
