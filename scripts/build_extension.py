@@ -1,8 +1,13 @@
 """Build the installable extension zip(s): fetch the manifest's wheels, validate, build.
 
-    python scripts/build_extension.py [--out build/extension] [--platform linux-x64]
+    python scripts/build_extension.py [--out build/extension] [--platform linux-x64] [--no-resolve-check]
 
-Wheel file names in ``blender_manifest.toml`` are the source of truth: each is downloaded from
+First the manifest's ``wheels`` list is checked against pip's resolution of the pinned run-time
+dependencies (``scripts/resolve_wheels.py --check``); the build fails when they differ, so a
+dependency of a dependency cannot be left out. ``--no-resolve-check`` skips that (offline work:
+the resolution needs PyPI unless it is cached in ``build/wheel-resolution/``).
+
+Wheel file names in ``blender_manifest.toml`` are then the source of truth: each is downloaded from
 PyPI with ``pip download --only-binary=:all: --platform ... --python-version ...`` into ``wheels/``.
 Then Blender's own extension CLI (shipped inside the bpy wheel) validates and builds, one zip per
 platform (``--split-platforms``). Run with the project's environment (it needs bpy installed).
@@ -63,7 +68,20 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "build" / "extension")
     parser.add_argument("--platform", action="append",
                         help="only these Blender platforms (linux-x64, windows-x64, macos-arm64); default all")
+    parser.add_argument("--no-resolve-check", action="store_true",
+                        help="skip comparing the manifest's wheels with pip's resolution (offline)")
     args = parser.parse_args(argv)
+
+    if not args.no_resolve_check:
+        import resolve_wheels
+
+        try:
+            differences = resolve_wheels.check()
+        except RuntimeError as exc:
+            sys.exit(f"error: {exc}\n(offline? --no-resolve-check skips this check)")
+        if differences:
+            sys.exit("error: blender_manifest.toml's wheels differ from pip's resolution"
+                     " (fix: python scripts/resolve_wheels.py --write)\n  " + "\n  ".join(differences))
 
     manifest = tomllib.loads((ROOT / "blender_manifest.toml").read_text())
     platforms = args.platform or manifest["platforms"]
