@@ -167,11 +167,13 @@ class LiveAccessory:
         if missing:
             raise AvatarError(f"accessory '{obj.name}' lacks the keys {missing}: run Avatar Set-up again")
         self.keys = {name: keys[name] for name in key_names}
+        from .drive import KeyValues
+
+        self.values = KeyValues(keys, self.keys)
 
     def apply(self, values: dict, live_handles, live_key: str) -> None:
-        for name, value in values.items():
-            self.keys[name].value = value
+        self.values.write(values)
         if live_handles is not None:
             np.add(self.rest, self.composed @ live_handles, out=self._live)
             self.keys[live_key].points.foreach_set("co", self._live.ravel())
-            self.obj.data.update()
+        self.obj.data.update_tag()

@@ -190,8 +190,11 @@ class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
         """(source, analyzer factory, drive settings); a bad video or calibration fails here, at once."""
         from ..emotional_avatar.animation.driver import DriveSettings
         from ..emotional_avatar.capture import open_source
+        from ..emotional_avatar.errors import InvalidInputError
         from ..emotional_avatar.expression.persist import load
 
+        if not self.filepath:
+            raise InvalidInputError("no video to bake: choose one in the Bake panel or pass filepath")
         classifier = load(bpy.path.abspath(self.calibration)) if self.calibration else None
         crop_shifts = landmark_crop_shifts()
 
@@ -222,6 +225,13 @@ class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
         return {'FINISHED'}
 
     def invoke(self, context, event):
+        """Modal bake of ``filepath``; without one, the scene's video, else a file browser asks for it."""
+        if not self.filepath:
+            self.filepath = context.scene.emotional_avatar.video_path
+        if not self.filepath:
+            self.run_modal = True                 # execute() after the browser takes the modal path
+            context.window_manager.fileselect_add(self)
+            return {'RUNNING_MODAL'}
         return self.guarded(self._start_modal, context)
 
     def _start_modal(self, context):

@@ -51,6 +51,32 @@ def preparation_jobs(obj: bpy.types.Object) -> list:
     return [job for job in jobs if job is not None]
 
 
+class KeyValues:
+    """Writes shape-key values of one mesh in a single ``foreach_set``, without per-key RNA updates.
+
+    Setting ``key.value`` one by one runs an RNA update and sends a notifier per key, and each notifier
+    redraws the Properties editor, the Outliner and the sidebar every frame (seen in the real-Blender
+    test). One bulk write plus a depsgraph tag changes the same values and redraws only the viewport.
+    Values are clipped to each key's slider range, as ``key.value`` would.
+    """
+
+    def __init__(self, key_blocks, names):
+        self.key_blocks = key_blocks
+        self.index = {name: key_blocks.find(name) for name in names}
+        self.low = np.array([k.slider_min for k in key_blocks], dtype=np.float32)
+        self.high = np.array([k.slider_max for k in key_blocks], dtype=np.float32)
+        self.values = np.zeros(len(key_blocks), dtype=np.float32)
+
+    def write(self, values: dict) -> None:
+        self.key_blocks.foreach_get("value", self.values)      # keys we do not drive keep theirs
+        for name, value in values.items():
+            i = self.index.get(name, -1)
+            if i >= 0:
+                self.values[i] = value
+        np.clip(self.values, self.low, self.high, out=self.values)
+        self.key_blocks.foreach_set("value", self.values)
+
+
 class LiveAvatar:
     """A set-up avatar ready for per-frame updates: basis, rest shape and rest transform cached."""
 
@@ -64,6 +90,7 @@ class LiveAvatar:
         if missing:
             raise AvatarError(f"'{obj.name}' lacks the shape keys {missing}: run Avatar Set-up again")
         self.keys = {name: keys[name] for name in (*patterns, LIVE_KEY)}
+        self.values = KeyValues(keys, self.keys)
         self.rest = mesh.vertices.astype(np.float32)
         self._live = np.empty_like(self.rest)
         self.rest_matrix = obj.matrix_world.copy()
@@ -83,12 +110,11 @@ class LiveAvatar:
 
     def apply(self, frame) -> None:
         """Write one DriveFrame: key values, the live key's shape (``u = B u_H``), the head rotation."""
-        for name, value in frame.values.items():
-            self.keys[name].value = value
+        self.values.write(frame.values)
         if frame.live_handles is not None:
             np.add(self.rest, self.basis.apply(frame.live_handles), out=self._live)
             self.keys[LIVE_KEY].points.foreach_set("co", self._live.ravel())
-            self.obj.data.update()
+        self.obj.data.update_tag()                 # re-evaluate the mesh; no notifier (see KeyValues)
         for accessory in self.accessories:
             accessory.apply(frame.values, frame.live_handles, LIVE_KEY)
         self.templates.set(frame.values)

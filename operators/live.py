@@ -228,10 +228,14 @@ def _publish(run: LiveRun, settings, result) -> None:
             settings.live_label += " (face partly hidden: holding)"
         settings.live_probabilities = tuple(float(v) for v in analysis.filtered)
         settings.live_message = ""
-    for window in bpy.context.window_manager.windows:
-        for area in window.screen.areas:
-            if area.type in ('VIEW_3D', 'IMAGE_EDITOR'):
+    for window in bpy.context.window_manager.windows:        # the panel and the preview, not the viewport:
+        for area in window.screen.areas:                      # the mesh's depsgraph update redraws that
+            if area.type == 'IMAGE_EDITOR':
                 area.tag_redraw()
+            elif area.type == 'VIEW_3D':
+                for region in area.regions:
+                    if region.type == 'UI':
+                        region.tag_redraw()
 
 
 def stop_live(restore: bool = True) -> LiveRun | None:
@@ -323,9 +327,10 @@ class AVATAR_OT_live(AvatarOperator):
                 raise
             return {'CANCELLED'}
         if state == "LOST":
-            error = run.session.error
+            session = run.session
             stop_live()
-            self._finish(run, 'ERROR', f"Live mode stopped, the source was lost: {error}")
+            where = ", the source was lost" if session.error_stage == "source" else ""
+            self._finish(run, 'ERROR', f"Live mode stopped{where}: {session.error}")
             return {'CANCELLED'}
         if state == "ENDED":
             stop_live()

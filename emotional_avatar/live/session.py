@@ -25,6 +25,18 @@ log = logging.getLogger(__name__)
 LOST_AFTER = 3.0
 
 
+def failure_message(stage: str, exc: Exception) -> str:
+    """What the user reads when the worker fails: the real cause, not always "the source"."""
+    if isinstance(exc, ImportError):
+        return (f"a package the extension needs could not be imported ({exc}): reinstall the extension "
+                "for this Blender version")
+    if stage == "models":
+        return f"the expression models could not be loaded: {exc}"
+    if stage == "analysis":
+        return f"analysing a frame failed: {type(exc).__name__}: {exc}"
+    return str(exc)
+
+
 @dataclass(frozen=True)
 class StampedFrame(Frame):
     """A Frame with the clock time it came off the source (``time.perf_counter`` seconds)."""
@@ -79,7 +91,8 @@ class LiveSession:
     ``make_source`` and ``make_analyzer`` are called on the worker, so a slow camera open or model load
     never blocks the caller. ``state`` is "starting", "running", "ended" (the source ran out), "lost"
     (the source failed or gave no frame for ``lost_after`` s; ``error`` says why) or "stopped".
-    ``preview_interval`` seconds between preview images (0 = none).
+    ``preview_interval`` seconds between preview images (0 = none). ``error_stage`` says what failed:
+    the "source", loading the "models" (or a package they need), or the "analysis" of a frame.
     """
 
     def __init__(self, make_source, make_analyzer, driver, preview_interval: float = 0.2,
@@ -91,6 +104,8 @@ class LiveSession:
         self.clock = clock
         self.state = "starting"
         self.error: str | None = None
+        self.error_stage: str | None = None   # where it failed: "source", "models" or "analysis"
+        self._stage = "source"
         self.frames = 0                  # results produced
         self.dropped = 0                 # source frames never analysed (newest-only capture)
         self.analyzer = None
@@ -145,18 +160,25 @@ class LiveSession:
 
     # -- worker -------------------------------------------------------------------------------------
     def _run(self) -> None:
+        self._stage = "source"
         try:
             self._stamped = StampedSource(self._make_source(), self.clock)
             if self._stop.is_set():
                 return
+            self._stage = "models"
             self.analyzer = self._make_analyzer()
+            if self._stop.is_set():        # stopped while the models loaded: stop() released the source
+                return
+            self._stage = "source"
             self.capture = LatestFrameCapture(self._stamped).start()
             self.state = "running"
             self._loop()
         except Exception as exc:        # the consumer reads state/error on the main thread and reports
-            log.warning("live session lost its source: %s", exc)
-            self.error = str(exc)
-            self.state = "lost"
+            self.error = failure_message(self._stage, exc)
+            self.error_stage = self._stage
+            log.warning("live session failed (%s): %s", self._stage, self.error)
+            if not self._stop.is_set():
+                self.state = "lost"
 
     def _loop(self) -> None:
         from .preview import preview_rgb, to_blender_pixels
@@ -180,10 +202,12 @@ class LiveSession:
             last_frame_at = started
             self.dropped += max(0, frame.index - last_index - 1)
             last_index = frame.index
+            self._stage = "analysis"
             analysis = self.analyzer.analyze(frame.rgb, frame.time, frame.index)
             if self.driver._neutral is None and self.analyzer.neutral is not None:
                 self.driver.set_user_neutral(self.analyzer.neutral.landmarks)
             drive = self.driver.step(analysis)
+            self._stage = "source"
             preview = None
             if self.preview_interval > 0 and started >= next_preview:
                 next_preview = started + self.preview_interval

@@ -227,3 +227,11 @@ def test_a_failing_analysis_is_reported_and_writes_nothing(ext, avatar_file, bak
     settings = bpy.context.scene.emotional_avatar
     assert not settings.bake_running and settings.bake_message.startswith("failed: ")
     assert _untouched(head)
+
+
+def test_bake_without_a_video_says_so_and_writes_nothing(ext, avatar_file, bake):
+    head = _open(avatar_file)
+    before = _fcurves(head.data.shape_keys)
+    with pytest.raises(RuntimeError, match="no video to bake: choose one in the Bake panel"):
+        bpy.ops.avatar.bake_video('EXEC_DEFAULT', frame_start=1)
+    assert bake.active_bake() is None and _fcurves(head.data.shape_keys) == before

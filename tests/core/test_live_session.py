@@ -100,6 +100,44 @@ def test_session_that_cannot_open_its_source_is_lost_not_hung():
     assert session.state == "lost" and "not found" in session.error
 
 
+def test_a_missing_package_is_named_not_blamed_on_the_source():
+    """The installed zip once lacked cloudpickle: the message must say so, not "the source was lost"."""
+    from emotional_avatar.live.paced import PacedSource
+    from emotional_avatar.live.session import LiveSession
+
+    def analyzer_needing_a_missing_package():
+        import cloudpickle_not_installed_anywhere  # noqa: F401
+
+    session = LiveSession(lambda: PacedSource(shared(*SMILE)), analyzer_needing_a_missing_package, _driver()).start()
+    session._thread.join(10)
+    assert session.state == "lost" and session.error_stage == "models"
+    assert "No module named 'cloudpickle_not_installed_anywhere'" in session.error
+    assert "reinstall the extension" in session.error
+    session.stop()
+    assert not [t for t in threading.enumerate() if t.name.startswith("emotional-avatar")]
+
+
+def test_a_session_stopped_while_its_models_load_stays_stopped():
+    from emotional_avatar.expression.analyzer import ExpressionAnalyzer
+    from emotional_avatar.live.paced import PacedSource
+    from emotional_avatar.live.session import LiveSession
+
+    loading = threading.Event()
+
+    def slow_analyzer():
+        loading.set()
+        time.sleep(4.0)                     # longer than stop()'s join: the worker outlives stop()
+        return ExpressionAnalyzer()
+
+    session = LiveSession(lambda: PacedSource(shared(*SMILE)), slow_analyzer, _driver()).start()
+    assert loading.wait(10)
+    session.stop(timeout=0.5)
+    assert session.state == "stopped"
+    session._thread.join(15)
+    assert session.state == "stopped"        # the worker saw the stop and never said "running"
+    assert not [t for t in threading.enumerate() if t.name.startswith("emotional-avatar")]
+
+
 def test_wizard_needs_neutral_and_enough_frames(tmp_path):
     from emotional_avatar.errors import InvalidInputError
     from emotional_avatar.live.wizard import CalibrationWizard

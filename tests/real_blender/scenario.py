@@ -108,6 +108,46 @@ def click(x: int, y: int) -> None:
     subprocess.run(["xdotool", "mousemove", str(x), str(window.height - y), "click", "1"], check=True, timeout=10)
 
 
+PANELS = ("Emotional Avatar", "Capture Source", "Calibration", "Live", "Bake")   # the sidebar's top-level order
+
+
+def panel_header_rows() -> list[int]:
+    """Rows (from the sidebar's top) of the top-level panel headers, found by their drag grips.
+
+    Only top-level panels draw the grip (a 2-column dot pattern near the right edge), so its rows
+    mark the headers of ``PANELS`` in order; sub-panels (Accessories, Templates) have none.
+    """
+    import numpy as np
+
+    name = screenshot("_probe")
+    report["screenshots"].remove(name)
+    image = bpy.data.images.load(str(OUT / name))
+    width, height = image.size
+    pixels = np.array(image.pixels[:], dtype=np.float32).reshape(height, width, 4)[::-1, :, :3].mean(axis=2)
+    bpy.data.images.remove(image)
+    (OUT / name).unlink()
+    band = pixels[:, width - 56:width - 34] > 0.45               # the grip sits left of the tab strip
+    rows = [y for y in range(height) if np.count_nonzero(band[y]) >= 2
+            and np.ptp(np.nonzero(band[y])[0]) >= 4]
+    clusters = []
+    for y in rows:
+        if clusters and y - clusters[-1][-1] <= 2:
+            clusters[-1].append(y)
+        else:
+            clusters.append([y])
+    return [int(sum(c) / len(c)) + 1 for c in clusters]
+
+
+def toggle_panel(label: str):
+    """Click a top-level panel's header (opens a closed one, closes an open one) in the sidebar (a real click); yields while Blender redraws."""
+    rows = panel_header_rows()
+    if len(rows) != len(PANELS):
+        raise RuntimeError(f"found {len(rows)} panel headers ({rows}), expected {len(PANELS)}")
+    _, _, region = sidebar()
+    click(region.x + 60, region.y + region.height - rows[PANELS.index(label)])
+    yield 0.5
+
+
 class RedrawCounter:
     """Counts draws of the 3D view's main region, its sidebar and the Properties and Outliner editors."""
 
@@ -275,9 +315,10 @@ def step_webcam_missing():
 def step_calibrate():
     s = settings()
     s.source_kind, s.video_path = 'VIDEO', str(SHORT_VIDEO)
-    s.calibration_frames, s.calibration_countdown = 6, 0.0
+    s.calibration_frames, s.calibration_countdown = 6, 0.3     # in video time: neutral 9-14, smile 24-29
     s.calibration_classes = (True, True, False, False, False)      # the video shows neutral, then a smile
     s.calibration_path = str(OUT / "calibration.json")
+    yield from toggle_panel("Calibration")
     t0 = time.perf_counter()
     started = op("avatar.calibrate")
     calibrate = ext_module("operators.calibrate")
@@ -310,6 +351,8 @@ def step_bake():
     s = settings()
     s.video_path = str(LIVE_VIDEO)
     bake = ext_module("operators.bake")
+    yield from toggle_panel("Calibration")         # closed again: the Bake panel fits below
+    yield from toggle_panel("Bake")
     t0 = time.perf_counter()
     started = op("avatar.bake_video")              # no filepath: the scene's video, as the issue asks
     progress, shot = [], False

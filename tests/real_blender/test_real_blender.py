@@ -1,0 +1,143 @@
+"""The extension as users get it: the built zip in Debian's Blender 4.3 with a window, through its UI.
+
+``run.sh`` installs the zip into a fresh user folder of a real Blender under Xvfb (inside a Debian 13
+root that ``scripts/real_blender/make_root.sh`` builds once and caches), drives a user's session
+through the event loop (``scenario.py``), and reopens the saved file in a second Blender process.
+These tests read what it recorded. Needs root; run once per CI run (not per bpy module).
+"""
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import pytest
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent.parent
+OUT = ROOT / "build" / "real_blender"
+FACE_KEYS = ("EA happy", "EA angry", "EA surprised", "EA sad")
+
+
+@pytest.fixture(scope="module")
+def session():
+    """Run the scenario once (about 2-3 min); the zip is the one scripts/test.sh built."""
+    zips = sorted((ROOT / "build" / "extension").glob("emotional_avatar-*-linux_x64.zip"))
+    assert zips, "no built zip: run scripts/build_extension.py --platform linux-x64 first"
+    assert os.geteuid() == 0, "the real-Blender test needs root (debootstrap, chroot, mount), as CI has"
+    result = subprocess.run(["bash", str(HERE / "run.sh"), str(zips[-1]), str(OUT)],
+                            capture_output=True, text=True, timeout=2400)
+    print(result.stdout[-4000:], result.stderr[-4000:])
+    report_file = OUT / "report.json"
+    assert report_file.is_file(), result.stdout[-3000:] + result.stderr[-3000:]
+    report = json.loads(report_file.read_text())
+    reopen = OUT / "reopen.json"
+    report["reopen"] = json.loads(reopen.read_text()) if reopen.is_file() else None
+    report["exit_code"] = result.returncode
+    return report
+
+
+def test_the_session_ran_to_its_end_without_errors(session):
+    assert session["errors"] == [], "\n".join(e["traceback"] for e in session["errors"])
+    assert session.get("finished") and session["exit_code"] == 0
+    assert session["blender"].startswith("4.3")
+
+
+def test_the_zip_installs_and_its_packages_come_from_its_own_wheels(session):
+    install = session["steps"]["install"]
+    assert install["result"] == ["FINISHED"] and install["enabled"]
+    site = install["site"]
+    for name in ("scipy", "sklearn", "cv2", "joblib", "cloudpickle"):
+        assert install["modules"][name].startswith(site), (name, install["modules"][name])
+
+
+def test_a_real_click_opens_the_avatar_tab(session):
+    assert session["steps"]["tab"]["category"] == "Avatar"
+
+
+def test_avatar_setup_accessories_and_templates(session):
+    avatar = session["steps"]["avatar"]
+    assert all(t["result"] == ["FINISHED"] for t in avatar["timings"].values()), avatar["timings"]
+    assert avatar["rigged"] and set(FACE_KEYS) <= set(avatar["keys"])
+    assert {"Avatar Head Beard", "Avatar Head Moustache", "Avatar Head Topknot", "Avatar Head Eyebrows"} <= set(
+        avatar["objects"])
+
+
+def test_live_mode_runs_through_the_real_timer_and_stops_clean(session):
+    live = session["steps"]["live"]
+    assert live["started"] == ["RUNNING_MODAL"] and "emotional-avatar-live" in live["threads"]
+    visible, hidden = live["visible"], live["hidden"]
+    assert visible["seconds"] >= 20 and visible["applied"] >= 10
+    assert hidden["applied"] >= 30 and hidden["fps"] > visible["fps"]   # the viewport's redraw is the cost
+    # the panel showed figures and the sad-to-happy video's two expressions
+    assert any(fps > 0 and latency > 0 for fps, latency, _ in visible["panel"])
+    labels = {label.split(" ")[0] for label in visible["labels"] + hidden["labels"]}
+    assert {"sad", "happy"} <= labels
+    assert hidden["redraws_per_s"]["view3d"] == 0                    # nothing draws the hidden view
+    assert any(abs(v) > 0.05 for k, v in live["values_while_live"].items() if k in FACE_KEYS)
+    assert live["stopped"] == ["FINISHED"] and not live["running_after"] and live["threads_after"] == []
+    assert all(v == 0 for v in live["values_after"].values())        # back to neutral
+
+
+def test_live_mode_draws_only_what_changed(session):
+    """Each frame redraws the 3D view; the sidebar at the panel's own rate; other editors not per frame."""
+    visible = session["steps"]["live"]["visible"]["redraws_per_s"]
+    hidden = session["steps"]["live"]["hidden"]
+    assert visible["view3d"] > 0
+    assert visible["sidebar"] <= 6.0                 # the panel refreshes 5 times a second at most
+    assert hidden["redraws_per_s"]["properties"] < 0.5 * hidden["fps"]
+    assert hidden["redraws_per_s"]["outliner"] < 0.5 * hidden["fps"]
+
+
+def test_a_missing_webcam_gives_a_clear_message(session):
+    missing = session["steps"]["webcam_missing"]
+    assert not missing["running"] and missing["threads_after"] == []
+    level, text = missing["report"]
+    assert level == "ERROR" and "camera 0 could not be opened" in text
+    assert "camera 0 could not be opened" in missing["message"]
+    assert text in session["info_reports"]                          # what the user reads in Info
+
+
+def test_the_calibration_wizard_learns_the_sample_video(session):
+    calibration = session["steps"]["calibrate"]
+    assert calibration["started"] == ["RUNNING_MODAL"] and calibration["file_exists"]
+    assert calibration["stages"][-1] == "done" and "recording" in calibration["stages"]
+    assert calibration["report"]["classes"] == ["neutral", "happy"]
+    assert calibration["accuracy"] >= 0.9, calibration["report"]
+    assert calibration["threads_after"] == []
+
+
+def test_modal_bake_keys_every_frame_and_a_cancelled_one_writes_nothing(session):
+    bake = session["steps"]["bake"]
+    assert bake["started"] == ["RUNNING_MODAL"]                      # no filepath: the scene's video
+    assert bake["total"] == 472 and bake["message"].startswith("Baked 472 frames")
+    progress = [p for p in bake["progress"] if p]
+    assert len(set(progress)) >= 3 and progress == sorted(progress)   # the panel's progress moved forward
+    for key in FACE_KEYS:
+        assert bake["keys"][f'key_blocks["{key}"].value'] >= 400
+    assert bake["threads_after"] == []
+    assert bake["second_started"] == ["RUNNING_MODAL"] and bake["cancel"] == ["FINISHED"]
+    after = bake["after_cancel"]
+    assert not after["running"] and after["keys"] == bake["keys"] and after["threads"] == []
+    assert "nothing was written" in after["message"]
+
+
+def test_the_saved_file_reopens_with_its_keys_in_a_new_blender(session):
+    saved, reopened = session["steps"]["save"], session["reopen"]
+    assert saved["result"] == ["FINISHED"] and saved["keys"] == session["steps"]["bake"]["keys"]
+    assert reopened is not None and reopened["enabled"] and reopened["settings"]
+    assert reopened["keys"] == saved["keys"]
+
+
+def test_disabling_the_extension_during_live_mode_stops_it_cleanly(session):
+    step = session["steps"]["disable_while_live"]
+    assert step["started"] == ["RUNNING_MODAL"] and step["applied_before"] >= 1
+    assert step["disabled"] == {"enabled": False, "threads": [], "panel": False}
+    assert step["reenabled"] == {"enabled": True, "panel": True, "live_running": False}
+
+
+def test_screenshots_of_the_sidebar_in_each_state(session):
+    shots = set(session["screenshots"])
+    assert {"01_installed.png", "02_avatar.png", "03_live.png", "07_baking.png", "08_baked.png"} <= shots
+    for name in shots:
+        assert (OUT / name).stat().st_size > 10_000
