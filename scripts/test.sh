@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
-# Set up and run the whole default test suite on both Blender versions (what CI runs).
-#   bash scripts/test.sh [pytest options]
+# Set up and run the whole default test suite (what CI runs):
+#   1. the core and bpy-module suites on Blender 4.5 LTS and 5.3 (bpy as a module, one venv each);
+#   2. the real-Blender scenario: the built zip in Debian's Blender 4.3 with a window under Xvfb
+#      (tests/real_blender; needs root; its Debian root is cached in EA_CACHE, /var/cache/emotional-avatar).
+#   bash scripts/test.sh [pytest options]        (EA_REAL_BLENDER=0 leaves step 2 out, saying so)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 start=$(date +%s)
@@ -15,7 +18,16 @@ status=0
 for env in blender45 blender53; do
   echo "== tests on $env ($(.venv/$env/bin/python -c 'import bpy; print("Blender", bpy.app.version_string)'))"
   t0=$(date +%s)
-  .venv/$env/bin/python -m pytest tests "$@" || status=$?
+  .venv/$env/bin/python -m pytest tests --ignore=tests/real_blender "$@" || status=$?
   echo "== $env suite took $(( $(date +%s) - t0 )) s"
 done
+
+if [ "${EA_REAL_BLENDER:-1}" = 0 ]; then
+  echo "== real-Blender scenario LEFT OUT (EA_REAL_BLENDER=0): the zip was not tried in a real Blender"
+else
+  echo "== real-Blender scenario (Debian Blender 4.3 under Xvfb, the built zip, its own wheels only)"
+  t0=$(date +%s)
+  .venv/blender45/bin/python -m pytest tests/real_blender "$@" || status=$?
+  echo "== real-Blender scenario took $(( $(date +%s) - t0 )) s (screenshots: build/real_blender)"
+fi
 exit $status

@@ -129,13 +129,13 @@ def panel_header_rows() -> list[int]:
     band = pixels[:, width - 56:width - 34] > 0.45               # the grip sits left of the tab strip
     rows = [y for y in range(height) if np.count_nonzero(band[y]) >= 2
             and np.ptp(np.nonzero(band[y])[0]) >= 4]
-    clusters = []
+    clusters = []                                             # a grip is two dot rows 3 px apart
     for y in rows:
-        if clusters and y - clusters[-1][-1] <= 2:
+        if clusters and y - clusters[-1][-1] <= 4:
             clusters[-1].append(y)
         else:
             clusters.append([y])
-    return [int(sum(c) / len(c)) + 1 for c in clusters]
+    return [(c[0] + c[-1]) // 2 for c in clusters if c[-1] - c[0] >= 2]
 
 
 def toggle_panel(label: str):
