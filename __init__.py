@@ -7,7 +7,14 @@ This file only registers; the work lives in three sub-packages:
 - ``panels/``            sidebar UI (View3D > Sidebar > Avatar): drawing only.
 """
 
-from . import operators, panels, properties
+try:
+    import numpy  # noqa: F401  Blender's own builds bundle it; the extension's wheels never carry it
+except ImportError:
+    raise ImportError("Emotional Avatar needs numpy, which blender.org's builds include. This Blender has none "
+                      "(Debian's and Ubuntu's blender package leave it out): install python3-numpy, e.g. "
+                      "'sudo apt install python3-numpy', then enable the extension again") from None
+
+from . import operators, panels, properties  # noqa: E402
 
 
 def register():

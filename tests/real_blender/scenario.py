@@ -114,8 +114,8 @@ PANELS = ("Emotional Avatar", "Capture Source", "Calibration", "Live", "Bake")  
 def panel_header_rows() -> list[int]:
     """Rows (from the sidebar's top) of the top-level panel headers, found by their drag grips.
 
-    Only top-level panels draw the grip (a 2-column dot pattern near the right edge), so its rows
-    mark the headers of ``PANELS`` in order; sub-panels (Accessories, Templates) have none.
+    Only top-level panels draw the grip (two rows of four dots near the right edge), so its rows mark
+    the headers of ``PANELS`` in order; sub-panels (Accessories, Templates) have none.
     """
     import numpy as np
 
@@ -126,23 +126,20 @@ def panel_header_rows() -> list[int]:
     pixels = np.array(image.pixels[:], dtype=np.float32).reshape(height, width, 4)[::-1, :, :3].mean(axis=2)
     bpy.data.images.remove(image)
     (OUT / name).unlink()
-    band = pixels[:, width - 56:width - 34] > 0.45               # the grip sits left of the tab strip
-    rows = [y for y in range(height) if np.count_nonzero(band[y]) >= 2
-            and np.ptp(np.nonzero(band[y])[0]) >= 4]
-    clusters = []                                             # a grip is two dot rows 3 px apart
-    for y in rows:
-        if clusters and y - clusters[-1][-1] <= 4:
-            clusters[-1].append(y)
-        else:
-            clusters.append([y])
-    return [(c[0] + c[-1]) // 2 for c in clusters if c[-1] - c[0] >= 2]
+    band = pixels[:, width - 60:width - 25] > 0.45               # the grip sits left of the tab strip
+
+    def dots(y):                  # a grip row: four single bright pixels 3 px apart, nothing else
+        xs = np.nonzero(band[y])[0]
+        return len(xs) == 4 and bool(np.all(np.diff(xs) == 3))
+    return [y + 2 for y in range(height - 3)
+            if dots(y) and dots(y + 3) and not band[y + 1].any() and not band[y + 2].any()]
 
 
 def toggle_panel(label: str):
-    """Click a top-level panel's header (opens a closed one, closes an open one) in the sidebar (a real click); yields while Blender redraws."""
-    rows = panel_header_rows()
-    if len(rows) != len(PANELS):
-        raise RuntimeError(f"found {len(rows)} panel headers ({rows}), expected {len(PANELS)}")
+    """A real click on a top-level panel's header: opens a closed panel, closes an open one."""
+    rows = panel_header_rows()                     # in PANELS' order; the last ones may be below the fold
+    if not PANELS.index(label) < len(rows) <= len(PANELS):
+        raise RuntimeError(f"'{label}': found {len(rows)} panel headers ({rows}) for {len(PANELS)} panels")
     _, _, region = sidebar()
     click(region.x + 60, region.y + region.height - rows[PANELS.index(label)])
     yield 0.5
@@ -327,7 +324,7 @@ def step_calibrate():
         yield 0.2
         if not stages or stages[-1] != s.calibration_stage:
             stages.append(s.calibration_stage)
-        if not shot and s.calibration_stage == "recording":
+        if not shot and s.calibration_stage in ("countdown", "recording", "training"):
             screenshot("05_calibrating")
             shot = True
     yield 0.5
@@ -392,7 +389,7 @@ def step_save():
 
 def step_disable_while_live():
     s = settings()
-    s.source_kind, s.video_path = 'VIDEO', str(LIVE_VIDEO)
+    s.source_kind, s.video_path, s.calibration_path = 'VIDEO', str(LIVE_VIDEO), ""
     started = op("avatar.live")
     yield 4.0
     applied = ext_module("operators.live").active_run().applied

@@ -1,0 +1,74 @@
+"""Figures from the real Blender (Debian's 4.3 with a window under Xvfb, software OpenGL, 2 cores).
+
+    python bench/real_blender.py            # reads build/real_blender/report.json (tests/real_blender)
+    python bench/real_blender.py --run      # runs the scenario first (root needed; ~2 min)
+
+What each figure includes:
+- live fps: avatar updates applied per second of wall time, measured over 20 s with the 3D view
+  visible, then 10 s with that area switched to a Text Editor (the viewport's redraw is the cost);
+- latency: capture of a frame -> its result applied to the mesh on the main thread (median, p95);
+- main-thread tick: one live timer tick's work (take the result, write keys and mesh, the preview,
+  the panel), without Blender's own depsgraph evaluation and redraw that follow it;
+- redraws: draw-handler calls per second of the 3D view, the sidebar, Properties and the Outliner;
+- bake rate: the modal bake of the 472-frame sample, from the click to the keys written (model load
+  and the basis fits included).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+OUT = ROOT / "build" / "real_blender"
+
+
+def run_scenario() -> None:
+    zips = sorted((ROOT / "build" / "extension").glob("emotional_avatar-*-linux_x64.zip"))
+    if not zips:
+        sys.exit("no zip: run scripts/build_extension.py --platform linux-x64 first")
+    subprocess.run(["bash", str(ROOT / "tests" / "real_blender" / "run.sh"), str(zips[-1]), str(OUT)], check=True)
+
+
+def figures(report: dict) -> list[tuple[str, str]]:
+    steps = report["steps"]
+    rows = []
+    for view in ("visible", "hidden"):
+        live = steps["live"][view]
+        rd = live["redraws_per_s"]
+        rows += [
+            (f"live, 3D view {view}: fps / latency median, p95",
+             f"{live['fps']:.1f} fps / {live['latency_ms']['median']:.0f} ms, {live['latency_ms']['p95']:.0f} ms"),
+            (f"live, 3D view {view}: main-thread tick median, p95",
+             f"{live['tick_ms']['median']:.1f} ms, {live['tick_ms']['p95']:.1f} ms"),
+            (f"live, 3D view {view}: redraws/s (3D view, sidebar, Properties, Outliner)",
+             ", ".join(f"{rd[k]:.1f}" for k in ("view3d", "sidebar", "properties", "outliner"))),
+        ]
+    bake = steps["bake"]
+    rows.append(("modal bake, 472 frames (models and basis included)",
+                 f"{bake['seconds']:.1f} s = {472 / bake['seconds']:.0f} frames/s"))
+    for name, t in steps["avatar"]["timings"].items():
+        rows.append((name, f"{t['seconds']:.1f} s"))
+    rows.append(("install the zip (package_install_files)", f"{steps['install']['seconds']:.1f} s"))
+    rows.append(("calibration wizard, 2 x 6 frames of the smile video", f"{steps['calibrate']['seconds']:.1f} s"))
+    return rows
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run", action="store_true", help="run the real-Blender scenario first")
+    args = parser.parse_args(argv)
+    if args.run:
+        run_scenario()
+    report = json.loads((OUT / "report.json").read_text())
+    print(f"Blender {report['blender']} (Python {report['python']}), window 1600x1000 under Xvfb, software GL")
+    for name, value in figures(report):
+        print(f"{name:75s} {value}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
