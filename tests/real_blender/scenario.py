@@ -108,6 +108,13 @@ def click(x: int, y: int) -> None:
     subprocess.run(["xdotool", "mousemove", str(x), str(window.height - y), "click", "1"], check=True, timeout=10)
 
 
+def mouse_away() -> None:
+    """The pointer to the window's bottom-left corner (after Blender took the click: it reads the
+    pointer's last position), since a hovered panel header is highlighted and hides its grip."""
+    window = bpy.context.window_manager.windows[0]
+    subprocess.run(["xdotool", "mousemove", "5", str(window.height - 5)], check=True, timeout=10)
+
+
 PANELS = ("Emotional Avatar", "Capture Source", "Calibration", "Live", "Bake")   # the sidebar's top-level order
 
 
@@ -142,6 +149,8 @@ def toggle_panel(label: str):
         raise RuntimeError(f"'{label}': found {len(rows)} panel headers ({rows}) for {len(PANELS)} panels")
     _, _, region = sidebar()
     click(region.x + 60, region.y + region.height - rows[PANELS.index(label)])
+    yield 0.5
+    mouse_away()
     yield 0.5
 
 
