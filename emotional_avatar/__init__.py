@@ -14,6 +14,7 @@ Folders, one concern each:
 - ``appearance/`` face-api.js's expression network on the face crop (TF.js weights, run by cv2.dnn).
 - ``expression/`` named FACS-inspired features, FACS rules, per-user SVC calibration (JSON, no pickle),
                 temporal filter, and the per-frame analyzer tying them together.
+- ``files/``    the one writer of every output (temp beside the target, fsync, rename) and output-path checks.
 - ``cli/``      ``python -m emotional_avatar <command>``: one module per command.
 """
 

@@ -11,3 +11,7 @@ class InvalidInputError(AvatarError):
 
 class MissingAssetError(AvatarError):
     """A file that set-up provides (model, default avatar) is not where it should be."""
+
+
+class OutputError(AvatarError):
+    """An output path cannot be written (missing folder, read-only, a folder, one of the inputs, disk full)."""

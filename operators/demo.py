@@ -9,7 +9,9 @@ from pathlib import Path
 import numpy as np
 import bpy
 
-from .jobs import apply_default_templates, bake_onto, default_scene
+from ..emotional_avatar.errors import OutputError
+from ..emotional_avatar.files import write_bytes
+from .jobs import apply_default_templates, bake_onto, default_scene, save_blend
 from .preview import add_camera_and_lights, configure_render, render_png
 
 
@@ -55,7 +57,10 @@ def render_contact_sheet(scene, head, video: Path, report, path: Path, count: in
         cv2.putText(tile, caption, (8, size - 12), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 0), 1)
         tiles.append(tile)
     sheet = contact_sheet(tiles, columns=2, tile_width=tiles[0].shape[1])
-    cv2.imwrite(str(path), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
+    ok, encoded = cv2.imencode(path.suffix or ".png", cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
+    if not ok:
+        raise OutputError(f"{path}: OpenCV could not encode the contact sheet")
+    write_bytes(path, encoded.tobytes(), what="contact sheet")
     scene.render.resolution_x, scene.render.resolution_y, scene.render.filepath = old
     return path
 
@@ -79,7 +84,7 @@ def run_demo(out_dir: Path, engine: str = "cycles", samples: int = 24, resolutio
     add_camera_and_lights(scene, head)
     configure_render(scene, engine, resolution, samples)
     written = {"blend": out_dir / "avatar.blend", "preview": out_dir / "avatar.png"}
-    bpy.ops.wm.save_as_mainfile(filepath=str(written["blend"]))
+    save_blend(written["blend"], (video,), "demo .blend")
     log(f"saved {written['blend']}")
     if report is not None:                         # preview at the baked frame that is happiest
         happiest = int(np.argmax(report.channel("EA happy")))

@@ -68,6 +68,22 @@ def bake_onto(obj: bpy.types.Object, video: Path, calibration: Path | None = Non
     return report
 
 
+def save_blend(out: Path, inputs=(), what: str = "--out") -> Path | None:
+    """Save the current file as a copy at ``out`` through the project's writer; returns the backup made.
+
+    Blender writes a temp file beside ``out`` (``copy=True``: the open file keeps its own path), which
+    then replaces ``out``; a previous ``out`` is kept as ``out1``, ``out2``, ... rather than Blender's one
+    rotating ``.blend1``, so two runs never lose the original.
+    """
+    from ..emotional_avatar.files import atomic_path, keep_backup
+
+    made = {}
+    with atomic_path(out, inputs, what) as temp:
+        bpy.ops.wm.save_as_mainfile(filepath=str(temp), copy=True)
+        made["backup"] = keep_backup(out)
+    return made["backup"]
+
+
 def apply_default_templates(head: bpy.types.Object) -> None:
     """The built-in template of each emotion (kumadori, tears, blush, eye rings) on ``head``'s skin."""
     from ..emotional_avatar.templates import DEFAULT_FOR_EMOTION, builtin_template
@@ -84,7 +100,10 @@ def run_bake(video: Path, out: Path, blend: Path | None = None, object_name: str
     Returns the BakeReport."""
     from ..emotional_avatar.capture import open_source
     from ..emotional_avatar.expression.persist import load
+    from ..emotional_avatar.files import check_outputs
 
+    inputs = (video, blend, calibration)
+    check_outputs({"--out": out, "--render-preview": preview}, inputs)   # a bad path fails before any work
     if calibration:
         load(calibration)                                   # a bad file fails before any work
     open_source(str(video)).release()                       # so does an unreadable video
@@ -99,9 +118,8 @@ def run_bake(video: Path, out: Path, blend: Path | None = None, object_name: str
             apply_default_templates(obj)
     report = bake_onto(obj, video, calibration, settings, frame_start, match_rate=blend is None, log=log)
     out = Path(out).resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    bpy.ops.wm.save_as_mainfile(filepath=str(out))
-    log(f"saved {out}")
+    backup = save_blend(out, inputs)
+    log(f"saved {out}" + (f" (the previous file kept as {backup.name})" if backup else ""))
     if preview is not None:
         from .demo import render_contact_sheet
         from .preview import add_camera_and_lights, configure_render

@@ -12,6 +12,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import InvalidInputError
+from ..files import atomic_write, write_text
 from ..mesh import PolyMesh
 from .closest import Surface
 
@@ -123,15 +124,16 @@ class Binding:
         if not (self.ks >= 0 and self.kb >= 0 and self.ks + self.kb > 0):
             raise InvalidInputError("accessory binding: ks and kb must be non-negative, not both zero")
 
-    def save(self, path: str | os.PathLike) -> None:
-        """Write as ``.json`` or ``.npz`` (chosen by the file name)."""
+    def save(self, path: str | os.PathLike, inputs=()) -> None:
+        """Write as ``.json`` or ``.npz`` (chosen by the file name), atomically (``files.atomic_write``;
+        never over one of ``inputs``)."""
         path = Path(path)
         doc = self.to_dict()
         if path.suffix == ".npz":
-            arrays = {k: np.asarray(v) for k, v in doc.items()}
-            np.savez_compressed(path, **arrays)
+            with atomic_write(path, "wb", inputs, "binding") as handle:
+                np.savez_compressed(handle, **{k: np.asarray(v) for k, v in doc.items()})
         else:
-            path.write_text(json.dumps(doc))
+            write_text(path, json.dumps(doc), inputs, "binding")
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Binding":

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..files import write_text
 from ..handles.layout import HANDLE_LANDMARKS
 from ..geometry.similarity import umeyama
 from . import EXPRESSIONS
@@ -74,8 +75,9 @@ def to_avatar(dset: DisplacementSet, avatar_handles: np.ndarray) -> Displacement
 
 
 def save_sets(path: str | Path, sets: dict[str, DisplacementSet], details: dict[str, np.ndarray] | None = None,
-              provenance: dict | None = None) -> None:
-    """Write sets (and optional detail patterns, each (100, 3) on the same neutral) as JSON.
+              provenance: dict | None = None, inputs=()) -> None:
+    """Write sets (and optional detail patterns, each (100, 3) on the same neutral) as JSON, atomically
+    (``files.write_text``; never over one of ``inputs``).
 
     ``provenance`` (plain JSON values) records how the file was made, e.g. the handle vertices.
     """
@@ -84,7 +86,7 @@ def save_sets(path: str | Path, sets: dict[str, DisplacementSet], details: dict[
                            "frames": np.round(s.frames, 6).tolist(), "source": s.source}
                     for name, s in sets.items()},
            "details": {name: np.round(p, 6).tolist() for name, p in (details or {}).items()}}
-    Path(path).write_text(json.dumps(doc, separators=(",", ":")))
+    write_text(path, json.dumps(doc, separators=(",", ":")), inputs, "displacement sets")
 
 
 def read_document(path: str | Path) -> dict:

@@ -3,6 +3,11 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
+
+from ..errors import OutputError
+from ..files import atomic_write, check_outputs, write_bytes
+from .options import integer, number
 
 #: seconds to wait for a camera frame: some cameras (and macOS's permission prompt) take a while to start
 CAMERA_TIMEOUT = 10.0
@@ -56,6 +61,20 @@ def _frame_json(result) -> dict:
     return doc
 
 
+def check(args) -> None:
+    """Every option and output path, before any work (``InvalidInputError``/``OutputError``, one line)."""
+    import cv2
+
+    integer(args.max_frames, "--max-frames", 0)
+    integer(args.sheet_frames, "--sheet-frames", 1, 10_000)
+    integer(args.neutral_frames, "--neutral-frames", 1, 10_000)
+    number(args.min_cutoff, "--min-cutoff", 0.0, low_open=True)
+    number(args.beta, "--beta", 0.0)
+    check_outputs({"--out": args.out, "--contact-sheet": args.contact_sheet}, inputs=(args.video, args.calibration))
+    if args.contact_sheet and not cv2.haveImageWriter(str(args.contact_sheet)):
+        raise OutputError(f"--contact-sheet {args.contact_sheet}: not an image type OpenCV writes (use .png or .jpg)")
+
+
 def run(args) -> int:
     import cv2
 
@@ -68,6 +87,7 @@ def run(args) -> int:
     from ..landmarks.smoothing import OneEuroFilter
     from ..landmarks.tracker import ONE_CROP
 
+    check(args)
     cv2.setNumThreads(1)
     from ..expression.prototypes import PrototypeClassifier
 
@@ -106,13 +126,18 @@ def run(args) -> int:
     doc = {"schema": 1, "kind": "emotional_avatar.analysis", "source": str(args.video),
            "classifier": kind, "classes": list(CLASSES),
            "feature_names": list(FEATURE_NAMES), "frames": frames}
-    with open(args.out, "w") as f:
+    inputs = (args.video, args.calibration)
+    with atomic_write(args.out, inputs=inputs, what="--out") as f:
         json.dump(doc, f)
     found = sum(fr["face_found"] for fr in frames)
     counts = {c: sum(fr["label"] == c for fr in frames) for c in CLASSES}
     print(f"{len(frames)} frames, face in {found}; labels: " + ", ".join(f"{c} {n}" for c, n in counts.items()))
     if args.contact_sheet and kept:
-        cv2.imwrite(args.contact_sheet, cv2.cvtColor(contact_sheet(kept), cv2.COLOR_RGB2BGR))
+        ok, encoded = cv2.imencode(Path(args.contact_sheet).suffix,
+                                   cv2.cvtColor(contact_sheet(kept), cv2.COLOR_RGB2BGR))
+        if not ok:
+            raise OutputError(f"--contact-sheet {args.contact_sheet}: OpenCV could not encode the image")
+        write_bytes(args.contact_sheet, encoded.tobytes(), inputs, "--contact-sheet")
         print(f"wrote {args.out} and {args.contact_sheet}")
     else:
         print(f"wrote {args.out}")

@@ -3,6 +3,11 @@
 from pathlib import Path
 
 from ..errors import InvalidInputError
+from ..files import check_outputs
+from .options import integer, number
+
+MAX_GAIN = 100.0          # an emotion weight times the gain drives shape keys; beyond this it is a typo
+MAX_FRAME = 1_048_574     # Blender's frame range (MAXFRAME)
 
 HELP = "analyse a video and bake the avatar's expression, detail, mirror and head keyframes (needs Blender)"
 
@@ -35,13 +40,16 @@ def run(args) -> int:
 
     if not args.video.exists():
         raise InvalidInputError(f"no such video: {args.video}")
-    if not 0.0 <= args.mirror_mix <= 1.0 or not 0.0 <= args.smoothing < 1.0 or args.gain < 0:
-        raise InvalidInputError("--mirror-mix must be in [0, 1], --smoothing in [0, 1), --gain >= 0")
+    number(args.gain, "--gain", 0.0, MAX_GAIN)
+    number(args.mirror_mix, "--mirror-mix", 0.0, 1.0)
+    number(args.smoothing, "--smoothing", 0.0, 1.0, high_open=True)
+    number(args.key_tolerance, "--key-tolerance", 0.0)
+    integer(args.frame_start, "--frame-start", -MAX_FRAME, MAX_FRAME)
     if args.out.suffix != ".blend":
         raise InvalidInputError("--out must be a .blend file")
-    if args.key_tolerance < 0:
-        raise InvalidInputError("--key-tolerance must be >= 0")
     blend = None if args.blend == "default" else Path(args.blend)
+    check_outputs({"--out": args.out, "--render-preview": args.render_preview},
+                  inputs=(args.video, blend, args.calibration))
     jobs = import_blender_module("operators.jobs")
     settings = DriveSettings(gain=args.gain, mirror_mix=args.mirror_mix, smoothing=args.smoothing,
                              head_rotation=not args.no_head_rotation, key_tolerance=args.key_tolerance)

@@ -23,6 +23,24 @@ def add_arguments(parser):
                         help="the landmark geometry alone: the default now, kept for older scripts")
 
 
+def check(args) -> None:
+    """Options, the five recordings (five different ones) and ``--out``, before any work."""
+    from ..errors import InvalidInputError
+    from ..expression import CLASSES
+    from ..files import check_output, same_file
+    from .options import integer
+
+    integer(args.max_frames, "--max-frames", 1, 100_000)
+    integer(args.folds, "--folds", 2, 100)
+    paths = {label: getattr(args, label) for label in CLASSES}
+    for i, (label, path) in enumerate(paths.items()):
+        for other, seen in list(paths.items())[:i]:
+            if same_file(path, seen):
+                raise InvalidInputError(f"--{label} and --{other} are the same recording ({path}): "
+                                        "give each expression its own video, image or folder")
+    check_output(args.out, inputs=paths.values())
+
+
 def run(args) -> int:
     import cv2
 
@@ -33,6 +51,7 @@ def run(args) -> int:
     from ..expression.persist import save
     from ..landmarks.tracker import ONE_CROP, FaceTracker
 
+    check(args)
     cv2.setNumThreads(1)
     tracker = FaceTracker(crop_shifts=ONE_CROP) if args.one_crop else FaceTracker()
     appearance = AppearanceModel() if args.with_network and not args.geometry_only else None
@@ -45,6 +64,6 @@ def run(args) -> int:
                                    {label: faces.appearance for label, faces in per_class.items()}, args.folds,
                                    tracker.crop_shifts)
     print(report.text())
-    save(classifier, args.out, report)
+    save(classifier, args.out, report, inputs=[getattr(args, label) for label in CLASSES])
     print(f"wrote {args.out}")
     return 0

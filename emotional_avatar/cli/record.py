@@ -2,7 +2,8 @@
 
 from pathlib import Path
 
-from ..errors import InvalidInputError
+from ..files import check_output
+from .options import number
 
 HELP = "record an expression's displacement set (neutral -> peak handle motion) from a video clip"
 
@@ -23,13 +24,14 @@ def run(args) -> int:
     from ..animation.recording import record_expression
     from ..capture import open_source
 
-    if args.end is not None and args.end <= args.start:
-        raise InvalidInputError("--end must be after --start")
+    number(args.start, "--start", 0.0)
+    number(args.end, "--end", args.start, low_open=True)
+    check_output(args.out, inputs=(args.video,))
     sets = load_sets(args.into)[0] if args.into else {}
     recorded, report = record_expression(open_source(str(args.video)), args.expression, args.start, args.end,
                                          description=f"recorded from {args.video.name}")
     sets[args.expression] = recorded
-    save_sets(args.out, sets, provenance={"how": "python -m emotional_avatar record"})
+    save_sets(args.out, sets, provenance={"how": "python -m emotional_avatar record"}, inputs=(args.video,))
     print(f"{args.expression}: {report['frames']} frames with a face, peak at {report['peak_time']:.2f} s "
           f"(handle motion {report['peak_motion']:.3f} of the eye span); wrote {args.out}")
     return 0

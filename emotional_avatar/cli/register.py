@@ -35,8 +35,13 @@ def run(args) -> int:
     from ..accessories import group_vertices, register_accessory, st_pairs_from_groups
     from ..accessories.evaluation import point_errors
     from ..errors import InvalidInputError
+    from ..files import check_outputs
     from ..mesh import read_obj, write_obj
+    from .options import number
 
+    number(args.conform, "--conform", 0.0)
+    inputs = (args.face, args.accessory, args.reference)
+    check_outputs({"--out": args.out, "--binding": args.binding}, inputs)
     face = read_obj(args.face)
     weights = {}
     st = ld = None
@@ -58,9 +63,9 @@ def run(args) -> int:
     if args.conform is not None:
         weights["conform"] = args.conform
     reg = register_accessory(face, accessory, st=st, ld=ld, rule=args.rule, refine=refine, **weights)
-    write_obj(args.out, accessory, reg.vertices)
+    write_obj(args.out, accessory, reg.vertices, inputs)
     if args.binding:
-        reg.binding.save(args.binding)
+        reg.binding.save(args.binding, inputs)
     rep = reg.report
     angle = np.degrees(np.arccos(np.clip((np.trace(reg.similarity.rotation) - 1) / 2, -1, 1)))
     print(f"similarity: scale {reg.similarity.scale:.4f}, rotation {angle:.2f} deg, "

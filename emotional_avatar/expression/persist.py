@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..files import write_text
 from ..landmarks.tracker import ONE_CROP
 from . import CLASSES
 from .calibration import N_APPEARANCE, SVC_PARAMS, UserClassifier
@@ -137,9 +138,9 @@ def _crop_shifts(doc: dict) -> tuple[float, ...]:
     return tuple(float(v) for v in shifts)
 
 
-def save(classifier: UserClassifier, path, report=None) -> None:
-    """Write the calibration to ``path`` as JSON."""
-    Path(path).write_text(json.dumps(to_json(classifier, report)))
+def save(classifier: UserClassifier, path, report=None, inputs=()) -> None:
+    """Write the calibration to ``path`` as JSON, atomically (``files.write_text``; never over ``inputs``)."""
+    write_text(path, json.dumps(to_json(classifier, report)), inputs, "calibration")
 
 
 def load(path) -> UserClassifier:

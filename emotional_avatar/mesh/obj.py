@@ -7,6 +7,7 @@ import os
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..files import write_text
 from .polymesh import PolyMesh
 
 
@@ -70,8 +71,9 @@ def _resolve(index: int, count: int) -> int:
     return resolved
 
 
-def write_obj(path: str | os.PathLike, mesh: PolyMesh, vertices: np.ndarray | None = None) -> None:
-    """Write ``mesh`` (optionally with other vertex positions of the same count) as OBJ."""
+def write_obj(path: str | os.PathLike, mesh: PolyMesh, vertices: np.ndarray | None = None, inputs=()) -> None:
+    """Write ``mesh`` (optionally with other vertex positions of the same count) as OBJ, atomically
+    (``files.write_text``; never over one of ``inputs``)."""
     verts = mesh.vertices if vertices is None else np.asarray(vertices)
     if verts.shape != mesh.vertices.shape:
         raise InvalidInputError("vertex positions do not match the mesh")
@@ -87,5 +89,4 @@ def write_obj(path: str | os.PathLike, mesh: PolyMesh, vertices: np.ndarray | No
             items = [str(v + 1) for v in poly]
         corner += len(poly)
         out.append("f " + " ".join(items))
-    with open(path, "w", encoding="utf-8") as handle:
-        handle.write("\n".join(out) + "\n")
+    write_text(path, "\n".join(out) + "\n", inputs, "OBJ")
