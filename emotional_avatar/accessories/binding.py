@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -12,12 +13,31 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import InvalidInputError
-from ..files import atomic_write, write_text
+from ..files import atomic_write, read_json, write_text
 from ..mesh import PolyMesh
 from .closest import Surface
 
 RULES = ("vertex", "triangle")
 SCHEMA = 1
+MAX_VERTICES = 10_000_000       # bound on the stored vertex counts (a face of 20k, an accessory of 100k)
+MAX_STIFFNESS = 1e6
+MAX_MAGNITUDE = 1e6             # weights and offsets, in the face's units
+MAX_NPZ_BYTES = 1 << 30
+
+
+def _field(value, shape: tuple, what: str, kind: type) -> np.ndarray:
+    """A list field of ``shape`` holding only ``kind`` (int: whole numbers; float: numbers), finite and bounded."""
+    allowed = (int,) if kind is int else (int, float)
+    try:
+        flat = np.asarray(value, dtype=object)
+    except (TypeError, ValueError):
+        flat = None
+    if (not isinstance(value, list) or flat is None or flat.shape != shape
+            or not all(type(v) in allowed and abs(v) <= (MAX_VERTICES if kind is int else MAX_MAGNITUDE)
+                       for v in flat.ravel())):
+        raise InvalidInputError(f"accessory binding: '{what}' must be {'x'.join(map(str, shape))} "
+                                f"{'whole numbers' if kind is int else 'numbers'} within bounds")
+    return np.array(flat.tolist(), dtype=np.int64 if kind is int else np.float64).reshape(shape)
 
 
 def topology_hash(mesh: PolyMesh) -> str:
@@ -94,17 +114,29 @@ class Binding:
     @classmethod
     def from_dict(cls, doc: dict) -> "Binding":
         """Build from :meth:`to_dict` output, checking every field (InvalidInputError on any fault)."""
-        if not isinstance(doc, dict) or doc.get("kind") != "accessory_binding" or doc.get("schema") != SCHEMA:
+        if (not isinstance(doc, dict) or doc.get("kind") != "accessory_binding" or type(doc.get("schema")) is not int
+                or doc["schema"] != SCHEMA):
             raise InvalidInputError("not an accessory binding (or an unknown version of one)")
-        try:
-            binding = cls(str(doc["rule"]), np.asarray(doc["accessory_vertices"], dtype=np.int64).reshape(-1),
-                          np.asarray(doc["face_vertices"], dtype=np.int64).reshape(-1, 3),
-                          np.asarray(doc["weights"], dtype=np.float64).reshape(-1, 3),
-                          np.asarray(doc["offsets"], dtype=np.float64).reshape(-1, 3),
-                          int(doc["n_face_vertices"]), str(doc["face_topology"]), int(doc["n_accessory_vertices"]),
-                          float(doc.get("ks", 0.1)), float(doc.get("kb", 1.0)))
-        except (KeyError, TypeError, ValueError):
-            raise InvalidInputError("accessory binding: a field is missing or malformed") from None
+        counts = {key: doc.get(key) for key in ("n_face_vertices", "n_accessory_vertices")}
+        if not all(type(v) is int and 0 < v <= MAX_VERTICES for v in counts.values()):
+            raise InvalidInputError(f"accessory binding: vertex counts must be whole numbers in 1..{MAX_VERTICES}")
+        weights = {key: doc.get(key, default) for key, default in (("ks", 0.1), ("kb", 1.0))}
+        if not all(type(v) in (int, float) and 0 <= v <= MAX_STIFFNESS for v in weights.values()):   # NaN fails too
+            raise InvalidInputError(f"accessory binding: ks and kb must be finite numbers in [0, {MAX_STIFFNESS:g}]")
+        if not (isinstance(doc.get("rule"), str) and isinstance(doc.get("face_topology"), str)
+                and len(doc["face_topology"]) == 64):
+            raise InvalidInputError("accessory binding: 'rule' and 'face_topology' (a SHA-256) must be text")
+        points = doc.get("accessory_vertices")
+        k = len(points) if isinstance(points, list) else -1
+        if not 0 <= k <= counts["n_accessory_vertices"]:
+            raise InvalidInputError("accessory binding: 'accessory_vertices' must list at most one index per "
+                                    "accessory vertex")
+        binding = cls(doc["rule"], _field(points, (k,), "accessory_vertices", int),
+                      _field(doc.get("face_vertices"), (k, 3), "face_vertices", int),
+                      _field(doc.get("weights"), (k, 3), "weights", float),
+                      _field(doc.get("offsets"), (k, 3), "offsets", float),
+                      counts["n_face_vertices"], doc["face_topology"], counts["n_accessory_vertices"],
+                      float(weights["ks"]), float(weights["kb"]))
         binding.validate()
         return binding
 
@@ -121,8 +153,9 @@ class Binding:
             raise InvalidInputError("accessory binding: an accessory vertex index is outside the accessory")
         if not (np.all(np.isfinite(self.weights)) and np.all(np.isfinite(self.offsets))):
             raise InvalidInputError("accessory binding: non-finite weights or offsets")
-        if not (self.ks >= 0 and self.kb >= 0 and self.ks + self.kb > 0):
-            raise InvalidInputError("accessory binding: ks and kb must be non-negative, not both zero")
+        if not (np.isfinite(self.ks) and np.isfinite(self.kb) and self.ks >= 0 and self.kb >= 0
+                and self.ks + self.kb > 0):
+            raise InvalidInputError("accessory binding: ks and kb must be finite and non-negative, not both zero")
 
     def save(self, path: str | os.PathLike, inputs=()) -> None:
         """Write as ``.json`` or ``.npz`` (chosen by the file name), atomically (``files.atomic_write``;
@@ -139,14 +172,18 @@ class Binding:
     def load(cls, path: str | os.PathLike) -> "Binding":
         """Read a binding written by :meth:`save`, validating it."""
         path = Path(path)
+        if path.suffix != ".npz":
+            return cls.from_dict(read_json(path, "accessory binding"))
         try:
-            if path.suffix == ".npz":
-                with np.load(path, allow_pickle=False) as npz:
-                    doc = {k: npz[k].tolist() for k in npz.files}
-            else:
-                doc = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
-            raise InvalidInputError(f"cannot read accessory binding {path}: {exc}") from None
+            with zipfile.ZipFile(path) as archive:
+                unpacked = sum(info.file_size for info in archive.infolist())
+            if unpacked > MAX_NPZ_BYTES:
+                raise InvalidInputError(f"accessory binding {path} unpacks to {unpacked / 1e6:.0f} MB, more than "
+                                        f"{MAX_NPZ_BYTES / 1e6:.0f} MB")
+            with np.load(path, allow_pickle=False) as npz:
+                doc = {k: npz[k].tolist() for k in npz.files}
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            raise InvalidInputError(f"cannot read accessory binding {path}: {str(exc).splitlines()[0]}") from None
         return cls.from_dict(doc)
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidInputError
-from ..files import write_text
+from ..files import read_json, write_text
 from ..handles.layout import HANDLE_LANDMARKS
 from ..geometry.similarity import umeyama
 from . import EXPRESSIONS
@@ -23,6 +23,10 @@ from . import EXPRESSIONS
 FORMAT = "emotional_avatar.displacement_sets"
 VERSION = 1
 N_HANDLES = len(HANDLE_LANDMARKS)
+MAX_FRAMES = 10_000        # frames of one set (a 30 fps clip of over five minutes)
+MAX_DETAILS = 64
+MAX_MAGNITUDE = 1e6        # handle positions and motions, in the face's units
+MAX_TEXT = 1_000
 
 
 @dataclass(frozen=True)
@@ -91,10 +95,7 @@ def save_sets(path: str | Path, sets: dict[str, DisplacementSet], details: dict[
 
 def read_document(path: str | Path) -> dict:
     """The raw JSON document of a displacement-set file (checked to be one)."""
-    try:
-        doc = json.loads(Path(path).read_text())
-    except (OSError, ValueError) as exc:
-        raise InvalidInputError(f"cannot read displacement sets {path}: {exc}") from None
+    doc = read_json(path, "displacement sets")
     if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
         raise InvalidInputError(f"{path} is not an Emotional Avatar displacement-set file (version {VERSION})")
     if doc.get("handle_landmarks") != HANDLE_LANDMARKS.tolist():
@@ -105,15 +106,45 @@ def read_document(path: str | Path) -> dict:
 def load_sets(path: str | Path) -> tuple[dict[str, DisplacementSet], dict[str, np.ndarray]]:
     """Read and validate a file written by ``save_sets``; returns (sets, detail patterns)."""
     doc = read_document(path)
-    try:
-        sets = {name: DisplacementSet(name, np.asarray(entry["neutral"], dtype=np.float64),
-                                      np.asarray(entry["frames"], dtype=np.float64), str(entry["source"]))
-                for name, entry in doc["sets"].items()}
-        details = {name: np.asarray(p, dtype=np.float64).reshape(N_HANDLES, 3)
-                   for name, p in doc.get("details", {}).items()}
-    except (KeyError, TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{path}: malformed displacement set ({exc})") from None
-    unknown = set(sets) - set(EXPRESSIONS)
+    entries, patterns = doc.get("sets"), doc.get("details", {})
+    if not isinstance(entries, dict) or not isinstance(patterns, dict):
+        raise InvalidInputError(f"{path}: 'sets' and 'details' must be objects keyed by name")
+    unknown = set(entries) - set(EXPRESSIONS)
     if unknown:
-        raise InvalidInputError(f"{path}: unknown expressions {sorted(unknown)} (known: {EXPRESSIONS})")
+        raise InvalidInputError(f"{path}: unknown expressions {sorted(unknown)[:8]} (known: {EXPRESSIONS})")
+    if len(patterns) > MAX_DETAILS:
+        raise InvalidInputError(f"{path}: {len(patterns)} detail patterns, at most {MAX_DETAILS}")
+    sets = {}
+    for name, entry in entries.items():
+        if not isinstance(entry, dict) or not isinstance(entry.get("source"), str):
+            raise InvalidInputError(f"{path}: set '{name}' must give 'neutral', 'frames' and a 'source' text")
+        neutral = _numbers(entry.get("neutral"), (N_HANDLES, 3), f"{path}: set '{name}' neutral")
+        frames = _numbers(entry.get("frames"), (None, N_HANDLES, 3), f"{path}: set '{name}' frames")
+        sets[name] = DisplacementSet(name, neutral, frames, entry["source"][:MAX_TEXT])
+    details = {str(name)[:MAX_TEXT]: _numbers(p, (N_HANDLES, 3), f"{path}: detail '{name}'")
+               for name, p in patterns.items()}
     return sets, details
+
+
+def _numbers(value, shape: tuple, what: str) -> np.ndarray:
+    """Nested lists of numbers of ``shape`` (``None``: 2..MAX_FRAMES), finite and within MAX_MAGNITUDE."""
+    try:
+        if not isinstance(value, list):
+            raise TypeError(type(value).__name__)
+        a = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise InvalidInputError(f"{what} is malformed: not an array of numbers") from None
+    want = tuple(len(a) if s is None else s for s in shape)
+    if (a.shape != want or _has_text(value)
+            or (shape[0] is None and not 2 <= len(a) <= MAX_FRAMES)):
+        raise InvalidInputError(f"{what} is malformed: must be {'x'.join('T' if s is None else str(s) for s in shape)} numbers "
+                                f"(T in 2..{MAX_FRAMES}), got shape {a.shape}")
+    if not np.isfinite(a).all() or np.abs(a).max(initial=0.0) > MAX_MAGNITUDE:
+        raise InvalidInputError(f"{what} holds values that are not finite or beyond +-{MAX_MAGNITUDE:g}")
+    return a
+
+
+def _has_text(value) -> bool:
+    """True when nested lists hold anything but numbers (numpy would turn "1.5" or True into numbers)."""
+    flat = np.asarray(value, dtype=object).ravel()
+    return not all(type(v) in (int, float) for v in flat)

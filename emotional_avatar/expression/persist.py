@@ -16,12 +16,11 @@ training frames; a reload that differs beyond a tolerance raises.
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import InvalidInputError
-from ..files import write_text
+from ..files import read_json, write_text
 from ..landmarks.tracker import ONE_CROP
 from . import CLASSES
 from .calibration import N_APPEARANCE, SVC_PARAMS, UserClassifier
@@ -34,6 +33,9 @@ MAX_CROP_SHIFT = 0.25     # a crop moved further than a quarter of its side lose
 KIND = "emotional_avatar.calibration"
 N_CHECK = 8          # training frames whose decision values are stored to verify the refit
 CHECK_TOLERANCE = 1e-4
+MAX_ROWS = 100_000   # frames in a calibration (5 expressions x 300 by default)
+MAX_MAGNITUDE = 1e6  # landmarks are pixels, features ratios: anything larger is a damaged file
+MAX_C = 1e6
 
 
 def _array(a: np.ndarray) -> dict:
@@ -41,14 +43,26 @@ def _array(a: np.ndarray) -> dict:
     return {"dtype": "float64", "shape": list(a.shape), "data": a.ravel().tolist()}
 
 
-def _read_array(doc, shape_tail: tuple, what: str) -> np.ndarray:
+def _read_array(doc, shape_tail: tuple, what: str, ndim: int | None = None) -> np.ndarray:
+    """A stored array: a flat list of numbers of ``shape``, ending in ``shape_tail`` (``ndim`` dimensions
+    when given, else one more than the tail), finite, bounded in size and magnitude."""
+    ndim = len(shape_tail) + 1 if ndim is None else ndim
+    if not isinstance(doc, dict) or not isinstance(doc.get("shape"), list) or not isinstance(doc.get("data"), list):
+        raise InvalidInputError(f"calibration file: '{what}' is not an array ({{'shape': [...], 'data': [...]}})")
+    shape = doc["shape"]
+    if (len(shape) != ndim or not all(type(s) is int and 0 <= s <= MAX_ROWS for s in shape)
+            or tuple(shape[ndim - len(shape_tail):]) != shape_tail):
+        raise InvalidInputError(f"calibration file: '{what}' has shape {str(shape)[:80]}, expected "
+                                f"{ndim} dimensions ending in {shape_tail}, at most {MAX_ROWS} rows")
+    if not all(type(v) in (int, float) for v in doc["data"]):
+        raise InvalidInputError(f"calibration file: '{what}' must hold numbers only")
     try:
-        shape = tuple(int(s) for s in doc["shape"])
         a = np.asarray(doc["data"], dtype=np.float64).reshape(shape)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise InvalidInputError(f"calibration file: '{what}' is not a valid array ({exc})") from exc
-    if shape[len(shape) - len(shape_tail):] != shape_tail or not np.isfinite(a).all():
-        raise InvalidInputError(f"calibration file: '{what}' has shape {shape}, expected (..., {shape_tail})")
+    except (ValueError, OverflowError) as exc:
+        raise InvalidInputError(f"calibration file: '{what}' has {len(doc['data'])} values, not shape {shape}") from None
+    if not np.isfinite(a).all() or np.abs(a).max(initial=0.0) > MAX_MAGNITUDE:
+        raise InvalidInputError(f"calibration file: '{what}' holds values that are not finite or beyond "
+                                f"+-{MAX_MAGNITUDE:g}")
     return a
 
 
@@ -83,21 +97,23 @@ def from_json(doc: dict) -> UserClassifier:
     """Validate a calibration dict and rebuild the classifier (refit, then verify against stored values)."""
     if not isinstance(doc, dict) or doc.get("kind") != KIND:
         raise InvalidInputError("not a calibration file (missing kind 'emotional_avatar.calibration')")
-    if doc.get("schema") not in READABLE_SCHEMAS:
+    if type(doc.get("schema")) is not int or doc["schema"] not in READABLE_SCHEMAS:
         raise InvalidInputError(f"calibration schema {doc.get('schema')!r} is not supported "
                                 f"(this version reads {list(READABLE_SCHEMAS)})")
     if doc.get("feature_names") != list(FEATURE_NAMES):
         raise InvalidInputError("calibration was made with different features; calibrate again")
     n = len(FEATURE_NAMES)
-    neutral = make_neutral(_read_array(doc.get("neutral_landmarks"), (468, 3), "neutral_landmarks"))
+    neutral = make_neutral(_read_array(doc.get("neutral_landmarks"), (468, 3), "neutral_landmarks", ndim=2))
     X = _read_array(doc.get("features"), (n,), "features")
     labels = doc.get("labels")
-    if not isinstance(labels, list) or len(labels) != len(X):
-        raise InvalidInputError("calibration file: 'labels' must list one label per feature row")
+    if (not isinstance(labels, list) or len(labels) != len(X)
+            or not all(isinstance(label, str) and label in CLASSES for label in labels)):
+        raise InvalidInputError(f"calibration file: 'labels' must list one label per feature row, each one of "
+                                f"{list(CLASSES)}")
     svc = doc.get("svc")
     C = svc.get("C") if isinstance(svc, dict) else None
-    if not isinstance(C, (int, float)) or isinstance(C, bool) or not np.isfinite(C) or C <= 0:
-        raise InvalidInputError("calibration file: 'svc' must give the SVC's C (a positive number)")
+    if type(C) not in (int, float) or not 0 < C <= MAX_C:                 # NaN and Infinity fail the range
+        raise InvalidInputError(f"calibration file: 'svc' must give the SVC's C (a number in (0, {MAX_C:g}])")
     appearance = None
     if doc.get("appearance") is not None:
         appearance = _read_array(doc["appearance"], (N_APPEARANCE,), "appearance")
@@ -111,16 +127,18 @@ def from_json(doc: dict) -> UserClassifier:
     classifier = UserClassifier(neutral, X, np.array(labels, dtype=str), C=C, appearance=appearance,
                                 crop_shifts=_crop_shifts(doc), head_pose=head_pose)
     check = doc.get("check")
-    if isinstance(check, dict):
+    if check is not None and not isinstance(check, dict):
+        raise InvalidInputError("calibration file: 'check' must be an object")
+    if check is not None:
         features = _read_array(check.get("features"), (n,), "check.features")
         check_appearance = check_pose = None
         if appearance is not None:
             check_appearance = _read_array(check.get("appearance"), (N_APPEARANCE,), "check.appearance")
         if head_pose is not None:
             check_pose = _read_array(check.get("head_pose"), (3,), "check.head_pose")
-        stored = np.asarray(check.get("decision", {}).get("data", []), dtype=np.float64)
-        again = classifier.decision_function(features, check_appearance, check_pose).ravel()
-        if stored.shape != again.shape or np.abs(stored - again).max() > CHECK_TOLERANCE:
+        again = classifier.decision_function(features, check_appearance, check_pose)
+        stored = _read_array(check.get("decision"), again.shape[1:], "check.decision", again.ndim)
+        if stored.shape != again.shape or np.abs(stored - again).max(initial=0.0) > CHECK_TOLERANCE:
             raise InvalidInputError("calibration does not reproduce with this scikit-learn version; calibrate again")
     return classifier
 
@@ -130,7 +148,7 @@ def _crop_shifts(doc: dict) -> tuple[float, ...]:
         return SINGLE_CROP
     shifts = doc.get("crop_shifts")
     ok = (isinstance(shifts, list) and 1 <= len(shifts) <= 8
-          and all(isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) <= MAX_CROP_SHIFT
+          and all(type(v) in (int, float) and abs(v) <= MAX_CROP_SHIFT
                   for v in shifts))
     if not ok:
         raise InvalidInputError(f"calibration file: 'crop_shifts' must list 1-8 numbers within "
@@ -145,11 +163,4 @@ def save(classifier: UserClassifier, path, report=None, inputs=()) -> None:
 
 def load(path) -> UserClassifier:
     """Read and validate a calibration JSON file."""
-    path = Path(path)
-    if not path.is_file():
-        raise InvalidInputError(f"calibration file not found: {path}")
-    try:
-        doc = json.loads(path.read_text())
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InvalidInputError(f"calibration file {path} is not valid JSON ({exc})") from exc
-    return from_json(doc)
+    return from_json(read_json(path, "calibration file"))

@@ -5,10 +5,12 @@
                  the previous file as it was; ``atomic_path`` for writers that want a file name (Blender,
                  OpenCV), with ``keep_backup`` keeping the previous ``.blend`` as ``.blend1``, ``.blend2``, ...
 - ``check.py``   ``check_output``: the path can be written and is none of the command's inputs.
+- ``read.py``    ``read_json``/``parse_json``: bounded size and nesting, no NaN/Infinity literals.
 """
 
 from .check import check_output, check_outputs, same_file
+from .read import parse_json, read_json
 from .write import atomic_path, atomic_write, keep_backup, write_bytes, write_text
 
-__all__ = ["atomic_path", "atomic_write", "check_output", "check_outputs", "keep_backup", "same_file", "write_bytes",
-           "write_text"]
+__all__ = ["atomic_path", "atomic_write", "check_output", "check_outputs", "keep_backup", "parse_json", "read_json",
+           "same_file", "write_bytes", "write_text"]
