@@ -8,7 +8,6 @@ matrix, warnings) are stored in the scene settings.
 from __future__ import annotations
 
 import json
-import tempfile
 from pathlib import Path
 
 import bpy
@@ -32,15 +31,22 @@ def active_calibration() -> CalibrationRun | None:
 
 
 def default_calibration_path() -> Path:
-    """Beside the .blend when it is saved, else in the temporary folder."""
+    """Beside the .blend when it is saved, else a fresh file in the user's private temp folder.
+
+    Not one fixed temp name: that was shared by every unsaved file (each overwrote the other's) and
+    could be planted by another user as a symlink the write followed.
+    """
+    from ..emotional_avatar.files import unique_temp_file
+
     if bpy.data.filepath:
         blend = Path(bpy.data.filepath)
         return blend.with_name(blend.stem + "_calibration.json")
-    return Path(tempfile.gettempdir()) / "emotional_avatar_calibration.json"
+    return unique_temp_file("calibration-", ".json")
 
 
 def start_calibration(context) -> CalibrationRun:
     from ..emotional_avatar.errors import AvatarError
+    from ..emotional_avatar.files import check_output
     from ..emotional_avatar.live.wizard import CalibrationWizard
 
     if active_calibration() is not None:
@@ -48,6 +54,11 @@ def start_calibration(context) -> CalibrationRun:
     settings = context.scene.emotional_avatar
     labels = [name for name, on in zip(CLASS_NAMES, settings.calibration_classes) if on]
     out = Path(bpy.path.abspath(settings.calibration_path)) if settings.calibration_path else default_calibration_path()
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)     # as the wizard did, but before the recording
+    except OSError as exc:
+        raise AvatarError(f"cannot make the folder for the calibration file {out}: {exc.strerror}") from None
+    check_output(out, what="calibration file")          # a bad path fails now, not after the recording
     # every frame of a video (unpaced), in order: the countdown runs in the video's own time
     wizard = CalibrationWizard(source_factory(settings, paced=False), out, labels,
                                settings.calibration_frames, settings.calibration_countdown,
