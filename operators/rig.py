@@ -17,6 +17,7 @@ from ..emotional_avatar.errors import AvatarError
 from .meshes import polymesh_from_mesh
 
 RIG_PROP = "emotional_avatar_rig"
+KEYS_PROP = "emotional_avatar_keys"     # JSON list of the shape keys set-up made (ours to rewrite)
 FIXED_GROUP = "EA Fixed"
 FIXED_RADIUS = 0.9          # vertices farther than this x the face height (geodesic) from every handle stay still
 
@@ -78,8 +79,57 @@ def compute_setup(obj: bpy.types.Object, library, handle_vertices=None):
     return rig, basis, offsets, mesh
 
 
-def write_setup(obj: bpy.types.Object, rig: AvatarRig, basis, offsets: dict, mesh) -> None:
-    """Store the rig, the fixed group and the expression keys (our "EA " keys only) on ``obj``."""
+def owned_keys(obj: bpy.types.Object) -> set[str]:
+    """Names of the shape keys that set-up made on ``obj`` (and may rewrite).
+
+    An avatar set up before the list was kept (a rig but no list) owns the "EA " keys it has (set-up
+    had overwritten any user key of those names); a damaged list owns nothing, so a user's key is
+    never taken for ours.
+    """
+    text = obj.get(KEYS_PROP)
+    if text is None:
+        keys = obj.data.shape_keys.key_blocks if obj.data.shape_keys else []
+        return {key.name for key in keys if key.name.startswith("EA ")} if RIG_PROP in obj else set()
+    try:
+        names = json.loads(text)
+    except (TypeError, ValueError):
+        return set()
+    return {n for n in names if isinstance(n, str)} if isinstance(names, list) else set()
+
+
+def _free_name(keys, name: str) -> str:
+    """``<name> (user)``, or ``(user 2)``, ... : a name for the user's key that no key has."""
+    candidate, n = f"{name} (user)", 2
+    while keys.get(candidate) is not None:
+        candidate, n = f"{name} (user {n})", n + 1
+    return candidate
+
+
+def reserve_key_names(obj: bpy.types.Object, names) -> list[str]:
+    """Rename the user's own shape keys that carry one of set-up's ``names``; returns one message each.
+
+    Set-up's names are reserved: a user key called "EA happy" would otherwise be overwritten silently.
+    """
+    if obj.data.shape_keys is None:
+        return []
+    keys, ours, messages = obj.data.shape_keys.key_blocks, owned_keys(obj), []
+    for name in names:
+        key = keys.get(name)
+        if key is not None and name not in ours:
+            key.name = _free_name(keys, name)
+            messages.append(f"your shape key '{name}' was renamed '{key.name}': Avatar Set-up owns that name")
+    return messages
+
+
+def write_setup(obj: bpy.types.Object, rig: AvatarRig, basis, offsets: dict, mesh) -> list[str]:
+    """Store the rig, the fixed group and the expression keys (our "EA " keys only) on ``obj``.
+
+    A user's key with one of our names is renamed first (see ``reserve_key_names``); returns those
+    messages for the operator to report.
+    """
+    names = [*offsets, LIVE_KEY]
+    before = owned_keys(obj)
+    renamed = reserve_key_names(obj, names)
     if obj.data.shape_keys is None:
         obj.shape_key_add(name="Basis", from_mix=False)
     rest = mesh.vertices.astype(np.float32)
@@ -91,10 +141,12 @@ def write_setup(obj: bpy.types.Object, rig: AvatarRig, basis, offsets: dict, mes
     group = obj.vertex_groups.get(FIXED_GROUP) or obj.vertex_groups.new(name=FIXED_GROUP)
     group.remove(list(range(len(obj.data.vertices))))
     group.add(rig.fixed_vertices.tolist(), 1.0, 'REPLACE')
+    obj[KEYS_PROP] = json.dumps(sorted((before & set(keys.keys())) | set(names)))
     obj[RIG_PROP] = rig.to_json()
     obj.data.update()
     _basis_cache[(obj.data.name, rig.mesh_fingerprint)] = basis
     write_accessory_keys_for(obj)
+    return renamed
 
 
 def face_key_offsets(obj: bpy.types.Object) -> dict[str, np.ndarray]:

@@ -36,10 +36,12 @@ class AVATAR_OT_setup_avatar(ActiveMeshPoll, AvatarOperator):
             wm.progress_update(1)
             rig, basis, offsets, mesh = compute_setup(obj, library)
             wm.progress_update(2)
-            write_setup(obj, rig, basis, offsets, mesh)
+            renamed = write_setup(obj, rig, basis, offsets, mesh)
             obj[SETS_PROP] = sets_path
         finally:
             wm.progress_end()
+        for message in renamed:
+            self.report({'WARNING'}, message)
         self.report({'INFO'}, f"Set up '{obj.name}': {len(rig.handle_vertices)} handles, "
                               f"{len(rig.fixed_vertices)} fixed vertices, {len(offsets)} expression keys")
         return {'FINISHED'}
@@ -135,7 +137,8 @@ class AVATAR_OT_resnap_handles(SetUpAvatarPoll, AvatarOperator):
         handles = snap_unique(marker_positions(face), polymesh_from_mesh(face.data).vertices)
         library = expression_library(face.get(SETS_PROP) or None)
         rig, basis, offsets, mesh = compute_setup(face, library, handle_vertices=handles)
-        write_setup(face, rig, basis, offsets, mesh)
+        for message in write_setup(face, rig, basis, offsets, mesh):
+            self.report({'WARNING'}, message)
         if self.remove_markers:
             remove_markers(face)
         moved = int((old.handle_vertices != rig.handle_vertices).sum()) if old is not None else len(handles)
