@@ -102,6 +102,45 @@ class LiveAvatar:
         self.templates = TemplateChannels(obj)        # emotional templates' mix factors (may be empty)
         p = Vector(self.rig.pivot)
         self._to_pivot, self._from_pivot = Matrix.Translation(p), Matrix.Translation(-p)
+        self._pose, self._mix = self._live_channels()
+        self._rotation_mode = obj.rotation_mode
+
+    def _live_channels(self):
+        """Notifier-free channels for the head's pose and the templates' mix (see live_channels.py)."""
+        from .live_channels import LiveChannels
+
+        obj = self.obj
+        pose = None
+        if obj.parent is None:                     # drivers set the local transform: world only without a parent
+            pose = LiveChannels(obj, "ea_live_pose", [(obj, "location", i) for i in range(3)]
+                                + [(obj, "rotation_quaternion", i) for i in range(4)])
+        mix = LiveChannels(obj, "ea_live_templates", self.templates.channels()) if self.templates else None
+        return pose, mix
+
+    def _pose_values(self, matrix) -> list[float]:
+        location, rotation, _ = matrix.decompose()
+        return [*location, *rotation]
+
+    def _install_live_channels(self) -> None:
+        """First frame: the drivers, from the head's current pose and the templates' current mix."""
+        if self._pose is not None and not self._pose.installed:
+            self._rotation_mode = self.obj.rotation_mode
+            if self._pose.install(self._pose_values(self.obj.matrix_world)):
+                self.obj.rotation_mode = 'QUATERNION'
+        if self._mix is not None and not self._mix.installed:
+            self._mix.install(self.templates.values())
+
+    def suspend_live_channels(self) -> None:
+        """Remove the drivers, keeping the head where it is (before a save; the next frame re-adds them)."""
+        world = self.obj.matrix_world.copy()
+        mix = self.templates.values() if self.templates else None
+        for channels in (self._pose, self._mix):
+            if channels is not None:
+                channels.remove()
+        self.obj.rotation_mode = self._rotation_mode
+        self.obj.matrix_world = world
+        if mix is not None:
+            self.templates.set_values(mix)
 
     def head_matrix(self, quaternion) -> Matrix:
         """World matrix with the head turned by ``quaternion`` (w, x, y, z, avatar frame) about the neck."""
@@ -117,12 +156,20 @@ class LiveAvatar:
         self.obj.data.update_tag()                 # re-evaluate the mesh; no notifier (see KeyValues)
         for accessory in self.accessories:
             accessory.apply(frame.values, frame.live_handles, LIVE_KEY)
-        self.templates.set(frame.values)
+        self._install_live_channels()
+        if self._mix is None or not self._mix.write(self.templates.mix(frame.values)):
+            self.templates.set(frame.values)
         if frame.head_quaternion is not None and self.driver.settings.head_rotation:
-            self.obj.matrix_world = self.head_matrix(frame.head_quaternion)
+            matrix = self.head_matrix(frame.head_quaternion)
+            if self._pose is None or not self._pose.write(self._pose_values(matrix)):
+                self.obj.matrix_world = matrix
 
     def restore(self) -> None:
-        """Back to the rest transform and neutral values (end of a live session)."""
+        """Back to the rest transform and neutral values, drivers removed (end of a live session)."""
+        for channels in (self._pose, self._mix):
+            if channels is not None:
+                channels.remove()
+        self.obj.rotation_mode = self._rotation_mode
         self.obj.matrix_world = self.rest_matrix
         for keys in [self.keys] + [a.keys for a in self.accessories]:
             for key in keys.values():

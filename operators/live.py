@@ -366,12 +366,23 @@ def _stop_after_load(*_):
     stop_live(restore=False)
 
 
+@bpy.app.handlers.persistent
+def _suspend_before_save(*_):
+    """No file keeps live mode's drivers: removed before the save, added again by the next frame."""
+    run = active_run()
+    if run is not None:
+        try:
+            run.avatar.suspend_live_channels()
+        except ReferenceError:           # the avatar was deleted meanwhile
+            pass
+
+
 def _stop_at_exit():
     stop_live(restore=False)
 
 
 classes = (AVATAR_OT_live, AVATAR_OT_live_stop)
-HANDLERS = (("load_pre", _stop_before_load), ("load_post", _stop_after_load))
+HANDLERS = (("load_pre", _stop_before_load), ("load_post", _stop_after_load), ("save_pre", _suspend_before_save))
 
 
 def register():

@@ -289,6 +289,30 @@ class TemplateChannels:
                 if value is not None:
                     node.inputs[INPUTS[emotion]].default_value = min(max(float(value), 0.0), 1.0)
 
+    def channels(self) -> list[tuple]:
+        """(node tree, data path, -1) of every factor, in ``values()`` order (for live-mode drivers)."""
+        return [(tree, f'nodes["{node.name}"].inputs[{node.inputs.find(INPUTS[emotion])}].default_value', -1)
+                for tree, node in self.targets for emotion in EXPRESSIONS]
+
+    def values(self) -> list[float]:
+        """Every factor now, in ``channels()`` order."""
+        return [float(node.inputs[INPUTS[emotion]].default_value) for _, node in self.targets for emotion in EXPRESSIONS]
+
+    def set_values(self, values) -> None:
+        """Set every factor, in ``channels()`` order."""
+        pairs = [(node, emotion) for _, node in self.targets for emotion in EXPRESSIONS]
+        for (node, emotion), value in zip(pairs, values):
+            node.inputs[INPUTS[emotion]].default_value = value
+
+    def mix(self, values: dict) -> list[float]:
+        """``values()`` as ``set(values)`` would leave them: each emotion's key value clipped to 0..1."""
+        now = self.values()
+        out = []
+        for k, emotion in enumerate(EXPRESSIONS * len(self.targets)):
+            value = values.get(expression_key(emotion))
+            out.append(now[k] if value is None else min(max(float(value), 0.0), 1.0))
+        return out
+
     def write_keys(self, frames: np.ndarray, channels: dict) -> None:
         """Keyframe the factors: ``channels`` maps "EA happy" ... to per-frame values."""
         from .keyframes import write_keys

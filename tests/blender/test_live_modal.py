@@ -57,6 +57,10 @@ def test_live_modal_moves_the_face_and_esc_releases_everything(ext, empty_scene,
     keys["Basis"].points.foreach_get("co", basis)
     assert np.abs(live_co - basis).max() > 1e-4          # the mirrored motion reached the mesh
     assert beard.data.shape_keys.key_blocks["EA happy"].value == pytest.approx(keys["EA happy"].value)
+    # the head's pose and the templates' mix go through drivers while live (no notifier per frame);
+    # Blender's event loop evaluates them, the bpy module only when asked
+    assert {d.data_path for d in head.animation_data.drivers} == {"location", "rotation_quaternion"}
+    bpy.context.view_layer.update()
     assert head.matrix_world != run.avatar.rest_matrix   # head rotation applied
     assert settings.live_label in ("happy", "neutral") and settings.live_fps > 5
     assert 0 < settings.live_latency_ms < 1000
@@ -75,6 +79,7 @@ def test_live_modal_moves_the_face_and_esc_releases_everything(ext, empty_scene,
     assert session._stamped.source._video is None        # the video (the camera's stand-in) is released
     assert our_threads() == []
     assert keys["EA happy"].value == 0.0 and head.matrix_world == run.avatar.rest_matrix
+    assert not _drivers(head) and "ea_live_pose" not in head
 
 
 def test_live_ends_with_the_video_and_reports(ext, empty_scene, live):
@@ -151,3 +156,33 @@ def test_stop_operator_file_load_and_unregister_stop_live(ext, empty_scene, live
         assert our_threads() == [], how
         if how == "stop":
             assert operator.modal(bpy.context, TIMER) == {'CANCELLED'}      # the orphaned handler ends too
+
+
+def _drivers(id_data) -> list[str]:
+    anim = id_data.animation_data
+    return [d.data_path for d in anim.drivers] if anim is not None else []
+
+
+def test_a_file_saved_during_live_mode_keeps_no_live_drivers(ext, empty_scene, live, tmp_path):
+    """Live mode drives the head and the templates through drivers; a save must never keep them."""
+    head = make_avatar(accessories=True)
+    assert bpy.ops.avatar.apply_templates('EXEC_DEFAULT') == {'FINISHED'}
+    mode = head.rotation_mode
+    _video_scene(shared(SMILE), loop=True, preview=False)
+    assert bpy.ops.avatar.live('EXEC_DEFAULT') == {'RUNNING_MODAL'}
+    run = live.active_run()
+    drive_modal(run.operator, until=lambda: run.applied >= 3, timeout=20)
+    trees = [m.node_tree for m in head.data.materials if m is not None and m.node_tree is not None]
+    assert _drivers(head) and any(_drivers(t) for t in trees)            # both go through drivers
+    path = tmp_path / "during_live.blend"
+    assert bpy.ops.wm.save_as_mainfile(filepath=str(path), copy=True) == {'FINISHED'}
+    assert not _drivers(head) and "ea_live_pose" not in head              # suspended for the save
+    drive_modal(run.operator, until=lambda: run.applied >= 6, timeout=20)
+    assert _drivers(head)                                                 # back with the next frame
+    live.stop_live()
+    assert head.rotation_mode == mode and not _drivers(head) and not any(_drivers(t) for t in trees)
+    assert "ea_live_pose" not in head and "ea_live_templates" not in head
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    saved = bpy.data.objects["Avatar Head"]
+    assert not _drivers(saved) and "ea_live_pose" not in saved and "ea_live_templates" not in saved
+    assert not any(_drivers(m.node_tree) for m in saved.data.materials if m is not None and m.node_tree)

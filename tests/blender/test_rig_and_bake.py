@@ -94,6 +94,7 @@ def test_live_apply_moves_face_and_accessories(rigged):
     assert np.allclose(offset[live.rig.handle_vertices], handles, atol=1e-5)
     for accessory in live.accessories:
         assert accessory.keys["EA happy"].value == pytest.approx(0.7)
+    bpy.context.view_layer.update()     # the turn goes through drivers: Blender's event loop evaluates them
     turned = (live.rest_matrix.inverted() @ head.matrix_world).to_quaternion()
     assert turned.angle == pytest.approx(np.pi / 8, abs=1e-4)
     live.restore()

@@ -238,6 +238,7 @@ def test_live_apply_and_bake_drive_the_template_factors(ext, head, empty_scene):
     values = {k: 0.0 for k in live.keys}
     values.update({"EA angry": 0.7, "EA happy": 1.3})
     live.apply(DriveFrame(values, None, None, "angry", True))
+    bpy.context.view_layer.update()     # the factors go through drivers: Blender's event loop evaluates them
     assert node.inputs["Angry"].default_value == pytest.approx(0.7)
     assert node.inputs["Happy"].default_value == pytest.approx(1.0)        # clipped to a mix factor
     live.restore()

@@ -142,16 +142,50 @@ def panel_header_rows() -> list[int]:
             if dots(y) and dots(y + 3) and not band[y + 1].any() and not band[y + 2].any()]
 
 
-def toggle_panel(label: str):
-    """A real click on a top-level panel's header: opens a closed panel, closes an open one."""
-    rows = panel_header_rows()                     # in PANELS' order; the last ones may be below the fold
-    if not PANELS.index(label) < len(rows) <= len(PANELS):
-        raise RuntimeError(f"'{label}': found {len(rows)} panel headers ({rows}) for {len(PANELS)} panels")
-    _, _, region = sidebar()
-    click(region.x + 60, region.y + region.height - rows[PANELS.index(label)])
-    yield 0.5
-    mouse_away()
-    yield 0.5
+def panel_class(label: str):
+    return next(c for c in bpy.types.Panel.__subclasses__()
+                if c.bl_label == label and getattr(c, "bl_category", "") == "Avatar")
+
+
+def panel_is_open(label: str):
+    """Whether the sidebar draws the panel's body (``draw`` runs only for an open panel)."""
+    cls, calls = panel_class(label), []
+    original = cls.draw
+    cls.draw = lambda self, context: (calls.append(1), original(self, context))[1]
+    try:
+        sidebar()[2].tag_redraw()
+        yield 0.5
+    finally:
+        cls.draw = original
+    return bool(calls)
+
+
+def stable_header_rows():
+    """Header rows once two probes agree (an opening or closing panel slides for a moment)."""
+    rows = panel_header_rows()
+    for _ in range(10):
+        yield 0.3
+        again = panel_header_rows()
+        if again == rows:
+            return rows
+        rows = again
+    raise RuntimeError(f"the sidebar did not settle: {rows}")
+
+
+def set_panel_open(label: str, want_open: bool):
+    """Open or close a top-level panel with a real click on its header, and check that it did."""
+    for _ in range(3):
+        if (yield from panel_is_open(label)) == want_open:
+            return
+        rows = yield from stable_header_rows()      # in PANELS' order; the last may be below the fold
+        if not PANELS.index(label) < len(rows) <= len(PANELS):
+            raise RuntimeError(f"'{label}': found {len(rows)} panel headers ({rows}) for {len(PANELS)} panels")
+        _, _, region = sidebar()
+        click(region.x + 60, region.y + region.height - rows[PANELS.index(label)])
+        yield 0.5
+        mouse_away()
+        yield 0.5
+    raise RuntimeError(f"the '{label}' panel did not {'open' if want_open else 'close'}")
 
 
 class RedrawCounter:
@@ -239,6 +273,7 @@ def step_avatar():
                                          "seconds": time.perf_counter() - t0}
     yield 0.2
     head = bpy.data.objects["Avatar Head"]
+    op("view3d.view_axis", type='FRONT')
     op("view3d.view_selected")
     report["steps"]["avatar"] = {
         "timings": timings, "objects": sorted(o.name for o in bpy.data.objects),
@@ -324,7 +359,7 @@ def step_calibrate():
     s.calibration_frames, s.calibration_countdown = 6, 0.3     # in video time: neutral 9-14, smile 24-29
     s.calibration_classes = (True, True, False, False, False)      # the video shows neutral, then a smile
     s.calibration_path = str(OUT / "calibration.json")
-    yield from toggle_panel("Calibration")
+    yield from set_panel_open("Calibration", True)
     t0 = time.perf_counter()
     started = op("avatar.calibrate")
     calibrate = ext_module("operators.calibrate")
@@ -339,6 +374,7 @@ def step_calibrate():
     yield 0.5
     screenshot("06_calibrated")
     report["steps"]["calibrate"] = {
+        "panel_open": (yield from panel_is_open("Calibration")),
         "started": started, "seconds": time.perf_counter() - t0, "stages": stages,
         "accuracy": s.calibration_accuracy, "report": json.loads(s.calibration_report or "{}"),
         "file": s.calibration_path, "file_exists": Path(s.calibration_path).is_file(), "threads_after": our_threads()}
@@ -357,8 +393,8 @@ def step_bake():
     s = settings()
     s.video_path = str(LIVE_VIDEO)
     bake = ext_module("operators.bake")
-    yield from toggle_panel("Calibration")         # closed again: the Bake panel fits below
-    yield from toggle_panel("Bake")
+    yield from set_panel_open("Calibration", False)      # the Bake panel then fits below
+    yield from set_panel_open("Bake", True)
     t0 = time.perf_counter()
     started = op("avatar.bake_video")              # no filepath: the scene's video, as the issue asks
     progress, shot = [], False
@@ -373,6 +409,7 @@ def step_bake():
     keys = _keys(head)
     screenshot("08_baked")
     out = {"started": started, "seconds": seconds, "progress": progress, "message": s.bake_message,
+           "panel_open": (yield from panel_is_open("Bake")),
            "total": s.bake_frames_total, "keys": keys, "threads_after": our_threads()}
 
     # a second bake, cancelled half-way: nothing written

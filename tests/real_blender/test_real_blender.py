@@ -79,17 +79,20 @@ def test_live_mode_runs_through_the_real_timer_and_stops_clean(session):
     assert all(v == 0 for v in live["values_after"].values())        # back to neutral
 
 
-def test_live_mode_redraws_the_viewport_at_most_once_per_frame(session):
-    """The viewport redraws once per applied frame at most, and the sidebar no more often than it.
+def test_live_mode_redraws_only_what_changed(session):
+    """Per frame, only the viewport redraws; the sidebar and the Properties editor at the panel's rate.
 
-    Shape-key values are written in bulk without notifiers (operators/drive.py KeyValues). The head's
-    transform and the template factors still send RNA notifiers, which redraw the Properties editor and
-    the Outliner once per frame too: measured here and reported, not yet avoided.
+    Key values are written in bulk without notifiers (operators/drive.py KeyValues); the head's pose and
+    the templates' mix go through drivers while live (operators/live_channels.py). What is left is the
+    panel's own refresh (5 a second: the fps, latency and label properties) and the preview image.
     """
     live = session["steps"]["live"]
     for view in ("visible", "hidden"):
-        sample = live[view]
-        assert sample["redraws_per_s"]["view3d"] <= 1.2 * sample["fps"] + 1.0, (view, sample)
+        sample, rate = live[view], live[view]["redraws_per_s"]
+        assert rate["view3d"] <= 1.2 * sample["fps"] + 1.0, (view, sample)
+        assert rate["outliner"] < 1.0, (view, rate)                  # nothing of its content changes
+        assert rate["properties"] <= 6.0, (view, rate)               # the panel's refresh rate at most
+    assert live["hidden"]["redraws_per_s"]["properties"] < 0.7 * live["hidden"]["fps"]
     visible = live["visible"]["redraws_per_s"]
     assert 0 < visible["view3d"] and visible["sidebar"] <= visible["view3d"] + 6.0
 
@@ -106,6 +109,7 @@ def test_a_missing_webcam_gives_a_clear_message(session):
 def test_the_calibration_wizard_learns_the_sample_video(session):
     calibration = session["steps"]["calibrate"]
     assert calibration["started"] == ["RUNNING_MODAL"] and calibration["file_exists"]
+    assert calibration["panel_open"]                   # opened by a real click on its header
     assert calibration["stages"][-1] == "done"          # recording a video's frames is quicker than a poll
     assert calibration["report"]["classes"] == ["neutral", "happy"]
     assert calibration["accuracy"] >= 0.9, calibration["report"]
@@ -115,6 +119,7 @@ def test_the_calibration_wizard_learns_the_sample_video(session):
 def test_modal_bake_keys_every_frame_and_a_cancelled_one_writes_nothing(session):
     bake = session["steps"]["bake"]
     assert bake["started"] == ["RUNNING_MODAL"]                      # no filepath: the scene's video
+    assert bake["panel_open"]
     assert bake["total"] == 472 and bake["message"].startswith("Baked 472 frames")
     progress = [p for p in bake["progress"] if p]
     assert len(set(progress)) >= 3 and progress == sorted(progress)   # the panel's progress moved forward
