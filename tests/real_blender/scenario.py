@@ -447,12 +447,19 @@ def step_disable_while_live():
                 "panel": hasattr(bpy.types, "VIEW3D_PT_emotional_avatar")}
     addon_utils.enable(MODULE, default_set=True)
     yield 1.0
-    report["steps"]["disable_while_live"] = {
-        "started": started, "applied_before": applied, "disabled": disabled,
-        "reenabled": {"enabled": MODULE in bpy.context.preferences.addons,
-                      "panel": hasattr(bpy.types, "VIEW3D_PT_emotional_avatar"),
-                      "live_running": bpy.context.scene.emotional_avatar.live_running}}
+    reenabled = {"enabled": MODULE in bpy.context.preferences.addons,
+                 "panel": hasattr(bpy.types, "VIEW3D_PT_emotional_avatar"),
+                 "live_running": bpy.context.scene.emotional_avatar.live_running}
     screenshot("09_reenabled")
+    again = {"started": op("avatar.live")}                  # the re-enabled extension runs live mode again
+    yield 4.0
+    run = ext_module("operators.live").active_run()
+    again["applied"] = run.applied if run is not None else 0
+    again["stopped"] = op("avatar.live_stop") if run is not None else []
+    yield 0.5
+    again["threads_after"] = our_threads()
+    report["steps"]["disable_while_live"] = {"started": started, "applied_before": applied, "disabled": disabled,
+                                             "reenabled": reenabled, "live_again": again}
 
 
 def step_reports():

@@ -144,6 +144,9 @@ def test_disabling_the_extension_during_live_mode_stops_it_cleanly(session):
     assert step["started"] == ["RUNNING_MODAL"] and step["applied_before"] >= 1
     assert step["disabled"] == {"enabled": False, "threads": [], "panel": False}
     assert step["reenabled"] == {"enabled": True, "panel": True, "live_running": False}
+    again = step["live_again"]
+    assert again["started"] == ["RUNNING_MODAL"] and again["applied"] >= 1
+    assert again["stopped"] == ["FINISHED"] and again["threads_after"] == []
 
 
 def test_screenshots_of_the_sidebar_in_each_state(session):
