@@ -10,7 +10,7 @@ import numpy as np
 import bpy
 
 from ..emotional_avatar.errors import OutputError
-from ..emotional_avatar.files import write_bytes
+from ..emotional_avatar.files import atomic_path, write_bytes
 from .jobs import apply_default_templates, bake_onto, default_scene, save_blend
 from .preview import add_camera_and_lights, configure_render, render_png
 
@@ -91,7 +91,8 @@ def run_demo(out_dir: Path, engine: str = "cycles", samples: int = 24, resolutio
         fps = scene.render.fps / scene.render.fps_base
         scene.frame_set(int(round(scene.frame_start + report.times[happiest] * fps)))
     t = time.perf_counter()
-    render_png(scene, str(written["preview"]))
+    with atomic_path(written["preview"], what="preview") as temp:
+        render_png(scene, str(temp))
     log(f"rendered {written['preview']} ({engine}, {time.perf_counter() - t:.1f} s)")
     if report is not None and sheet_frames > 0:
         written["sheet"] = render_contact_sheet(scene, head, Path(video), report,

@@ -13,7 +13,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import InvalidInputError
-from ..files import atomic_write, read_json, write_text
+from ..files import atomic_write, parse_json, read_json, write_text
 from ..mesh import PolyMesh
 from .closest import Surface
 
@@ -139,6 +139,11 @@ class Binding:
                       float(weights["ks"]), float(weights["kb"]))
         binding.validate()
         return binding
+
+    @classmethod
+    def from_json(cls, text: str) -> "Binding":
+        """Build from JSON text (e.g. a Text datablock), bounded like a file (``files.parse_json``)."""
+        return cls.from_dict(parse_json(text, "accessory binding"))
 
     def validate(self) -> None:
         """Raise InvalidInputError when fields disagree in size or point outside their meshes."""

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..animation import EXPRESSIONS
 from ..errors import InvalidInputError
+from ..files import read_json, write_bytes, write_text
 from ..handles.layout import HANDLE_LANDMARKS
 
 FORMAT = "emotional_avatar.template"
@@ -115,10 +116,7 @@ def load_user_template(image_path, points_path=None, name: str | None = None) ->
     image = np.ascontiguousarray(image[..., [2, 1, 0, 3]])              # OpenCV's BGRA -> RGBA
     if not points_path.is_file():
         raise InvalidInputError(f"template points not found: {points_path} (a JSON of landmark -> [x, y])")
-    try:
-        doc = json.loads(points_path.read_text())
-    except (UnicodeDecodeError, ValueError) as exc:
-        raise InvalidInputError(f"template points {points_path.name} are not JSON ({exc})") from None
+    doc = read_json(points_path, "template points")
     if not isinstance(doc, dict) or doc.get("format", FORMAT) != FORMAT or doc.get("version", VERSION) != VERSION:
         raise InvalidInputError(f"template points {points_path.name} have an unknown format")
     emotion = doc.get("emotion")
@@ -128,11 +126,15 @@ def load_user_template(image_path, points_path=None, name: str | None = None) ->
 
 
 def save_template(template: Template, image_path) -> Path:
-    """Write ``template`` as PNG + JSON (the format load_user_template reads); returns the JSON path."""
+    """Write ``template`` as PNG + JSON (the format load_user_template reads), each atomically
+    (``files.write_bytes``); returns the JSON path."""
     import cv2
 
     image_path = Path(image_path)
-    cv2.imwrite(str(image_path), np.ascontiguousarray(template.image[..., [2, 1, 0, 3]]))
+    ok, encoded = cv2.imencode(".png", np.ascontiguousarray(template.image[..., [2, 1, 0, 3]]))
+    if not ok:
+        raise InvalidInputError(f"template {template.name}: OpenCV could not encode its image")
     points_path = image_path.with_suffix(".json")
-    points_path.write_text(template.points_json())
+    write_bytes(image_path, encoded.tobytes(), what="template image")
+    write_text(points_path, template.points_json(), what="template points")
     return points_path

@@ -177,3 +177,12 @@ def _with(text: str, path: tuple, value) -> str:
     doc = json.loads(text)
     _set(doc, path, value)
     return json.dumps(doc)
+
+
+def test_a_binding_from_text_is_bounded_too(files):
+    """Bindings stored in a .blend's Text datablock come as text: the same bounds as a file."""
+    text = (files / "binding.json").read_text()
+    assert Binding.from_json(text).n_face_vertices == json.loads(text)["n_face_vertices"]
+    for bad in (DEEP, text.replace('"ks": 0.1', '"ks": Infinity'), text[:100]):
+        with pytest.raises(AvatarError):
+            Binding.from_json(bad)

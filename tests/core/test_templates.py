@@ -97,7 +97,7 @@ def test_user_template_without_alpha_is_refused(tmp_path):
 
 
 @pytest.mark.parametrize("text, message", [
-    ("{not json", "not JSON"),
+    ("{not json", "not valid JSON"),
     (json.dumps({"format": "something.else", "points": {}}), "unknown format"),
     (json.dumps({"points": {"1": [10, 10], "33": [20, 10]}}), "at least 6"),
     (json.dumps({"points": {str(k): [10 + k, 20] for k in (1, 33, 263, 61, 291, 152)}}), "one line"),
