@@ -137,7 +137,8 @@ def _numbers(value, shape: tuple, what: str) -> np.ndarray:
     want = tuple(len(a) if s is None else s for s in shape)
     if (a.shape != want or _has_text(value)
             or (shape[0] is None and not 2 <= len(a) <= MAX_FRAMES)):
-        raise InvalidInputError(f"{what} is malformed: must be {'x'.join('T' if s is None else str(s) for s in shape)} numbers "
+        layout = "x".join("T" if s is None else str(s) for s in shape)
+        raise InvalidInputError(f"{what} is malformed: must be {layout} numbers "
                                 f"(T in 2..{MAX_FRAMES}), got shape {a.shape}")
     if not np.isfinite(a).all() or np.abs(a).max(initial=0.0) > MAX_MAGNITUDE:
         raise InvalidInputError(f"{what} holds values that are not finite or beyond +-{MAX_MAGNITUDE:g}")

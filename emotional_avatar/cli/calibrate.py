@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 HELP = "train the per-user expression classifier from a video, image or folder per expression"
 
 
@@ -33,8 +35,9 @@ def check(args) -> None:
     integer(args.max_frames, "--max-frames", 1, 100_000)
     integer(args.folds, "--folds", 2, 100)
     paths = {label: getattr(args, label) for label in CLASSES}
-    for i, (label, path) in enumerate(paths.items()):
-        for other, seen in list(paths.items())[:i]:
+    files = [(label, path) for label, path in paths.items() if Path(path).exists()]   # not camera indices
+    for i, (label, path) in enumerate(files):
+        for other, seen in files[:i]:
             if same_file(path, seen):
                 raise InvalidInputError(f"--{label} and --{other} are the same recording ({path}): "
                                         "give each expression its own video, image or folder")

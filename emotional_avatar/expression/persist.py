@@ -59,7 +59,8 @@ def _read_array(doc, shape_tail: tuple, what: str, ndim: int | None = None) -> n
     try:
         a = np.asarray(doc["data"], dtype=np.float64).reshape(shape)
     except (ValueError, OverflowError) as exc:
-        raise InvalidInputError(f"calibration file: '{what}' has {len(doc['data'])} values, not shape {shape}") from None
+        raise InvalidInputError(f"calibration file: '{what}' has {len(doc['data'])} values, "
+                                f"not shape {shape}") from None
     if not np.isfinite(a).all() or np.abs(a).max(initial=0.0) > MAX_MAGNITUDE:
         raise InvalidInputError(f"calibration file: '{what}' holds values that are not finite or beyond "
                                 f"+-{MAX_MAGNITUDE:g}")

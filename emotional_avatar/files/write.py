@@ -82,7 +82,8 @@ def atomic_path(path: str | os.PathLike, inputs=(), what: str = "output"):
     """A fresh path in a private temp folder beside ``path`` for writers that take a file name
     (Blender's save, OpenCV); on a clean exit the file written there replaces ``path``.
 
-    The block must write the file; if it raises, or writes nothing, ``path`` is left as it was. Yields the temp path; the target is resolved and checked first (``check_output``).
+    The block must write the file; if it raises, or writes nothing, ``path`` is left as it was.
+    Yields the temp path; the target is resolved and checked first (``check_output``).
     """
     target = check_output(path, inputs, what)
     try:
