@@ -16,10 +16,14 @@ import numpy as np
 
 from ..deform import DeformationBasis
 from ..errors import InvalidInputError
+from ..files import parse_json
 from ..mesh import PolyMesh
 
 FORMAT = "emotional_avatar.rig"
 VERSION = 1
+MAX_VERTICES = 10_000_000
+MAX_STIFFNESS = 1e6
+MAX_MAGNITUDE = 1e6         # the pivot, in the mesh's units
 
 
 class MeshChangedError(InvalidInputError):
@@ -83,23 +87,32 @@ class AvatarRig:
     @classmethod
     def from_json(cls, text: str) -> "AvatarRig":
         """Parse and validate; any problem is an InvalidInputError naming it."""
+        if not isinstance(text, str):
+            raise InvalidInputError("avatar set-up data is not text: run Avatar Set-up again")
         try:
-            doc = json.loads(text)
-        except (TypeError, ValueError) as exc:
-            raise InvalidInputError(f"avatar set-up data is not JSON ({exc}): run Avatar Set-up again") from None
+            doc = parse_json(text, "avatar set-up data")
+        except InvalidInputError:
+            raise InvalidInputError("avatar set-up data is not JSON (damaged or nested too deeply): "
+                                    "run Avatar Set-up again") from None
         if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
             raise InvalidInputError("avatar set-up data has an unknown format: run Avatar Set-up again")
-        try:
-            n = int(doc["n_vertices"])
-            handles = np.asarray(doc["handle_vertices"], dtype=np.int64)
-            fixed = np.asarray(doc["fixed_vertices"], dtype=np.int64)
-            rig = cls(handles, fixed, n, str(doc["mesh_fingerprint"]),
-                      np.asarray(doc["pivot"], dtype=np.float64).reshape(3), float(doc["ks"]), float(doc["kb"]))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InvalidInputError(f"avatar set-up data is malformed ({exc}): run Avatar Set-up again") from None
-        for name, idx in (("handle", handles), ("fixed", fixed)):
-            if idx.ndim != 1 or (len(idx) and (idx.min() < 0 or idx.max() >= n)):
+        n, ks, kb = doc.get("n_vertices"), doc.get("ks"), doc.get("kb")
+        pivot = doc.get("pivot")
+        if (type(n) is not int or not 0 < n <= MAX_VERTICES or not isinstance(doc.get("mesh_fingerprint"), str)
+                or not all(type(w) in (int, float) and 0 <= w <= MAX_STIFFNESS for w in (ks, kb)) or ks + kb <= 0
+                or not (isinstance(pivot, list) and len(pivot) == 3
+                        and all(type(v) in (int, float) and abs(v) <= MAX_MAGNITUDE for v in pivot))):
+            raise InvalidInputError(f"avatar set-up data is malformed (n_vertices in 1..{MAX_VERTICES}, a text "
+                                    f"fingerprint, finite ks and kb >= 0, a pivot of 3 numbers): run Avatar Set-up "
+                                    "again")
+        for name in ("handle", "fixed"):
+            idx = doc.get(f"{name}_vertices")
+            if not (isinstance(idx, list) and all(type(i) is int and 0 <= i < n for i in idx)):
                 raise InvalidInputError(f"avatar set-up data has invalid {name} vertices: run Avatar Set-up again")
+        handles, fixed = (np.asarray(doc[f"{name}_vertices"], dtype=np.int64).reshape(-1)
+                          for name in ("handle", "fixed"))
+        rig = cls(handles, fixed, n, doc["mesh_fingerprint"], np.asarray(pivot, dtype=np.float64),
+                  float(ks), float(kb))
         if len(np.unique(handles)) != len(handles):
             raise InvalidInputError("avatar set-up data lists a handle twice: run Avatar Set-up again")
         return rig

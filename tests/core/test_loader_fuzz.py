@@ -166,6 +166,31 @@ def test_damaged_displacement_sets_give_one_line_errors(files, tmp_path):
         assert message is not None or (label, mutant) in cases, label
 
 
+def test_damaged_rig_data_gives_one_line_errors():
+    """The rig set-up keeps in the .blend (a custom property holding JSON text), made for the default avatar."""
+    from emotional_avatar.animation.rig import AvatarRig
+    from emotional_avatar.avatar import load_default_avatar
+    from emotional_avatar.templates.avatar import default_handle_vertices
+
+    head = load_default_avatar().head
+    fixed = np.flatnonzero(head.vertices[:, 1] < head.vertices[:, 1].min() + 0.3)
+    text = AvatarRig.create(head, default_handle_vertices(), fixed).to_json()
+    AvatarRig.from_json(text).check(head)
+    must_fail = [("ks Infinity", _with(text, ("ks",), float("inf"))),
+                 ("handle 2**70", _with(text, ("handle_vertices",), [2 ** 70])),
+                 ("n_vertices Infinity", _with(text, ("n_vertices",), float("inf"))),
+                 ("pivot NaN", _with(text, ("pivot",), [0.0, float("nan"), 0.0]))]
+    for label, mutant in _mutants(json.loads(text), 24, seed=4) + _file_faults(text) + must_fail:
+        try:
+            AvatarRig.from_json(mutant)
+        except AvatarError as exc:
+            assert "\n" not in str(exc), label
+        except Exception as exc:                               # noqa: BLE001
+            pytest.fail(f"{label}: {type(exc).__name__}: {exc}"[:400], pytrace=False)
+        else:
+            assert (label, mutant) not in must_fail, label
+
+
 def test_ks_infinity_is_refused_on_a_binding_in_memory(files):
     binding = Binding.load(files / "binding.json")
     binding.ks = float("inf")
