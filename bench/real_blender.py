@@ -10,6 +10,8 @@ What each figure includes:
 - main-thread tick: one live timer tick's work (take the result, write keys and mesh, the preview,
   the panel), without Blender's own depsgraph evaluation and redraw that follow it;
 - redraws: draw-handler calls per second of the 3D view, the sidebar, Properties and the Outliner;
+- event-loop gap: time between two passes of Blender's event loop (a timer asking to run at once),
+  i.e. how long the UI is unresponsive at a stretch, our tick, depsgraph and redraws included;
 - bake rate: the modal bake of the 472-frame sample, from the click to the keys written (model load
   and the basis fits included).
 """
@@ -44,6 +46,8 @@ def figures(report: dict) -> list[tuple[str, str]]:
              f"{live['fps']:.1f} fps / {live['latency_ms']['median']:.0f} ms, {live['latency_ms']['p95']:.0f} ms"),
             (f"live, 3D view {view}: main-thread tick median, p95",
              f"{live['tick_ms']['median']:.1f} ms, {live['tick_ms']['p95']:.1f} ms"),
+            (f"live, 3D view {view}: event-loop gap median, p95 (UI unresponsive at a stretch)",
+             f"{live['loop_gap_ms']['median']:.0f} ms, {live['loop_gap_ms']['p95']:.0f} ms"),
             (f"live, 3D view {view}: redraws/s (3D view, sidebar, Properties, Outliner)",
              ", ".join(f"{rd[k]:.1f}" for k in ("view3d", "sidebar", "properties", "outliner"))),
         ]

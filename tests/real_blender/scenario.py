@@ -212,6 +212,26 @@ class RedrawCounter:
             space.draw_handler_remove(handle, region)
 
 
+class LoopGaps:
+    """Time between passes of Blender's event loop (a timer that asks to run again at once): how long
+    the UI is unresponsive at a stretch, redraws and depsgraph evaluation included."""
+
+    def __init__(self):
+        self.gaps, self.running, self.last = [], True, time.perf_counter()
+        bpy.app.timers.register(self._tick, first_interval=0.0)
+
+    def _tick(self):
+        now = time.perf_counter()
+        self.gaps.append(now - self.last)
+        self.last = now
+        return 0.0 if self.running else None
+
+    def stop(self) -> dict:
+        self.running = False
+        return {"median": 1000 * percentile(self.gaps, 0.5), "p95": 1000 * percentile(self.gaps, 0.95),
+                "max": 1000 * max(self.gaps, default=0.0)}
+
+
 def percentile(values, q: float) -> float:
     values = sorted(values)
     return values[min(len(values) - 1, int(q * len(values)))] if values else float("nan")
@@ -290,6 +310,7 @@ def _sample_live(seconds: float, counter: RedrawCounter):
     applied0, ticks0 = run.applied, run.ticks
     run.latencies.clear(), run.tick_seconds.clear()
     counter.take()
+    gaps = LoopGaps()
     t0 = time.perf_counter()
     panel = []
     while time.perf_counter() - t0 < seconds and live.active_run() is run:
@@ -298,6 +319,7 @@ def _sample_live(seconds: float, counter: RedrawCounter):
     elapsed = time.perf_counter() - t0
     redraws = counter.take()
     return {
+        "loop_gap_ms": gaps.stop(),
         "seconds": elapsed, "applied": run.applied - applied0, "ticks": run.ticks - ticks0,
         "fps": (run.applied - applied0) / elapsed,
         "latency_ms": {"median": 1000 * percentile(run.latencies, 0.5), "p95": 1000 * percentile(run.latencies, 0.95)},
