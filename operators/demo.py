@@ -84,7 +84,7 @@ def run_demo(out_dir: Path, engine: str = "cycles", samples: int = 24, resolutio
     add_camera_and_lights(scene, head)
     configure_render(scene, engine, resolution, samples)
     written = {"blend": out_dir / "avatar.blend", "preview": out_dir / "avatar.png"}
-    save_blend(written["blend"], (video,), "demo .blend")
+    save_blend(written["blend"], (video,), "demo .blend", backup=False)    # the demo's own folder, remade each run
     log(f"saved {written['blend']}")
     if report is not None:                         # preview at the baked frame that is happiest
         happiest = int(np.argmax(report.channel("EA happy")))

@@ -68,19 +68,20 @@ def bake_onto(obj: bpy.types.Object, video: Path, calibration: Path | None = Non
     return report
 
 
-def save_blend(out: Path, inputs=(), what: str = "--out") -> Path | None:
+def save_blend(out: Path, inputs=(), what: str = "--out", backup: bool = True) -> Path | None:
     """Save the current file as a copy at ``out`` through the project's writer; returns the backup made.
 
     Blender writes a temp file beside ``out`` (``copy=True``: the open file keeps its own path), which
     then replaces ``out``; a previous ``out`` is kept as ``out1``, ``out2``, ... rather than Blender's one
-    rotating ``.blend1``, so two runs never lose the original.
+    rotating ``.blend1``, so two runs never lose the original (``backup=False``: outputs the command
+    remakes in its own folder, such as the demo's).
     """
     from ..emotional_avatar.files import atomic_path, keep_backup
 
     made = {}
     with atomic_path(out, inputs, what) as temp:
         bpy.ops.wm.save_as_mainfile(filepath=str(temp), copy=True)
-        made["backup"] = keep_backup(out)
+        made["backup"] = keep_backup(out) if backup else None
     return made["backup"]
 
 
