@@ -30,6 +30,26 @@ def _give_the_mouth_its_material(mesh: bpy.types.Mesh, polygons) -> None:
     mesh.polygons.foreach_set("material_index", index)
 
 
+IRIS_COS = 0.91                        # polygons within ~24 degrees of the gaze: iris and pupil (as the shader's ramp)
+
+
+def _give_the_iris_its_material(mesh: bpy.types.Mesh, eye_material: bpy.types.Material) -> None:
+    """The iris and pupil take a second slot: the same shader (renders do not change), a dark viewport colour.
+
+    The eye shader draws the iris by angle, which the solid viewport (where people watch live mode) never
+    shows: there the eyes were blank white discs.
+    """
+    iris = eye_material.copy()
+    iris.name = "Avatar Iris"
+    iris.diffuse_color = (0.12, 0.07, 0.035, 1.0)
+    mesh.materials.append(iris)
+    centres = np.empty(len(mesh.polygons) * 3, dtype=np.float32)
+    mesh.polygons.foreach_get("center", centres)
+    centres = centres.reshape(-1, 3)
+    cosine = centres[:, 2] / np.linalg.norm(centres, axis=1)         # the gaze is the sphere's +Z pole
+    mesh.polygons.foreach_set("material_index", (cosine > IRIS_COS).astype(np.int32))
+
+
 def add_default_avatar(collection: bpy.types.Collection) -> bpy.types.Object:
     """Create the default avatar in ``collection``; returns the head object (eyes are its children)."""
     avatar = load_default_avatar()
@@ -45,6 +65,7 @@ def add_default_avatar(collection: bpy.types.Collection) -> bpy.types.Object:
     eye_material = make_eye_material()
     eye_mesh = mesh_from_polymesh("Avatar Eye", uv_sphere(avatar.eye_radius))
     eye_mesh.materials.append(eye_material)
+    _give_the_iris_its_material(eye_mesh, eye_material)
     for side, centre in zip(("L", "R"), avatar.eye_centres):
         eye = bpy.data.objects.new(f"Avatar Eye.{side}", eye_mesh)
         eye.parent = head

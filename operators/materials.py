@@ -101,5 +101,5 @@ def make_eye_material(name: str = "Avatar Eye") -> bpy.types.Material:
     links.new(ramp.outputs["Color"], bsdf.inputs["Base Color"])
     set_input(bsdf, ("Roughness",), 0.08)
     set_input(bsdf, ("Coat Weight", "Clearcoat"), 0.6)
-    mat.diffuse_color = (0.9, 0.9, 0.9, 1.0)
+    mat.diffuse_color = (0.9, 0.9, 0.9, 1.0)              # the sclera; the iris slot is darker (avatar.py)
     return mat

@@ -2,6 +2,7 @@
 
 import numpy as np
 import bpy
+import mathutils
 
 from emotional_avatar.avatar import load_default_avatar
 
@@ -30,6 +31,20 @@ def test_add_default_avatar_builds_head_eyes_and_shape_keys(ext, empty_scene):
     nose = max(head.data.vertices, key=lambda v: v.co.z)
     assert (head.matrix_world @ nose.co).y < -0.1
     assert head.active_material.name.startswith("Avatar Skin")
+
+
+def test_the_eyes_show_an_iris_in_the_solid_viewport(ext, empty_scene):
+    """The solid viewport shows material colours only: the iris needs its own slot, facing the front."""
+    assert bpy.ops.avatar.add_default_avatar() == {'FINISHED'}
+    eye = bpy.data.objects["Avatar Eye.L"]
+    sclera, iris = eye.data.materials
+    assert max(sclera.diffuse_color[:3]) > 0.8 and max(iris.diffuse_color[:3]) < 0.2
+    assert iris.node_tree is not sclera.node_tree and len(iris.node_tree.nodes) == len(sclera.node_tree.nodes)
+    gaze = eye.matrix_world.to_3x3() @ mathutils.Vector((0, 0, 1))        # the sphere's +Z pole, in the world
+    assert gaze.normalized().y < -0.9                                    # looks out of the face (-Y)
+    index = np.array([p.material_index for p in eye.data.polygons])
+    front = np.array([p.center.z / p.center.length for p in eye.data.polygons])
+    assert 30 <= index.sum() <= 60 and front[index == 1].min() > 0.9 and front[index == 0].max() < 0.95
 
 
 def test_missing_avatar_file_is_reported_and_changes_nothing(ext, empty_scene, tmp_path, monkeypatch):
