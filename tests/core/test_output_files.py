@@ -29,13 +29,26 @@ def _one_error_line(stderr: str) -> str:
 
 
 @pytest.fixture
-def small_disk(tmp_path):
-    """A 64 KiB tmpfs (the test runs as root, as CI does): a disk that fills up."""
-    folder = tmp_path / "disk"
-    folder.mkdir()
-    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(folder)], check=True)
-    yield folder
-    subprocess.run(["umount", str(folder)], check=True)
+def tmpfs(tmp_path):
+    """``tmpfs(size)`` mounts a small tmpfs (the tests run as root, as CI does): a disk that fills up."""
+    mounted = []
+
+    def mount(size: str = "64k") -> Path:
+        folder = tmp_path / f"disk{len(mounted)}"
+        folder.mkdir()
+        subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(folder)], check=True)
+        mounted.append(folder)
+        return folder
+
+    yield mount
+    for folder in mounted:
+        subprocess.run(["umount", str(folder)], check=True)
+
+
+@pytest.fixture
+def small_disk(tmpfs):
+    """A 64 KiB disk."""
+    return tmpfs("64k")
 
 
 def _fill(path: Path) -> None:
@@ -107,6 +120,26 @@ def test_full_disk_keeps_the_previous_file_with_one_line(small_disk):
     assert "\n" not in message and "No space left" in message and "previous file is unchanged" in message
     assert out.read_bytes() == before and load_sets(out) == ({}, {})
     assert sorted(p.name for p in small_disk.iterdir()) == ["mine.json"]    # no temp left filling the disk
+
+
+def test_full_disk_keeps_the_previous_calibration(tmpfs):
+    """The issue's case: calibrate --out on a full disk destroyed the previous calibration."""
+    from emotional_avatar.expression import persist
+    from emotional_avatar.expression.calibration import calibrate
+    from trackdata import SMILE as SMILE_NAME, landmarks, segment_labels
+
+    marks, labels = landmarks(SMILE_NAME), segment_labels(SMILE_NAME)
+    classifier, report = calibrate({c: marks[labels[:len(marks)] == c] for c in ("neutral", "happy")}, folds=3)
+    small_disk = tmpfs("4m")
+    out = small_disk / "me.json"
+    persist.save(classifier, out, report)                     # the previous calibration fits on the disk
+    before = out.read_bytes()
+    _fill(small_disk / "filler")
+    with pytest.raises(OutputError, match="No space left") as caught:
+        persist.save(classifier, out, report)
+    assert "\n" not in str(caught.value) and out.read_bytes() == before
+    persist.load(out)
+    assert sorted(p.name for p in small_disk.iterdir()) == ["filler", "me.json"]
 
 
 def test_full_disk_through_the_cli_is_one_line_and_keeps_the_file(small_disk, tmp_path):
