@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import time
 
@@ -212,6 +213,21 @@ def _unconstrained(L: sp.csc_matrix, handles: np.ndarray, still: np.ndarray) -> 
     return np.flatnonzero(~anchored[labels])
 
 
+def one_blas_thread():
+    """A context with BLAS on one thread (threadpoolctl ships with scikit-learn).
+
+    SuperLU's many-column solve makes many small BLAS calls; OpenBLAS spreading each over threads that
+    wait for a busy second core made Add Default Accessories take 45.7 s instead of 2.9 s (bpy 4.5 module,
+    2 cores, another process running; 0.80 s of SuperLU solves instead of 43.1 s). On the 50k-vertex
+    benchmark the solve took 2.7 s on one thread and 6.7 s on two, the factorisation 3.3 s and 2.2 s.
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:               # the core without scikit-learn: BLAS as it is
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def _solve_block(A: sp.csc_matrix, free: np.ndarray, handles: np.ndarray) -> tuple[np.ndarray, float]:
     """``-A_ff^-1 A_fH`` as a dense ``(n_free, h)`` block from one sparse LU factorisation, and the
     seconds the factorisation took."""
@@ -232,7 +248,8 @@ def _solve_block(A: sp.csc_matrix, free: np.ndarray, handles: np.ndarray) -> tup
         shift = REGULARISATION * abs(A_ff.diagonal()).mean()
         lu = splu((A_ff + shift * sp.identity(A_ff.shape[0], format="csc")).tocsc(), permc_spec="COLAMD")
     seconds = time.perf_counter() - t0
-    block = lu.solve(-A_fh)
+    with one_blas_thread():           # the factorisation's big supernodes gain from threads; the solve loses
+        block = lu.solve(-A_fh)
     if not np.all(np.isfinite(block)):
         raise InvalidInputError("the deformation system is singular (degenerate mesh?)")
     return block, seconds
