@@ -89,6 +89,8 @@ class SceneSettings(bpy.types.PropertyGroup):
     live_running: BoolProperty(name="Live", default=False)
     live_fps: FloatProperty(name="FPS", default=0.0)
     live_latency_ms: FloatProperty(name="Latency", default=0.0)
+    live_redraw_ms: FloatProperty(name="Viewport Redraw", default=0.0,
+                                  description="Median time the 3D view takes to draw while live mode runs")
     live_label: StringProperty(name="Expression", default="")
     live_probabilities: FloatVectorProperty(name="Probabilities", size=5, min=0.0, max=1.0)
     live_message: StringProperty(name="Message", default="")

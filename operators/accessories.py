@@ -69,8 +69,12 @@ def default_accessory_options(face: bpy.types.Object, face_mesh: PolyMesh) -> di
     return {"eyebrows": {"brow_landmarks": brow_landmarks_from_handles(face_mesh.vertices, handles)}}
 
 
-def add_default_accessories(face: bpy.types.Object, names=DEFAULT_ACCESSORY_NAMES) -> list[bpy.types.Object]:
-    """Make the default beard / moustache / topknot / eyebrows for ``face``, register and bind them."""
+def add_default_accessories(face: bpy.types.Object, names=DEFAULT_ACCESSORY_NAMES,
+                            progress=lambda done: None) -> list[bpy.types.Object]:
+    """Make the default beard / moustache / topknot / eyebrows for ``face``, register and bind them.
+
+    ``progress(done)`` is called after each accessory's registration (for the window manager's bar).
+    """
     from ..emotional_avatar.accessories.default import DEFAULT_ACCESSORIES
 
     face_mesh = polymesh_from_mesh(face.data)
@@ -81,6 +85,7 @@ def add_default_accessories(face: bpy.types.Object, names=DEFAULT_ACCESSORY_NAME
         reg = register_accessory(face_mesh, accessory.mesh, st=(accessory.st_accessory, accessory.st_face),
                                  ld=accessory.ld, ks=accessory.ks, kb=accessory.kb)
         made.append((accessory, reg))
+        progress(len(made))
     return [_store(face, f"{face.name} {a.name.title()}", reg.vertices, a.mesh, reg.binding, a.colour)
             for a, reg in made]
 

@@ -19,7 +19,7 @@ import bpy
 from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 
 from ..properties import landmark_crop_shifts
-from .base import AvatarOperator, add_app_handlers, remove_app_handlers, SetUpAvatarPoll, WhileRunningPoll
+from .base import AvatarOperator, add_app_handlers, end_orphaned_modal_handlers, remove_app_handlers, SetUpAvatarPoll, WhileRunningPoll
 
 TIMER_STEP = 0.1                      # s; progress needs no more, and the finish waits at most this
 JOIN_TIMEOUT = 10.0                   # s; a basis fit in progress cannot be interrupted
@@ -139,7 +139,9 @@ def stop_bake(message: str = "") -> BakeRun | None:
     except (ReferenceError, AttributeError, RuntimeError):
         pass
     run.timer = None
-    run.operator = None
+    if run.operator is not None:          # its handler may still wait for an event
+        run.operator = None
+        end_orphaned_modal_handlers()
     try:
         settings = run.panel_settings()
         if settings is not None:

@@ -73,6 +73,30 @@ class WhileRunningPoll:
         return cls.running() is not None
 
 
+def end_orphaned_modal_handlers(seconds: float = 0.5) -> None:
+    """Give every window an event soon, so a stopped modal operator's handler ends before it is reused.
+
+    A modal operator stopped from outside (Stop, a file load, disabling the extension) keeps its window
+    handler until an event reaches it. When the extension is disabled its class goes away at once, and if
+    no event came first (a Preferences window has the mouse, say), adding the next modal handler after
+    re-enabling crashed Blender 4.3 (seen in tests/real_blender). A window timer sends that event; an app
+    timer, which outlives the extension's classes, removes it again.
+    """
+    wm = bpy.context.window_manager
+    if wm is None:
+        return
+    timers = [wm.event_timer_add(0.05, window=window) for window in wm.windows]
+
+    def remove_timers():
+        for timer in timers:
+            try:
+                wm.event_timer_remove(timer)
+            except (ReferenceError, RuntimeError, ValueError):
+                pass
+        return None                      # run once
+    bpy.app.timers.register(remove_timers, first_interval=seconds)
+
+
 def add_app_handlers(handlers, at_exit=None) -> None:
     """Append ``(handler list name, function)`` pairs to ``bpy.app.handlers`` (and an atexit hook)."""
     for name, handler in handlers:

@@ -13,7 +13,7 @@ from pathlib import Path
 import bpy
 
 from ..properties import CLASS_NAMES, landmark_crop_shifts
-from .base import AvatarOperator, add_app_handlers, remove_app_handlers, WhileRunningPoll
+from .base import AvatarOperator, add_app_handlers, end_orphaned_modal_handlers, remove_app_handlers, WhileRunningPoll
 from .live import TIMER_STEP, source_factory, write_preview
 
 _active: list = []          # [CalibrationRun]; module state for the same reason as live.py's
@@ -112,7 +112,9 @@ def stop_calibration() -> CalibrationRun | None:
         except (ReferenceError, AttributeError, RuntimeError):
             pass
         run.timer = None
-    run.operator = None
+    if run.operator is not None:          # its handler may still wait for an event
+        run.operator = None
+        end_orphaned_modal_handlers()
     try:
         bpy.context.scene.emotional_avatar.calibration_running = False
     except AttributeError:

@@ -18,7 +18,7 @@ from collections import deque
 import bpy
 
 from ..properties import landmark_crop_shifts
-from .base import AvatarOperator, add_app_handlers, remove_app_handlers, WhileRunningPoll
+from .base import AvatarOperator, add_app_handlers, end_orphaned_modal_handlers, remove_app_handlers, WhileRunningPoll
 
 PREVIEW_IMAGE = "EA Camera Preview"
 TIMER_STEP = 1.0 / 60.0               # s; ticks faster than the camera so a result waits < 17 ms
@@ -130,6 +130,7 @@ class LiveRun:
         self.last_report: tuple[str, str] | None = None   # the operator's final report (level, text)
         self.switch_interval = sys.getswitchinterval()      # restored on stop
         self.blas_limit = None
+        self.redraws = None                 # RedrawTimer of the 3D views, while live
 
 
 def active_run() -> LiveRun | None:
@@ -171,6 +172,9 @@ def start_live(context, obj) -> LiveRun:
     _active.append(run)
     sys.setswitchinterval(min(SWITCH_INTERVAL, run.switch_interval))
     run.blas_limit = _limit_blas_threads()
+    from .live_view import RedrawTimer
+
+    run.redraws = RedrawTimer()
     session.start()
     settings.live_running = True
     settings.live_message = "starting the camera..."
@@ -221,6 +225,8 @@ def _publish(run: LiveRun, settings, result) -> None:
         settings.live_fps = (len(times) - 1) / max(times[-1] - times[0], 1e-6)
     if run.latencies:
         settings.live_latency_ms = 1000.0 * sorted(run.latencies)[len(run.latencies) // 2]
+    if run.redraws is not None:
+        settings.live_redraw_ms = 1000.0 * run.redraws.median()
     if result is not None:
         analysis = result.analysis
         settings.live_label = result.drive.label or ("no face" if not result.drive.face_found else "")
@@ -251,13 +257,17 @@ def stop_live(restore: bool = True) -> LiveRun | None:
     sys.setswitchinterval(run.switch_interval)
     if run.blas_limit is not None:
         run.blas_limit.restore_original_limits()
+    if run.redraws is not None:
+        run.redraws.remove()
     if run.timer is not None:
         try:
             bpy.context.window_manager.event_timer_remove(run.timer)
         except (ReferenceError, AttributeError, RuntimeError):
             pass
         run.timer = None
-    run.operator = None
+    if run.operator is not None:         # its handler may still wait for an event
+        run.operator = None
+        end_orphaned_modal_handlers()
     if restore:
         try:
             run.avatar.restore()

@@ -162,15 +162,19 @@ def face_key_offsets(obj: bpy.types.Object) -> dict[str, np.ndarray]:
     return out
 
 
-def write_accessory_keys_for(obj: bpy.types.Object) -> None:
-    """Give every registered accessory of ``obj`` the exact counterpart of each face shape key."""
+def write_accessory_keys_for(obj: bpy.types.Object, progress=lambda done: None) -> None:
+    """Give every registered accessory of ``obj`` the exact counterpart of each face shape key.
+
+    ``progress(done)`` is called after each accessory.
+    """
     from .accessories import accessories_of, follower_for, write_accessory_keys
 
     accessories = accessories_of(obj)
     if accessories:
         offsets = face_key_offsets(obj)
-        for accessory in accessories:
+        for done, accessory in enumerate(accessories, 1):
             write_accessory_keys(accessory, follower_for(accessory), offsets)
+            progress(done)
 
 
 def basis_job(obj: bpy.types.Object):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import bpy
 from bpy.props import BoolProperty, StringProperty
 
@@ -65,10 +67,16 @@ class AVATAR_OT_add_default_accessories(ActiveMeshPoll, AvatarOperator):
 
         face = avatar_of(context)
         names = [n for n in DEFAULT_ACCESSORY_NAMES if getattr(self, n)]
-        made = add_default_accessories(face, names)
-        if face.data.shape_keys is not None:
-            write_accessory_keys_for(face)
-        self.report({'INFO'}, f"Added {', '.join(o.name for o in made)}")
+        wm = context.window_manager
+        wm.progress_begin(0, 2 * len(names))        # register each, then write each one's keys
+        try:
+            t0 = time.perf_counter()
+            made = add_default_accessories(face, names, progress=wm.progress_update)
+            if face.data.shape_keys is not None:
+                write_accessory_keys_for(face, progress=lambda done: wm.progress_update(len(names) + done))
+        finally:
+            wm.progress_end()
+        self.report({'INFO'}, f"Added {', '.join(o.name for o in made)} ({time.perf_counter() - t0:.1f} s)")
         return {'FINISHED'}
 
 

@@ -2,8 +2,21 @@
 
 import bpy
 
+from ..operators.live_view import SLOW_REDRAW, software_renderer
 from ..properties import CLASS_NAMES
 from .base import SidebarPanel
+
+
+def _draw_redraw_cost(layout, settings) -> None:
+    """The viewport's redraw time, and what to do when it holds live mode back (no GPU, say)."""
+    if settings.live_redraw_ms <= 0:
+        return
+    if settings.live_redraw_ms < 1000 * SLOW_REDRAW:
+        layout.label(text=f"Viewport redraw {settings.live_redraw_ms:.0f} ms")
+        return
+    col = layout.column(align=True)
+    col.label(text=f"Viewport redraw {settings.live_redraw_ms:.0f} ms: slow here", icon='ERROR')
+    col.label(text="Hide the 3D view for more frames")
 
 
 class VIEW3D_PT_emotional_avatar_live(SidebarPanel, bpy.types.Panel):
@@ -17,12 +30,18 @@ class VIEW3D_PT_emotional_avatar_live(SidebarPanel, bpy.types.Panel):
             row = layout.row()
             row.label(text=f"{settings.live_fps:.0f} fps")
             row.label(text=f"{settings.live_latency_ms:.0f} ms latency")
+            _draw_redraw_cost(layout, settings)
             layout.label(text=f"Expression: {settings.live_label or '...'}", icon='USER')
             col = layout.column(align=True)
             for i, name in enumerate(CLASS_NAMES):
                 col.prop(settings, "live_probabilities", index=i, text=name, slider=True)
         else:
             layout.operator("avatar.live", icon='PLAY')
+        row = layout.row(align=True)
+        row.operator("avatar.live_view", text="Live View", icon='VIEW_CAMERA').shading = 'SOLID'
+        with_templates = row.row(align=True)
+        with_templates.enabled = not software_renderer()      # Material Preview needs a GPU
+        with_templates.operator("avatar.live_view", text="With Templates", icon='MATERIAL').shading = 'MATERIAL'
         if settings.live_message:
             layout.label(text=settings.live_message, icon='INFO')
         col = layout.column()

@@ -66,10 +66,20 @@ def test_live_panel_while_running_shows_stop_fps_and_bars(ext, empty_scene, pane
     settings.live_label, settings.live_probabilities = "happy", (0.1, 0.8, 0.0, 0.05, 0.05)
     settings.live_message = "starting the camera..."
     layout = draw(bpy.types.VIEW3D_PT_emotional_avatar_live)
-    assert layout.operators() == ["avatar.live_stop"]
+    assert layout.operators() == ["avatar.live_stop", "avatar.live_view", "avatar.live_view"]
     assert "30 fps" in layout.labels() and "18 ms latency" in layout.labels() and "Expression: happy" in layout.labels()
     assert [v for k, v in layout.calls if k == "prop"].count("live_probabilities") == 5
+    assert "Viewport redraw" not in layout.labels()              # not measured yet
     _draw_all(panels)
+
+
+@pytest.mark.parametrize("redraw_ms, slow", [(12.0, False), (650.0, True)])
+def test_live_panel_says_when_the_viewport_is_too_slow(ext, empty_scene, redraw_ms, slow):
+    settings = bpy.context.scene.emotional_avatar
+    settings.live_running, settings.live_redraw_ms = True, redraw_ms
+    labels = draw(bpy.types.VIEW3D_PT_emotional_avatar_live).labels()
+    assert f"Viewport redraw {redraw_ms:.0f} ms" in labels
+    assert ("slow here" in labels) == slow and ("Hide the 3D view for more frames" in labels) == slow
 
 
 @pytest.mark.parametrize("stage", ["starting", "countdown", "recording", "training"])

@@ -16,6 +16,7 @@ failure still leaves what happened before it; the pytest side (``test_real_blend
 
 from __future__ import annotations
 
+import faulthandler
 import json
 import os
 import subprocess
@@ -67,6 +68,14 @@ def settings():
 
 def ext_module(name: str):
     return sys.modules[f"{MODULE}.{name}"]
+
+
+def modal_operators() -> list[str]:
+    """The main window's running modal operators ("stale" for one whose class is gone)."""
+    try:
+        return [op.bl_idname for op in bpy.context.window_manager.windows[0].modal_operators]
+    except (ValueError, RuntimeError, AttributeError):
+        return ["stale"]
 
 
 def our_threads() -> list[str]:
@@ -340,6 +349,20 @@ def step_live():
     out["visible"] = yield from _sample_live(20.0, counter)
     screenshot("03_live")
     screenshot("03_live_window", crop_sidebar=False)
+    result = op("avatar.live_view", 'EXEC_DEFAULT', shading='SOLID')      # Live View: framed, viewport colours
+    yield 3.0
+    sample = yield from _sample_live(10.0, counter)
+    sample.update(result=result, redraw_ms=settings().live_redraw_ms, shading=view3d()[1].spaces.active.shading.type)
+    out["live_view_solid"] = sample
+    screenshot("03_live_view_solid")
+    screenshot("03_live_view_solid_window", crop_sidebar=False)
+    try:                                           # with the templates: refused where no GPU draws
+        out["live_view_material"] = {"result": op("avatar.live_view", 'EXEC_DEFAULT', shading='MATERIAL')}
+    except RuntimeError as exc:
+        out["live_view_material"] = {"refused": str(exc)}
+    out["live_view_material"]["shading"] = view3d()[1].spaces.active.shading.type
+    out["renderer"] = __import__("gpu").platform.renderer_get()
+    op("avatar.live_view", 'EXEC_DEFAULT', shading='SOLID')
     window, area, _ = view3d()
     area.ui_type = 'TEXT_EDITOR'                   # the 3D view hidden: what the viewport costs
     out["hidden"] = yield from _sample_live(10.0, counter)
@@ -459,14 +482,14 @@ def step_disable_while_live():
     s = settings()
     s.source_kind, s.video_path, s.calibration_path = 'VIDEO', str(LIVE_VIDEO), ""
     started = op("avatar.live")
-    yield 4.0
+    yield 1.0                                    # the models may still be loading: the hard case
     applied = ext_module("operators.live").active_run().applied
     import addon_utils
 
     addon_utils.disable(MODULE, default_set=True)
     yield 1.0
     disabled = {"enabled": MODULE in bpy.context.preferences.addons, "threads": our_threads(),
-                "panel": hasattr(bpy.types, "VIEW3D_PT_emotional_avatar")}
+                "panel": hasattr(bpy.types, "VIEW3D_PT_emotional_avatar"), "modal_operators": modal_operators()}
     addon_utils.enable(MODULE, default_set=True)
     yield 1.0
     reenabled = {"enabled": MODULE in bpy.context.preferences.addons,
@@ -522,5 +545,6 @@ def _tick():
 
 
 OUT.mkdir(parents=True, exist_ok=True)
+faulthandler.enable()             # a crash of Blender's C code prints the Python line that led to it
 save_report()
 bpy.app.timers.register(_tick, first_interval=2.0)

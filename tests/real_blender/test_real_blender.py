@@ -96,6 +96,17 @@ def test_live_mode_redraws_only_what_changed(session):
     assert 0 < visible["view3d"] and visible["sidebar"] <= visible["view3d"] + 6.0
 
 
+def test_live_view_frames_the_face_and_reports_its_redraw_cost(session):
+    live = session["steps"]["live"]
+    solid, material = live["live_view_solid"], live["live_view_material"]
+    assert solid["result"] == ["FINISHED"] and solid["shading"] == 'SOLID' and solid["applied"] >= 3
+    assert 0 < solid["redraw_ms"]                                      # what the panel shows
+    # Xvfb draws with llvmpipe: Material Preview froze the window ~2.5 min there, so it is refused, saying why
+    assert "llvmpipe" in live["renderer"]
+    assert "Material Preview needs a GPU" in material["refused"] and material["shading"] == 'SOLID'
+
+
+
 def test_a_missing_webcam_gives_a_clear_message(session):
     missing = session["steps"]["webcam_missing"]
     assert not missing["running"] and missing["threads_after"] == []
@@ -140,8 +151,10 @@ def test_the_saved_file_reopens_with_its_keys_in_a_new_blender(session):
 
 def test_disabling_the_extension_during_live_mode_stops_it_cleanly(session):
     step = session["steps"]["disable_while_live"]
-    assert step["started"] == ["RUNNING_MODAL"] and step["applied_before"] >= 1
-    assert step["disabled"] == {"enabled": False, "threads": [], "panel": False}
+    assert step["started"] == ["RUNNING_MODAL"]            # disabled 1 s in: the models may still be loading
+    # the stopped operator's window handler is gone before its class could be needed again (a stale one
+    # crashed Blender 4.3 when live mode started after re-enabling)
+    assert step["disabled"] == {"enabled": False, "threads": [], "panel": False, "modal_operators": []}
     assert step["reenabled"] == {"enabled": True, "panel": True, "live_running": False}
     again = step["live_again"]
     assert again["started"] == ["RUNNING_MODAL"] and again["applied"] >= 1
@@ -150,6 +163,7 @@ def test_disabling_the_extension_during_live_mode_stops_it_cleanly(session):
 
 def test_screenshots_of_the_sidebar_in_each_state(session):
     shots = set(session["screenshots"])
-    assert {"01_installed.png", "02_avatar.png", "03_live.png", "07_baking.png", "08_baked.png"} <= shots
+    assert {"01_installed.png", "02_avatar.png", "03_live.png", "03_live_view_solid.png",
+            "07_baking.png", "08_baked.png"} <= shots
     for name in shots:
         assert (OUT / name).stat().st_size > 10_000
