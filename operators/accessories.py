@@ -117,9 +117,11 @@ def _follower_inputs(obj: bpy.types.Object):
     from ..emotional_avatar.animation.rig import fingerprint
 
     text = obj.get(BINDING_PROP)
+    if not isinstance(text, str):
+        raise AvatarError(f"'{obj.name}' has no binding: register it again")
     try:
-        binding = Binding.from_dict(json.loads(text))
-    except (KeyError, TypeError, ValueError) as exc:
+        binding = Binding.from_json(text)             # bounded like a file: no deep nesting, no huge arrays
+    except (AvatarError, KeyError, TypeError, ValueError) as exc:
         raise AvatarError(f"'{obj.name}' has no valid binding ({exc}): register it again") from None
     mesh = polymesh_from_mesh(obj.data)
     return (obj.data.name, text, fingerprint(mesh)), binding, mesh
