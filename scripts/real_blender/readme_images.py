@@ -3,7 +3,7 @@
     .venv/blender45/bin/python scripts/real_blender/readme_images.py [build/real_blender]
 
 Writes docs/real_blender_sidebar.png (the sidebar set up, live, calibrated, baking, side by side)
-and docs/real_blender_live.jpg (the whole window during live mode).
+and docs/real_blender_live.jpg (the whole window in Live View during live mode).
 """
 
 import sys
@@ -28,7 +28,7 @@ def main(shots: Path) -> int:
         pad = np.full((height - im.shape[0], im.shape[1], 3), 40, np.uint8)
         row += [np.vstack([im, pad]), gap]
     cv2.imwrite(str(ROOT / "docs" / "real_blender_sidebar.png"), np.hstack(row[:-1]))
-    window = cv2.imread(str(shots / "03_live_window.png"))
+    window = cv2.imread(str(shots / "03_live_view_solid_window.png"))
     small = cv2.resize(window, (1200, int(window.shape[0] * 1200 / window.shape[1])), interpolation=cv2.INTER_AREA)
     cv2.imwrite(str(ROOT / "docs" / "real_blender_live.jpg"), small, [cv2.IMWRITE_JPEG_QUALITY, 88])
     print("wrote docs/real_blender_sidebar.png, docs/real_blender_live.jpg")
