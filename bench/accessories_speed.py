@@ -1,10 +1,10 @@
 """Add Default Accessories on the default avatar (bpy module): seconds, with and without one BLAS thread.
 
-    .venv/blender45/bin/python bench/accessories_speed.py [--busy] [--reps 3]
+    .venv/blender45/bin/python bench/accessories_speed.py [--busy N] [--reps 3]
 
 What it includes: the operator as a user runs it (four accessories made, registered, their bases fitted
-and their 59 shape keys written); not the avatar's own set-up (done once before). ``--busy`` keeps the
-second core busy with a spinning process, as another program (or the live worker) would. "default
+and their 59 shape keys written); not the avatar's own set-up (done once before). ``--busy N`` runs N
+other processes doing multi-threaded BLAS products meanwhile, as other programs (a test run) would. "default
 threads" runs the deformation-basis solve with OpenBLAS's own thread count instead of one
 (``emotional_avatar.deform.basis.one_blas_thread``).
 """
@@ -25,8 +25,13 @@ sys.path.insert(0, str(ROOT))
 
 
 def _spin(stop) -> None:
+    """Another program's BLAS work (OpenBLAS on its own threads), as a second Blender or a test run does."""
+    import numpy as np
+
+    a = np.random.default_rng(0).random((400, 400))
     while not stop.is_set():
-        pass
+        a = a @ a
+        a /= np.abs(a).max()
 
 
 def time_accessories(reps: int) -> list[float]:
@@ -45,7 +50,8 @@ def time_accessories(reps: int) -> list[float]:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--busy", action="store_true", help="keep the second core busy")
+    parser.add_argument("--busy", type=int, default=0, metavar="N",
+                        help="N other processes doing multi-threaded BLAS products meanwhile")
     parser.add_argument("--reps", type=int, default=3)
     args = parser.parse_args(argv)
 
@@ -54,20 +60,20 @@ def main(argv=None) -> int:
 
     register_extension()
     stop = multiprocessing.Event()
-    spinner = multiprocessing.Process(target=_spin, args=(stop,), daemon=True) if args.busy else None
-    if spinner is not None:
+    spinners = [multiprocessing.Process(target=_spin, args=(stop,), daemon=True) for _ in range(args.busy)]
+    for spinner in spinners:
         spinner.start()
     one_thread = basis.one_blas_thread
     try:
         for label, limit in (("one BLAS thread", one_thread), ("default threads", contextlib.nullcontext)):
             basis.one_blas_thread = limit
             seconds = time_accessories(args.reps)
-            print(f"Add Default Accessories, {label}{', second core busy' if args.busy else ''}: "
+            print(f"Add Default Accessories, {label}{f', {args.busy} BLAS processes meanwhile' if args.busy else ''}: "
                   f"median {statistics.median(seconds):.2f} s (runs: {', '.join(f'{s:.2f}' for s in seconds)})")
     finally:
         basis.one_blas_thread = one_thread
         stop.set()
-        if spinner is not None:
+        for spinner in spinners:
             spinner.join(5)
     sys.stdout.flush()
     os._exit(0)                          # the bpy module may hang in its static destructors at exit
