@@ -217,9 +217,10 @@ def one_blas_thread():
     """A context with BLAS on one thread (threadpoolctl ships with scikit-learn).
 
     SuperLU's many-column solve makes many small BLAS calls; OpenBLAS spreading each over threads that
-    wait for a busy second core made Add Default Accessories take 45.7 s instead of 2.9 s (bpy 4.5 module,
-    2 cores, another process running; 0.80 s of SuperLU solves instead of 43.1 s). On the 50k-vertex
-    benchmark the solve took 2.7 s on one thread and 6.7 s on two, the factorisation 3.3 s and 2.2 s.
+    wait for a busy core made Add Default Accessories take 45.7 s instead of 2.9 s (bpy 4.5 module, 2 cores,
+    two test suites and a Blender running; 0.80 s of SuperLU solves instead of 43.1 s; bench/NOTES.md has
+    bench/accessories_speed.py's figures). On the 50k-vertex benchmark the solve took 2.7 s on one thread
+    and 6.7 s on two, the factorisation 3.3 s and 2.2 s.
     """
     try:
         from threadpoolctl import threadpool_limits
