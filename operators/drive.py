@@ -123,11 +123,11 @@ class LiveAvatar:
 
     def _install_live_channels(self) -> None:
         """First frame: the drivers, from the head's current pose and the templates' current mix."""
-        if self._pose is not None and not self._pose.installed:
+        if self._pose is not None and not (self._pose.installed or self._pose.refused):
             self._rotation_mode = self.obj.rotation_mode
             if self._pose.install(self._pose_values(self.obj.matrix_world)):
                 self.obj.rotation_mode = 'QUATERNION'
-        if self._mix is not None and not self._mix.installed:
+        if self._mix is not None and not (self._mix.installed or self._mix.refused):
             self._mix.install(self.templates.values())
 
     def suspend_live_channels(self) -> None:

@@ -24,6 +24,7 @@ class LiveChannels:
     def __init__(self, source: bpy.types.ID, prop: str, channels: list[tuple[bpy.types.ID, str, int]]):
         self.source, self.prop, self.channels = source, prop, channels
         self.installed = False
+        self.refused = False                 # a channel has a user's driver: written directly instead
         self._made_animation_data: list[bpy.types.ID] = []
 
     def _has_driver(self, id_data, path, index) -> bool:
@@ -33,6 +34,7 @@ class LiveChannels:
     def install(self, values) -> bool:
         """Add the drivers, starting from ``values``; False (nothing changed) where a channel has one."""
         if any(self._has_driver(*channel) for channel in self.channels):
+            self.refused = True
             return False
         self.source[self.prop] = [float(v) for v in values]
         for k, (id_data, path, index) in enumerate(self.channels):

@@ -186,3 +186,22 @@ def test_a_file_saved_during_live_mode_keeps_no_live_drivers(ext, empty_scene, l
     saved = bpy.data.objects["Avatar Head"]
     assert not _drivers(saved) and "ea_live_pose" not in saved and "ea_live_templates" not in saved
     assert not any(_drivers(m.node_tree) for m in saved.data.materials if m is not None and m.node_tree)
+
+
+def test_a_users_driver_on_the_head_is_left_alone(ext, empty_scene, live):
+    """Where the user drives the head's location, live mode writes the transform directly instead."""
+    from emotional_avatar.animation.driver import DriveFrame
+    from emotional_avatar_extension.operators.drive import LiveAvatar
+
+    head = make_avatar()
+    driver = head.driver_add("location", 0).driver
+    driver.type, driver.expression = 'SCRIPTED', "0.0"
+    avatar = LiveAvatar(head)
+    values = {name: 0.0 for name in avatar.keys}
+    quarter = np.array([np.cos(np.pi / 16), 0, np.sin(np.pi / 16), 0])
+    for _ in range(2):
+        avatar.apply(DriveFrame(values, None, quarter, "neutral", True))
+    assert _drivers(head) == ["location"] and avatar._pose.refused and not avatar._pose.installed
+    assert head.matrix_world != avatar.rest_matrix                        # turned all the same
+    avatar.restore()
+    assert _drivers(head) == ["location"] and head.matrix_world == avatar.rest_matrix
