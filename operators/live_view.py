@@ -69,7 +69,7 @@ class AVATAR_OT_live_view(AvatarOperator):
     bl_label = "Live View"
 
     shading: EnumProperty(name="Shading", default='SOLID', items=(
-        ('SOLID', "Solid", "Viewport colours: irises, lips, brows and beard; cheap to draw"),
+        ('SOLID', "Solid", "Viewport colours: irises, brows and beard; cheap to draw"),
         ('MATERIAL', "Material Preview", "Also the emotional templates; slow to draw without a GPU")))
 
     @classmethod
