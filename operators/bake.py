@@ -122,8 +122,11 @@ def _publish(run: BakeRun) -> None:
         pass
 
 
-def stop_bake(message: str = "") -> BakeRun | None:
-    """End the active bake: cancel and join its worker, remove the timer, leave ``message`` in the panel."""
+def stop_bake(message: str = "", at_exit: bool = False) -> BakeRun | None:
+    """End the active bake: cancel and join its worker, remove the timer, leave ``message`` in the panel.
+
+    ``at_exit``: Blender is quitting, its windows are going and need no event.
+    """
     run = active_bake()
     if run is None:
         return None
@@ -141,7 +144,8 @@ def stop_bake(message: str = "") -> BakeRun | None:
     run.timer = None
     if run.operator is not None:          # its handler may still wait for an event
         run.operator = None
-        end_orphaned_modal_handlers()
+        if not at_exit:
+            end_orphaned_modal_handlers()
     try:
         settings = run.panel_settings()
         if settings is not None:
@@ -318,7 +322,7 @@ def _clear_after_load(*_):
 
 
 def _stop_at_exit():
-    stop_bake()
+    stop_bake(at_exit=True)
 
 
 classes = (AVATAR_OT_bake_video, AVATAR_OT_bake_cancel)

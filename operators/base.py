@@ -82,10 +82,13 @@ def end_orphaned_modal_handlers(seconds: float = 0.5) -> None:
     re-enabling crashed Blender 4.3 (seen in tests/real_blender). A window timer sends that event; an app
     timer, which outlives the extension's classes, removes it again.
     """
-    wm = bpy.context.window_manager
-    if wm is None:
+    try:
+        wm = bpy.context.window_manager
+        timers = [wm.event_timer_add(0.05, window=window) for window in wm.windows] if wm is not None else []
+    except (AttributeError, ReferenceError, RuntimeError):     # no window manager (exit)
         return
-    timers = [wm.event_timer_add(0.05, window=window) for window in wm.windows]
+    if not timers:
+        return
 
     def remove_timers():
         for timer in timers:

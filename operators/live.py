@@ -244,10 +244,11 @@ def _publish(run: LiveRun, settings, result) -> None:
                         region.tag_redraw()
 
 
-def stop_live(restore: bool = True) -> LiveRun | None:
+def stop_live(restore: bool = True, at_exit: bool = False) -> LiveRun | None:
     """Stop the active session: worker and capture threads joined, camera released, timer removed.
 
-    ``restore`` puts the avatar back to neutral (skipped when its data may already be gone).
+    ``restore`` puts the avatar back to neutral (skipped when its data may already be gone); ``at_exit``:
+    Blender is quitting, its windows are going and need no event.
     """
     run = active_run()
     if run is None:
@@ -267,7 +268,8 @@ def stop_live(restore: bool = True) -> LiveRun | None:
         run.timer = None
     if run.operator is not None:         # its handler may still wait for an event
         run.operator = None
-        end_orphaned_modal_handlers()
+        if not at_exit:
+            end_orphaned_modal_handlers()
     if restore:
         try:
             run.avatar.restore()
@@ -388,7 +390,7 @@ def _suspend_before_save(*_):
 
 
 def _stop_at_exit():
-    stop_live(restore=False)
+    stop_live(restore=False, at_exit=True)
 
 
 classes = (AVATAR_OT_live, AVATAR_OT_live_stop)

@@ -511,8 +511,18 @@ def step_reports():
     yield 0.1
 
 
+def step_quit_while_live():
+    """Last: live mode running when the user quits Blender (the runner quits after this step)."""
+    s = settings()
+    s.source_kind, s.video_path, s.calibration_path = 'VIDEO', str(LIVE_VIDEO), ""
+    report["steps"]["quit_while_live"] = {"started": op("avatar.live")}
+    yield 3.0
+    run = ext_module("operators.live").active_run()
+    report["steps"]["quit_while_live"]["applied"] = run.applied if run is not None else 0
+
+
 STEPS = [step_install, step_open_tab, step_avatar, step_live, step_webcam_missing, step_calibrate, step_bake,
-         step_save, step_disable_while_live, step_reports]
+         step_save, step_disable_while_live, step_reports, step_quit_while_live]
 
 
 def scenario():

@@ -161,6 +161,12 @@ def test_disabling_the_extension_during_live_mode_stops_it_cleanly(session):
     assert again["stopped"] == ["FINISHED"] and again["threads_after"] == []
 
 
+def test_quitting_blender_during_live_mode_exits_cleanly(session):
+    step = session["steps"]["quit_while_live"]
+    assert step["started"] == ["RUNNING_MODAL"] and step["applied"] >= 1
+    assert session["exit_code"] == 0                     # no crash and no hang at exit (run.sh's timeout)
+
+
 def test_screenshots_of_the_sidebar_in_each_state(session):
     shots = set(session["screenshots"])
     assert {"01_installed.png", "02_avatar.png", "03_live.png", "03_live_view_solid.png",
