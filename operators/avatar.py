@@ -22,6 +22,11 @@ HEAD_NAME = "Avatar Head"
 CORE_TO_BLENDER = Matrix.Rotation(math.pi / 2, 4, 'X') @ Matrix.Scale(0.1, 4)
 
 
+def default_avatar_matrix(avatar) -> Matrix:
+    """The head's world matrix: where MakeHuman puts the head, with the object's origin at its neck pivot."""
+    return CORE_TO_BLENDER @ Matrix.Translation(avatar.origin_in_base.tolist())
+
+
 def _give_the_mouth_its_material(mesh: bpy.types.Mesh, polygons) -> None:
     """The mouth's inside (polygons behind the lips) takes the second material slot: dark, as a real mouth."""
     mesh.materials.append(make_mouth_material())
@@ -54,7 +59,7 @@ def add_default_avatar(collection: bpy.types.Collection) -> bpy.types.Object:
     """Create the default avatar in ``collection``; returns the head object (eyes are its children)."""
     avatar = load_default_avatar()
     head = bpy.data.objects.new(HEAD_NAME, mesh_from_polymesh(HEAD_NAME, avatar.head))
-    head.matrix_world = CORE_TO_BLENDER
+    head.matrix_world = default_avatar_matrix(avatar)
     head.data.materials.append(make_skin_material())
     _give_the_mouth_its_material(head.data, avatar.mouth_polygons)
     collection.objects.link(head)

@@ -31,8 +31,11 @@ def _video_frames(video: Path, indices) -> dict[int, np.ndarray]:
     return frames
 
 
-def render_contact_sheet(scene, head, video: Path, report, path: Path, count: int = 8, size: int = 240) -> Path:
-    """Render ``count`` baked frames beside the video frames they came from, in one PNG."""
+def render_contact_sheet(scene, head, video: Path, report, path: Path, count: int = 8, size: int = 240,
+                         progress=None) -> Path:
+    """Render ``count`` baked frames beside the video frames they came from, in one PNG.
+
+    ``progress(done, total)`` follows each rendered tile."""
     import cv2
 
     from ..emotional_avatar.expression.sheet import contact_sheet
@@ -56,6 +59,8 @@ def render_contact_sheet(scene, head, video: Path, report, path: Path, count: in
         cv2.putText(tile, caption, (8, size - 12), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 0, 0), 3)
         cv2.putText(tile, caption, (8, size - 12), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 0), 1)
         tiles.append(tile)
+        if progress is not None:
+            progress(len(tiles), len(picks))
     sheet = contact_sheet(tiles, columns=2, tile_width=tiles[0].shape[1])
     ok, encoded = cv2.imencode(path.suffix or ".png", cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
     if not ok:
@@ -67,8 +72,12 @@ def render_contact_sheet(scene, head, video: Path, report, path: Path, count: in
 
 def run_demo(out_dir: Path, engine: str = "cycles", samples: int = 24, resolution=(640, 640),
              accessories: bool = True, templates: bool = True, video: Path | None = None,
-             sheet_frames: int = 8, log=print) -> dict:
-    """The whole job; returns the paths written. ``video=None`` bakes nothing (preview only)."""
+             sheet_frames: int = 8, log=print, progress=None) -> dict:
+    """The whole job; returns the paths written. ``video=None`` bakes nothing (preview only).
+
+    ``log(text)`` gets one line per stage; ``progress(label, done, total)``, if given, follows the long ones.
+    """
+    progress = progress or (lambda label, done, total: None)
     out_dir = Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
@@ -80,7 +89,7 @@ def run_demo(out_dir: Path, engine: str = "cycles", samples: int = 24, resolutio
     scene = bpy.context.scene
     report = None
     if video is not None:
-        report = bake_onto(head, Path(video), log=log)
+        report = bake_onto(head, Path(video), log=log, progress=lambda done, total: progress("baking", done, total))
     add_camera_and_lights(scene, head)
     configure_render(scene, engine, resolution, samples)
     written = {"blend": out_dir / "avatar.blend", "preview": out_dir / "avatar.png"}
@@ -93,9 +102,12 @@ def run_demo(out_dir: Path, engine: str = "cycles", samples: int = 24, resolutio
     t = time.perf_counter()
     with atomic_path(written["preview"], what="preview") as temp:
         render_png(scene, str(temp))
-    log(f"rendered {written['preview']} ({engine}, {time.perf_counter() - t:.1f} s)")
+    log(f"rendered {written['preview']} ({engine}, {samples} samples, {time.perf_counter() - t:.1f} s)")
     if report is not None and sheet_frames > 0:
-        written["sheet"] = render_contact_sheet(scene, head, Path(video), report,
-                                                out_dir / "contact_sheet.png", sheet_frames)
-        log(f"rendered {written['sheet']} ({sheet_frames} baked frames beside the video)")
+        t = time.perf_counter()
+        written["sheet"] = render_contact_sheet(
+            scene, head, Path(video), report, out_dir / "contact_sheet.png", sheet_frames,
+            progress=lambda done, total: progress("contact sheet", done, total))
+        log(f"rendered {written['sheet']} ({sheet_frames} baked frames beside the video, "
+            f"{time.perf_counter() - t:.1f} s)")
     return written

@@ -18,7 +18,7 @@ from mathutils import Matrix, Vector
 
 from ..emotional_avatar.errors import AvatarError
 from .accessories import add_default_accessories
-from .avatar import CORE_TO_BLENDER, add_default_avatar
+from .avatar import add_default_avatar
 from .materials import MOUTH_MATERIAL
 from .preview import add_camera_and_lights, configure_render, world_bounds
 from .rig import write_accessory_keys_for
@@ -73,6 +73,7 @@ class ExpressionStudio:
         self.engine = engine
         self.scene = bpy.data.scenes.new(f"EA expression render ({engine})")
         self.head = add_default_avatar(self.scene.collection)
+        self.rest_matrix = self.head.matrix_world.copy()
         self.accessories = add_default_accessories(self.head, ("eyebrows",))
         write_accessory_keys_for(self.head)
         add_camera_and_lights(self.scene, self.head)
@@ -107,7 +108,7 @@ class ExpressionStudio:
         rotation = (Matrix.Rotation(math.radians(yaw), 4, 'Z') @ Matrix.Rotation(math.radians(pitch), 4, 'X')
                     @ Matrix.Rotation(math.radians(roll), 4, 'Y'))
         self.head.matrix_world = (Matrix.Translation(self.pivot) @ rotation @ Matrix.Translation(-self.pivot)
-                                  @ CORE_TO_BLENDER)
+                                  @ self.rest_matrix)
 
     def set_light(self, light: Light) -> None:
         if self.engine == "workbench":

@@ -49,8 +49,10 @@ def _match_frame_rate(scene: bpy.types.Scene, fps: float | None) -> None:
 
 
 def bake_onto(obj: bpy.types.Object, video: Path, calibration: Path | None = None, settings=None,
-              frame_start: int = 1, match_rate: bool = True, log=print):
-    """Bake ``video`` onto a set-up ``obj`` in the current file; returns the BakeReport."""
+              frame_start: int = 1, match_rate: bool = True, log=print, progress=None):
+    """Bake ``video`` onto a set-up ``obj`` in the current file; returns the BakeReport.
+
+    ``progress(done, total)`` follows the analysed frames."""
     from ..emotional_avatar.capture import open_source
     from ..emotional_avatar.expression.analyzer import ExpressionAnalyzer
     from ..emotional_avatar.expression.persist import load
@@ -61,7 +63,7 @@ def bake_onto(obj: bpy.types.Object, video: Path, calibration: Path | None = Non
     if match_rate:
         _match_frame_rate(bpy.context.scene, getattr(source, "fps", None))
     analyzer = ExpressionAnalyzer(classifier=classifier, crop_shifts=landmark_crop_shifts())
-    report = bake_video(obj, source, analyzer, settings, frame_start)
+    report = bake_video(obj, source, analyzer, settings, frame_start, progress=progress)
     log(f"baked {report.frames} frames ({report.faces} with a face) onto '{obj.name}' at {report.fps:.0f} frames/s")
     log("stages: " + ", ".join(f"{k} {v:.2f} s" for k, v in report.stage_seconds.items()))
     log("labels: " + ", ".join(f"{k} {v}" for k, v in sorted(report.labels.items(), key=lambda kv: -kv[1])))
@@ -95,10 +97,13 @@ def apply_default_templates(head: bpy.types.Object) -> None:
 
 def run_bake(video: Path, out: Path, blend: Path | None = None, object_name: str | None = None,
              calibration: Path | None = None, settings=None, frame_start: int = 1,
-             accessories: bool = True, templates: bool = True, preview: Path | None = None, log=print):
+             accessories: bool = True, templates: bool = True, preview: Path | None = None, log=print,
+             progress=None):
     """Bake ``video`` onto an avatar (from ``blend``, or the default one with its accessories and
     templates) and save ``out``; optionally render a contact sheet of baked frames to ``preview``.
+    ``progress(label, done, total)``, if given, follows the analysis and the contact sheet.
     Returns the BakeReport."""
+    progress = progress or (lambda label, done, total: None)
     from ..emotional_avatar.capture import open_source
     from ..emotional_avatar.expression.persist import load
     from ..emotional_avatar.files import check_outputs
@@ -117,7 +122,8 @@ def run_bake(video: Path, out: Path, blend: Path | None = None, object_name: str
         obj = default_scene(accessories)
         if templates:
             apply_default_templates(obj)
-    report = bake_onto(obj, video, calibration, settings, frame_start, match_rate=blend is None, log=log)
+    report = bake_onto(obj, video, calibration, settings, frame_start, match_rate=blend is None, log=log,
+                       progress=lambda done, total: progress("baking", done, total))
     out = Path(out).resolve()
     backup = save_blend(out, inputs)
     log(f"saved {out}" + (f" (the previous file kept as {backup.name})" if backup else ""))
@@ -129,6 +135,7 @@ def run_bake(video: Path, out: Path, blend: Path | None = None, object_name: str
         if scene.camera is None:
             add_camera_and_lights(scene, obj)
             configure_render(scene, "cycles", (240, 240), 8)
-        render_contact_sheet(scene, obj, Path(video), report, Path(preview).resolve())
+        render_contact_sheet(scene, obj, Path(video), report, Path(preview).resolve(),
+                             progress=lambda done, total: progress("contact sheet", done, total))
         log(f"rendered {preview}")
     return report

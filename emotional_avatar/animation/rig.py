@@ -39,6 +39,14 @@ def fingerprint(mesh: PolyMesh) -> str:
     return digest.hexdigest()[:32]
 
 
+def neck_pivot(vertices: np.ndarray) -> np.ndarray:
+    """The head's rotation centre: the middle of the lowest tenth of the mesh (+Y up), at its lowest point."""
+    v = np.asarray(vertices, dtype=np.float64)
+    low = v[:, 1].min()
+    neck = v[v[:, 1] < low + 0.1 * np.ptp(v[:, 1])]
+    return np.array([neck[:, 0].mean(), low, neck[:, 2].mean()])
+
+
 @dataclass
 class AvatarRig:
     """Handles (100 vertices in HANDLE_LANDMARKS order), fixed vertices and thin-shell weights."""
@@ -53,10 +61,7 @@ class AvatarRig:
 
     @classmethod
     def create(cls, mesh: PolyMesh, handle_vertices, fixed_vertices, ks=0.1, kb=1.0) -> "AvatarRig":
-        v = mesh.vertices
-        low = v[:, 1].min()
-        neck = v[v[:, 1] < low + 0.1 * np.ptp(v[:, 1])]
-        pivot = np.array([neck[:, 0].mean(), low, neck[:, 2].mean()])
+        pivot = neck_pivot(mesh.vertices)
         return cls(np.asarray(handle_vertices, dtype=np.int64), np.asarray(fixed_vertices, dtype=np.int64),
                    mesh.n_vertices, fingerprint(mesh), pivot, float(ks), float(kb))
 

@@ -3,7 +3,9 @@ the 52 ARKit face units as sparse offsets, and which polygons are the inside of 
 
 ``build_default_avatar`` runs once at set-up (from the files ``assets.fetch`` extracted) and writes
 ``avatar/default_head.npz``; ``load_default_avatar`` reads and validates it at run time.
-Units are the base mesh's: decimetres, +Z forward, +Y up.
+Units are the base mesh's: decimetres, +Z forward, +Y up, with the origin moved to the neck pivot (the
+head's rotation centre), so that a head turn is a rotation of the object and not also a translation.
+``origin_in_base`` says where that origin lies in base.obj.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from ..animation.rig import neck_pivot
 from ..assets.paths import data_dir, require_file
 from ..errors import InvalidInputError
 from ..mesh import PolyMesh, read_obj, read_target
@@ -27,7 +30,7 @@ BODY_VERTEX_COUNT = 13380        # hm08: vertices 0..13379 are the skin, the res
 #: helper geometry (dropped) that marks where the mouth is
 MOUTH_HELPERS = ("helper-tongue", "helper-upper-teeth", "helper-lower-teeth")
 NECK_BASE_Y = 5.75               # under the neck joint (5.89), above the shoulders (|x| < 0.8 here)
-FORMAT_VERSION = 2        # 2: with the mouth's inside
+FORMAT_VERSION = 3        # 2: with the mouth's inside; 3: origin at the neck pivot
 
 
 @dataclass
@@ -40,6 +43,7 @@ class DefaultAvatar:
     eye_radius: float
     face_units: dict[str, tuple[np.ndarray, np.ndarray]]   # ARKit name -> (head vertex idx, offsets)
     mouth_polygons: np.ndarray          # (m,) polygons inside the mouth (the bag behind the lips)
+    origin_in_base: np.ndarray          # (3,) the head's origin (its neck pivot) in base.obj coordinates
 
     def face_unit_dense(self, name: str) -> np.ndarray:
         """The face unit ``name`` as an (n, 3) displacement field on the head."""
@@ -100,10 +104,12 @@ def build_default_avatar(source_dir: Path | None = None, out_path: Path | None =
     base_index = base_index[kept]
     head.groups = {}
     flatten_neck_cut(head)
+    origin = neck_pivot(head.vertices)
+    head.vertices = head.vertices - origin
 
     eyes = [fit_sphere(base.vertices[_group_vertices(groups, g)]) for g in ("helper-l-eye", "helper-r-eye")]
     mouth_helpers = base.vertices[np.concatenate([_group_vertices(groups, g) for g in MOUTH_HELPERS])]
-    mouth = np.flatnonzero(mouth_interior(head, mouth_helpers.min(axis=0), mouth_helpers.max(axis=0)))
+    mouth = np.flatnonzero(mouth_interior(head, mouth_helpers.min(axis=0) - origin, mouth_helpers.max(axis=0) - origin))
     new_of_base = np.full(base.n_vertices, -1, dtype=np.int64)
     new_of_base[base_index] = np.arange(len(base_index))
 
@@ -126,7 +132,7 @@ def build_default_avatar(source_dir: Path | None = None, out_path: Path | None =
         out_path, format_version=FORMAT_VERSION,
         vertices=head.vertices, loop_starts=head.loop_starts, loop_totals=head.loop_totals,
         corner_verts=head.corner_verts, corner_uvs=head.corner_uvs, base_index=base_index,
-        eye_centres=np.array([c for c, _ in eyes]), eye_radius=np.mean([r for _, r in eyes]),
+        origin_in_base=origin, eye_centres=np.array([c for c, _ in eyes]) - origin, eye_radius=np.mean([r for _, r in eyes]),
         unit_names=np.array(names), unit_count=np.array(unit_count),
         unit_vertex=np.concatenate(unit_vertex), unit_delta=np.concatenate(unit_delta), mouth_polygons=mouth)
     return out_path
@@ -153,4 +159,8 @@ def load_default_avatar(path: Path | None = None) -> DefaultAvatar:
     mouth = data["mouth_polygons"]
     if mouth.ndim != 1 or (len(mouth) and (mouth.min() < 0 or mouth.max() >= head.n_polygons)):
         raise InvalidInputError(f"default avatar {path}: mouth polygons do not match the head")
-    return DefaultAvatar(head, data["base_index"], data["eye_centres"], float(data["eye_radius"]), units, mouth)
+    origin = data["origin_in_base"]
+    if origin.shape != (3,) or not np.isfinite(origin).all():
+        raise InvalidInputError(f"default avatar {path}: its origin is not 3 finite numbers; run set-up again")
+    return DefaultAvatar(head, data["base_index"], data["eye_centres"], float(data["eye_radius"]), units, mouth,
+                         origin.astype(np.float64))

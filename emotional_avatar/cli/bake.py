@@ -4,6 +4,7 @@ from pathlib import Path
 
 from ..errors import InvalidInputError
 from ..files import check_outputs
+from .console import add_output_options, blender_console, default_log
 from .options import integer, number
 
 MAX_GAIN = 100.0          # an emotion weight times the gain drives shape keys; beyond this it is a typo
@@ -32,6 +33,7 @@ def add_arguments(parser):
                         "a key on every frame)")
     parser.add_argument("--render-preview", type=Path, help="also render a contact sheet of baked frames (PNG)")
     parser.add_argument("--frame-start", type=int, default=1)
+    add_output_options(parser, str(default_log("bake")))
 
 
 def run(args) -> int:
@@ -50,10 +52,13 @@ def run(args) -> int:
     blend = None if args.blend == "default" else Path(args.blend)
     check_outputs({"--out": args.out, "--render-preview": args.render_preview},
                   inputs=(args.video, blend, args.calibration))
-    jobs = import_blender_module("operators.jobs")
     settings = DriveSettings(gain=args.gain, mirror_mix=args.mirror_mix, smoothing=args.smoothing,
                              head_rotation=not args.no_head_rotation, key_tolerance=args.key_tolerance)
-    jobs.run_bake(args.video, args.out, blend, args.object, args.calibration, settings, args.frame_start,
-                  accessories=not args.no_accessories, templates=not args.no_templates,
-                  preview=args.render_preview)
+    with blender_console(args.verbose, args.log or default_log("bake")) as console:
+        jobs = import_blender_module("operators.jobs")
+        jobs.run_bake(args.video, args.out, blend, args.object, args.calibration, settings, args.frame_start,
+                      accessories=not args.no_accessories, templates=not args.no_templates,
+                      preview=args.render_preview, log=console.line, progress=console.progress)
+        console.line("wrote:")
+        console.files(p for p in (args.out, args.render_preview) if p is not None)
     return 0

@@ -3,6 +3,7 @@
 from pathlib import Path
 
 from ..errors import InvalidInputError
+from .console import add_output_options, blender_console
 
 HELP = ("the whole job: default avatar with accessories and templates, a sample video baked onto it, "
         "the .blend saved, a preview and a contact sheet rendered (needs Blender)")
@@ -21,6 +22,7 @@ def add_arguments(parser):
                         help="video to bake (default: the sample fetched by set-up, py-feat's sad-to-happy clip)")
     parser.add_argument("--no-bake", action="store_true", help="only build and render the avatar")
     parser.add_argument("--sheet-frames", type=int, default=8, help="baked frames on the contact sheet (0: none)")
+    add_output_options(parser, "OUT/blender.log")
 
 
 def run(args) -> int:
@@ -37,7 +39,11 @@ def run(args) -> int:
     video = None if args.no_bake else (args.video or sample_video())
     if video is not None and not Path(video).exists():
         raise InvalidInputError(f"no such video: {video}")
-    demo = import_blender_module("operators.demo")
-    demo.run_demo(args.out, args.engine, args.samples, tuple(args.resolution), not args.no_accessories,
-                  not args.no_templates, video, args.sheet_frames)
+    with blender_console(args.verbose, args.log or args.out / "blender.log") as console:
+        demo = import_blender_module("operators.demo")
+        written = demo.run_demo(args.out, args.engine, args.samples, tuple(args.resolution),
+                                not args.no_accessories, not args.no_templates, video, args.sheet_frames,
+                                log=console.line, progress=console.progress)
+        console.line("wrote:")
+        console.files(written.values())
     return 0

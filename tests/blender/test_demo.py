@@ -36,6 +36,12 @@ def test_demo_bakes_the_sample_and_renders_a_contact_sheet(tmp_path):
     assert result.returncode == 0, result.stderr[-2000:]
     _check_outputs(tmp_path)
     assert "baked 472 frames" in result.stdout
+    # quiet by default: Cycles' progress goes to the log, the terminal keeps the stages and the summary
+    lines = (result.stdout + result.stderr).splitlines()
+    assert len(lines) < 30 and not any("Sample" in line or "Fra:" in line for line in lines), lines
+    for figure in ("avatar set up (", "frames/s", "stages: ", "labels: ", "rendered ", "contact_sheet.png  "):
+        assert figure in result.stdout, figure
+    assert "Sample" in (tmp_path / "blender.log").read_text()
     sheet = cv2.imread(str(tmp_path / "contact_sheet.png"))
     assert sheet is not None and sheet.shape[0] == 240 and sheet.std() > 10     # one row: 2 frames + renders
 

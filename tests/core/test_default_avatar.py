@@ -19,8 +19,18 @@ def test_head_is_one_piece_of_skin_only(avatar, base_mesh):
     assert 3000 < head.n_vertices < 6000
     assert avatar.base_index.max() < BODY_VERTEX_COUNT               # no helper geometry
     assert largest_component(head).all()                             # one connected piece
-    same = np.isclose(head.vertices[:, [0, 2]], base_mesh.vertices[avatar.base_index][:, [0, 2]])
+    in_base = head.vertices + avatar.origin_in_base                 # back in base.obj's coordinates
+    same = np.isclose(in_base[:, [0, 2]], base_mesh.vertices[avatar.base_index][:, [0, 2]])
     assert same.all()                                                # only the neck ring's y moved
+
+
+def test_the_origin_is_the_neck_pivot(avatar):
+    """A head turn about the origin is a turn about the neck: the object's Location need not change."""
+    from emotional_avatar.animation.rig import neck_pivot
+
+    assert np.allclose(neck_pivot(avatar.head.vertices), 0, atol=1e-9)
+    assert 5.5 < avatar.origin_in_base[1] < 6.0                       # MakeHuman's neck, 0.58 m above its origin
+    assert abs(avatar.origin_in_base[0]) < 0.05                       # on the midline
 
 
 def test_only_open_boundary_is_a_flat_neck_cut(avatar):
