@@ -31,7 +31,7 @@ class AVATAR_OT_add_default_avatar(AvatarOperator):
 from .setup import (AVATAR_OT_add_default_accessories, AVATAR_OT_register_accessory,  # noqa: E402
                     AVATAR_OT_resnap_handles, AVATAR_OT_setup_avatar, AVATAR_OT_show_handle_markers)
 
-from . import bake, calibrate, live, live_view  # noqa: E402
+from . import bake, caches, calibrate, live, live_view  # noqa: E402
 
 classes = (AVATAR_OT_add_default_avatar, AVATAR_OT_add_default_accessories, AVATAR_OT_register_accessory,
            AVATAR_OT_setup_avatar, AVATAR_OT_show_handle_markers, AVATAR_OT_resnap_handles,
@@ -40,7 +40,7 @@ classes = (AVATAR_OT_add_default_avatar, AVATAR_OT_add_default_accessories, AVAT
 from .templates import classes as template_classes  # noqa: E402
 
 classes += template_classes
-MODULES = (live, calibrate, bake)    # their register()/unregister() add and remove handlers
+MODULES = (caches, live, calibrate, bake)    # their register()/unregister() add and remove handlers
 
 
 def register():

@@ -7,6 +7,7 @@ Everything after the handles is linear, so every face shape key has an exact acc
 
 from __future__ import annotations
 
+import hashlib
 import json
 
 import numpy as np
@@ -17,6 +18,7 @@ from ..emotional_avatar.accessories import AccessoryFollower, register_accessory
 from ..emotional_avatar.accessories.binding import Binding
 from ..emotional_avatar.errors import AvatarError
 from ..emotional_avatar.mesh import PolyMesh
+from .caches import DataCache
 from .meshes import mesh_from_polymesh, polymesh_from_mesh
 
 BINDING_PROP = "emotional_avatar_binding"
@@ -86,8 +88,19 @@ def add_default_accessories(face: bpy.types.Object, names=DEFAULT_ACCESSORY_NAME
                                  ld=accessory.ld, ks=accessory.ks, kb=accessory.kb)
         made.append((accessory, reg))
         progress(len(made))
-    return [_store(face, f"{face.name} {a.name.title()}", reg.vertices, a.mesh, reg.binding, a.colour)
-            for a, reg in made]
+    stored = [_store(face, f"{face.name} {a.name.title()}", reg.vertices, a.mesh, reg.binding, a.colour)
+              for a, reg in made]
+    for obj, (_, reg) in zip(stored, made):
+        remember_follower(obj, reg)
+    return stored
+
+
+def remember_follower(obj: bpy.types.Object, registration) -> None:
+    """Cache the follower from the registration's own basis: fitting it again from the binding costs as
+    much as the registration did (half of Add Default Accessories)."""
+    key, binding, _ = _follower_inputs(obj)
+    if np.array_equal(binding.accessory_vertices, registration.basis.handles_):
+        _follower_cache.put(key, AccessoryFollower(binding, registration.basis))
 
 
 def register_existing(face: bpy.types.Object, obj: bpy.types.Object, rule: str = "triangle") -> dict:
@@ -109,7 +122,7 @@ def register_existing(face: bpy.types.Object, obj: bpy.types.Object, rule: str =
     return reg.report
 
 
-_follower_cache: dict[tuple, AccessoryFollower] = {}    # (mesh name, binding text, fingerprint) -> follower
+_follower_cache = DataCache("accessory followers", 16)    # (binding digest, fingerprint) -> follower
 
 
 def _follower_inputs(obj: bpy.types.Object):
@@ -124,7 +137,7 @@ def _follower_inputs(obj: bpy.types.Object):
     except (AvatarError, KeyError, TypeError, ValueError) as exc:
         raise AvatarError(f"'{obj.name}' has no valid binding ({exc}): register it again") from None
     mesh = polymesh_from_mesh(obj.data)
-    return (obj.data.name, text, fingerprint(mesh)), binding, mesh
+    return (hashlib.sha256(text.encode()).hexdigest()[:32], fingerprint(mesh)), binding, mesh
 
 
 def follower_for(obj: bpy.types.Object) -> AccessoryFollower:
@@ -132,8 +145,8 @@ def follower_for(obj: bpy.types.Object) -> AccessoryFollower:
     then cached while the binding and the mesh stay the same)."""
     key, binding, mesh = _follower_inputs(obj)
     if key not in _follower_cache:
-        _follower_cache[key] = AccessoryFollower.from_binding(binding, mesh)
-    return _follower_cache[key]
+        _follower_cache.put(key, AccessoryFollower.from_binding(binding, mesh))
+    return _follower_cache.get(key)
 
 
 def follower_job(obj: bpy.types.Object):
@@ -153,9 +166,11 @@ def write_accessory_keys(obj: bpy.types.Object, follower: AccessoryFollower, fac
         obj.shape_key_add(name="Basis", from_mix=False)
     rest = polymesh_from_mesh(obj.data).vertices.astype(np.float32)
     keys = obj.data.shape_keys.key_blocks
-    for name, offset in face_offsets.items():
+    names = list(face_offsets)
+    followed = follower.shape_keys(np.stack([face_offsets[n] for n in names])) if names else []
+    for name, offset in zip(names, followed):
         key = keys.get(name) or obj.shape_key_add(name=name, from_mix=False)
-        key.points.foreach_set("co", (rest + follower.shape_key(offset)).ravel())
+        key.points.foreach_set("co", (rest + offset).ravel())
         key.slider_min, key.slider_max, key.value = -10.0, 10.0, 0.0
     obj.data.update()
 

@@ -11,7 +11,7 @@ from mathutils import Matrix
 
 from ..emotional_avatar.avatar import load_default_avatar
 from ..emotional_avatar.avatar.eyes import uv_sphere
-from .materials import make_eye_material, make_mouth_material, make_skin_material
+from .materials import make_eye_material, make_lip_material, make_mouth_material, make_skin_material
 from .meshes import add_shape_keys, mesh_from_polymesh
 
 AVATAR_PROP = "emotional_avatar"           # JSON on the head object: what it is, for later set-up
@@ -32,6 +32,19 @@ def _give_the_mouth_its_material(mesh: bpy.types.Mesh, polygons) -> None:
     mesh.materials.append(make_mouth_material())
     index = np.zeros(len(mesh.polygons), dtype=np.int32)
     index[polygons] = 1
+    mesh.polygons.foreach_set("material_index", index)
+
+
+def _give_the_lips_their_material(mesh: bpy.types.Mesh, mouth_polygons) -> None:
+    """The lips take the third slot: the skin shader in lip tones, and a lip colour in the solid viewport
+    (where, with one skin colour, the mouth could only be told apart by its shading)."""
+    from ..emotional_avatar.avatar.mouth import lip_polygons
+    from .meshes import polymesh_from_mesh
+
+    mesh.materials.append(make_lip_material())
+    index = np.empty(len(mesh.polygons), dtype=np.int32)
+    mesh.polygons.foreach_get("material_index", index)
+    index[lip_polygons(polymesh_from_mesh(mesh), mouth_polygons)] = len(mesh.materials) - 1
     mesh.polygons.foreach_set("material_index", index)
 
 
@@ -62,6 +75,7 @@ def add_default_avatar(collection: bpy.types.Collection) -> bpy.types.Object:
     head.matrix_world = default_avatar_matrix(avatar)
     head.data.materials.append(make_skin_material())
     _give_the_mouth_its_material(head.data, avatar.mouth_polygons)
+    _give_the_lips_their_material(head.data, avatar.mouth_polygons)
     collection.objects.link(head)
     add_shape_keys(head, avatar.face_units)
     head[AVATAR_PROP] = json.dumps({"kind": "default_avatar", "format": 1,

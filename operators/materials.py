@@ -31,7 +31,20 @@ def set_input(node, names: tuple[str, ...], value) -> None:
             return
 
 
-def make_skin_material(name: str = "Avatar Skin") -> bpy.types.Material:
+SKIN_TONES = ((0.50, 0.27, 0.18), (0.60, 0.35, 0.25))
+LIP_TONES = ((0.50, 0.17, 0.15), (0.58, 0.23, 0.21))
+
+
+LIP_MATERIAL = "Avatar Lips"
+
+
+def make_lip_material(name: str = LIP_MATERIAL) -> bpy.types.Material:
+    """The skin shader with redder tones, and a viewport colour that shows the lips in the solid view."""
+    return make_skin_material(name, LIP_TONES, (0.66, 0.27, 0.27))
+
+
+def make_skin_material(name: str = "Avatar Skin", colours=SKIN_TONES,
+                       viewport=(0.78, 0.55, 0.45)) -> bpy.types.Material:
     """Principled skin: two tones mixed by fine noise (mottling), subsurface scattering, soft gloss."""
     mat = new_node_material(name)
     tree = mat.node_tree
@@ -41,8 +54,8 @@ def make_skin_material(name: str = "Avatar Skin") -> bpy.types.Material:
     noise.inputs["Scale"].default_value = 45.0
     noise.inputs["Detail"].default_value = 6.0
     tones = tree.nodes.new("ShaderNodeValToRGB")
-    tones.color_ramp.elements[0].color = (0.50, 0.27, 0.18, 1.0)
-    tones.color_ramp.elements[1].color = (0.60, 0.35, 0.25, 1.0)
+    tones.color_ramp.elements[0].color = (*colours[0], 1.0)
+    tones.color_ramp.elements[1].color = (*colours[1], 1.0)
     tones.color_ramp.elements[0].position = 0.35
     tones.color_ramp.elements[1].position = 0.70
     bump = tree.nodes.new("ShaderNodeBump")
@@ -58,7 +71,7 @@ def make_skin_material(name: str = "Avatar Skin") -> bpy.types.Material:
     set_input(bsdf, ("Subsurface Radius",), (1.0, 0.35, 0.2))
     set_input(bsdf, ("Subsurface Scale",), 0.05)
     set_input(bsdf, ("Specular IOR Level", "Specular"), 0.4)
-    mat.diffuse_color = (0.78, 0.55, 0.45, 1.0)          # Workbench / viewport colour
+    mat.diffuse_color = (*viewport, 1.0)                  # Workbench / viewport colour
     return mat
 
 

@@ -14,6 +14,7 @@ from ..emotional_avatar.animation.patterns import LIVE_KEY, avatar_patterns, sha
 from ..emotional_avatar.animation.rig import AvatarRig
 from ..emotional_avatar.deform import fixed_by_distance
 from ..emotional_avatar.errors import AvatarError
+from .caches import DataCache
 from .meshes import polymesh_from_mesh
 
 RIG_PROP = "emotional_avatar_rig"
@@ -21,7 +22,14 @@ KEYS_PROP = "emotional_avatar_keys"     # JSON list of the shape keys set-up mad
 FIXED_GROUP = "EA Fixed"
 FIXED_RADIUS = 0.9          # vertices farther than this x the face height (geodesic) from every handle stay still
 
-_basis_cache: dict[tuple[str, str], object] = {}    # (mesh name, fingerprint) -> DeformationBasis
+_basis_cache = DataCache("deformation bases")      # (rig JSON digest, mesh fingerprint) -> DeformationBasis
+
+
+def _basis_key(rig: AvatarRig) -> tuple[str, str]:
+    """What a basis depends on: the rig (handles, fixed set, ks, kb) and the mesh it was fitted to."""
+    import hashlib
+
+    return hashlib.sha256(rig.to_json().encode()).hexdigest()[:32], rig.mesh_fingerprint
 
 
 def read_rig(obj: bpy.types.Object) -> AvatarRig | None:
@@ -144,7 +152,7 @@ def write_setup(obj: bpy.types.Object, rig: AvatarRig, basis, offsets: dict, mes
     obj[KEYS_PROP] = json.dumps(sorted((before & set(keys.keys())) | set(names)))
     obj[RIG_PROP] = rig.to_json()
     obj.data.update()
-    _basis_cache[(obj.data.name, rig.mesh_fingerprint)] = basis
+    _basis_cache.put(_basis_key(rig), basis)
     write_accessory_keys_for(obj)
     return renamed
 
@@ -185,7 +193,7 @@ def basis_job(obj: bpy.types.Object):
     rig = read_rig(obj)
     if rig is None:
         return None
-    key = (obj.data.name, rig.mesh_fingerprint)
+    key = _basis_key(rig)
     if key in _basis_cache:
         return None
     mesh = polymesh_from_mesh(obj.data)
@@ -203,7 +211,7 @@ def basis_for(obj: bpy.types.Object):
         raise AvatarError(f"'{obj.name}' is not set up: run Avatar Set-up first")
     mesh = polymesh_from_mesh(obj.data)
     rig.check(mesh)
-    key = (obj.data.name, rig.mesh_fingerprint)
+    key = _basis_key(rig)
     if key not in _basis_cache:
-        _basis_cache[key] = rig.fit_basis(mesh)
-    return rig, _basis_cache[key]
+        _basis_cache.put(key, rig.fit_basis(mesh))
+    return rig, _basis_cache.get(key)

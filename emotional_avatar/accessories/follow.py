@@ -52,6 +52,20 @@ class AccessoryFollower:
         """The accessory shape key (displacements ``(n_acc, 3)``) that goes with a face shape key."""
         return self.follow(face_key)
 
+    def shape_keys(self, face_keys: np.ndarray) -> np.ndarray:
+        """Accessory keys ``(K, n_acc, 3)`` for ``K`` face keys ``(K, n_face, 3)``: one matrix product for all.
+
+        ``B_acc`` is read once instead of once per key; for the default avatar's 59 keys this is what keeps
+        writing an accessory's keys well under a second.
+        """
+        u = np.asarray(face_keys)
+        if u.ndim != 3 or u.shape[1:] != (self.binding.n_face_vertices, 3):
+            raise InvalidInputError(f"expected (K, {self.binding.n_face_vertices}, 3) face keys, got {u.shape}")
+        at_ld = np.stack([self.selection @ key for key in u])             # (K, h, 3) at the LD points
+        count, h = at_ld.shape[:2]
+        stacked = np.ascontiguousarray(at_ld.transpose(1, 0, 2).reshape(h, count * 3), dtype=np.float32)
+        return (self.basis.full_matrix() @ stacked).reshape(-1, count, 3).transpose(1, 0, 2)
+
     def composed(self, face_basis: DeformationBasis) -> np.ndarray:
         """``B_acc · S · B_face`` ``(n_acc, h) float32``: accessory displacements from face handles directly."""
         if face_basis.n_vertices_ != self.binding.n_face_vertices:

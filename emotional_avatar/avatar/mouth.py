@@ -58,3 +58,29 @@ def mouth_interior(mesh: PolyMesh, low: np.ndarray, high: np.ndarray, margin: fl
     start = v[candidates] + 1e-3 * normals[candidates]
     inner[candidates] = _ray_hits(start, normals[candidates], v[triangles[near]], max_depth)
     return np.logical_and.reduceat(inner[mesh.corner_verts], mesh.loop_starts)
+
+
+#: the lips, in rings of polygons out from the mouth's opening: MakeHuman's lips are drawn by concentric
+#: edge loops around the opening, so rings follow the lips' outline where a distance would cut across it
+LIP_RINGS = 4
+
+
+def lip_polygons(mesh: PolyMesh, mouth_polygons: np.ndarray, rings: int = LIP_RINGS) -> np.ndarray:
+    """Polygons of the lips: the outer skin within ``rings`` polygon rings of the mouth's opening.
+
+    The opening is where the mouth's inside meets the outer skin (the inner lip line). Each ring adds the
+    outer polygons that share a vertex with the region so far.
+    """
+    inside = np.zeros(mesh.n_polygons, dtype=bool)
+    inside[np.asarray(mouth_polygons, dtype=np.int64)] = True
+    if not inside.any():
+        return np.zeros(0, dtype=np.int64)
+    corner_poly = np.repeat(np.arange(mesh.n_polygons), mesh.loop_totals)
+    reached = np.zeros(mesh.n_vertices, dtype=bool)
+    reached[mesh.corner_verts[inside[corner_poly]]] = True
+    lips = np.zeros(mesh.n_polygons, dtype=bool)
+    for _ in range(rings):
+        ring = np.logical_or.reduceat(reached[mesh.corner_verts], mesh.loop_starts) & ~inside & ~lips
+        lips |= ring
+        reached[mesh.corner_verts[ring[corner_poly]]] = True
+    return np.flatnonzero(lips)

@@ -82,3 +82,33 @@ def test_the_open_mouth_is_dark_inside(ext, empty_scene):
     inside = np.abs(dark - lit) > 10                                   # the mouth's inside, as the camera sees it
     assert inside.sum() > 100
     assert np.median(dark[inside]) < 0.5 * np.median(lit[inside])
+
+
+def test_the_lips_read_in_the_solid_viewport(ext, empty_scene):
+    """The lips have a slot of their own: a lip colour in the solid view, where materials show only that."""
+    from emotional_avatar.cli.blender_layer import import_blender_module
+
+    assert bpy.ops.avatar.add_default_avatar() == {'FINISHED'}
+    head = bpy.data.objects["Avatar Head"]
+    skin, mouth, lips = head.data.materials
+    assert lips.name.startswith("Avatar Lips") and lips.use_nodes                  # the skin shader, lip tones
+    red = lambda c: c[0] - (c[1] + c[2]) / 2                                       # noqa: E731
+    assert red(lips.diffuse_color) > red(skin.diffuse_color) + 0.1
+    index = np.empty(len(head.data.polygons), dtype=np.int32)
+    head.data.polygons.foreach_get("material_index", index)
+    centres = np.empty(len(index) * 3, dtype=np.float32)
+    head.data.polygons.foreach_get("center", centres)
+    centres = centres.reshape(-1, 3)
+    on_lips = centres[index == 2]
+    assert 60 < len(on_lips) < 400                                                 # a band, not the chin
+    mouth_centre = centres[index == 1].mean(axis=0)
+    assert np.abs(on_lips - mouth_centre).max(axis=0)[1] < 0.4                    # within 4 cm up and down
+    assert np.ptp(on_lips[:, 0]) > 0.35                                            # corner to corner
+    studio = import_blender_module("operators.expression_render").ExpressionStudio("workbench", 256)
+    try:
+        image = studio.render().astype(float)                                      # RGB, material colours
+    finally:
+        studio.close()
+    redness = image[..., 0] - (image[..., 1] + image[..., 2]) / 2
+    face = redness[64:192, 64:192]
+    assert np.percentile(face, 99.5) > np.median(face) + 15                        # the lips stand out
