@@ -160,17 +160,30 @@ def follower_job(obj: bpy.types.Object):
     return fit
 
 
-def write_accessory_keys(obj: bpy.types.Object, follower: AccessoryFollower, face_offsets: dict) -> None:
-    """One accessory key per face key, ``follow(face offsets)``; the accessory's other keys stay."""
+def accessory_keys(obj: bpy.types.Object, follower: AccessoryFollower, face_offsets: dict) -> dict:
+    """``{name: (n_acc, 3) key positions}``, the accessory counterpart ``follow(offset)`` of each face key."""
+    rest = polymesh_from_mesh(obj.data).vertices.astype(np.float32)
+    names = list(face_offsets)
+    if not names:
+        return {}
+    followed = follower.shape_keys(np.stack([face_offsets[n] for n in names]))
+    return {name: rest + offset for name, offset in zip(names, followed)}
+
+
+def plan_accessory_keys(face: bpy.types.Object, face_offsets: dict) -> list[tuple[bpy.types.Object, dict]]:
+    """The keys of every registered accessory of ``face`` for these face keys, computed and not written
+    (a damaged binding raises here, before anything changed)."""
+    return [(obj, accessory_keys(obj, follower_for(obj), face_offsets)) for obj in accessories_of(face)]
+
+
+def write_planned_keys(obj: bpy.types.Object, planned: dict) -> None:
+    """Write ``planned`` (from ``accessory_keys``) into ``obj``'s shape keys; its other keys stay."""
     if obj.data.shape_keys is None:
         obj.shape_key_add(name="Basis", from_mix=False)
-    rest = polymesh_from_mesh(obj.data).vertices.astype(np.float32)
     keys = obj.data.shape_keys.key_blocks
-    names = list(face_offsets)
-    followed = follower.shape_keys(np.stack([face_offsets[n] for n in names])) if names else []
-    for name, offset in zip(names, followed):
+    for name, co in planned.items():
         key = keys.get(name) or obj.shape_key_add(name=name, from_mix=False)
-        key.points.foreach_set("co", (rest + offset).ravel())
+        key.points.foreach_set("co", co.ravel())
         key.slider_min, key.slider_max, key.value = -10.0, 10.0, 0.0
     obj.data.update()
 

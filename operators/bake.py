@@ -279,7 +279,10 @@ class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
         obj = bpy.data.objects.get(run.obj_name)
         if obj is None:
             raise AvatarError(f"'{run.obj_name}' was deleted or renamed during the bake: nothing was written")
-        report = write_bake(obj, LiveAvatar(obj, run.settings), run.report, run.frame_start)
+        scene = bpy.data.scenes.get(run.scene_name)
+        if scene is None:
+            raise AvatarError(f"the scene '{run.scene_name}' the bake started in is gone: nothing was written")
+        report = write_bake(obj, LiveAvatar(obj, run.settings), run.report, run.frame_start, scene)
         report.seconds = time.perf_counter() - run.started
         text = baked_text(report)
         settings = run.panel_settings()

@@ -282,19 +282,50 @@ def analyse_video(driver: AvatarDriver, source, analyzer, cancel=None, progress=
     return report
 
 
-def write_bake(obj: bpy.types.Object, avatar: LiveAvatar, report: BakeReport, frame_start: int = 1) -> BakeReport:
-    """Keyframe an analysed ``report`` onto ``obj`` (main thread): the only half of a bake that writes."""
+def write_bake(obj: bpy.types.Object, avatar: LiveAvatar, report: BakeReport, frame_start: int = 1,
+               scene: bpy.types.Scene | None = None) -> BakeReport:
+    """Keyframe an analysed ``report`` onto ``obj`` (main thread): the only half of a bake that writes.
+
+    ``scene`` is the one the bake started in (its frame rate and range; default: the current one). What
+    an earlier bake keyed is cleared first (see ``clear_baked_channels``): the new bake owns the channels.
+    """
     t0 = time.perf_counter()
-    _write_bake(obj, avatar, frame_start, report.times, report.values, report.live, report.quats)
+    clear_baked_channels(obj, avatar)
+    _write_bake(obj, avatar, frame_start, report.times, report.values, report.live, report.quats,
+                scene or bpy.context.scene)
     report.stage_seconds["keyframes"] = time.perf_counter() - t0
     report.seconds += report.stage_seconds["keyframes"]
     return report
 
 
-def _write_bake(obj, avatar: LiveAvatar, frame_start: int, times, values, live, quats) -> None:
+def _owned_paths(id_data) -> list:
+    """The fcurves of ``id_data``'s action that a bake writes: set-up's "EA " keys (reserved names)."""
+    from .keyframes import fcurves_of
+
+    return [f for f in fcurves_of(id_data) if f.data_path.startswith('key_blocks["EA ')]
+
+
+def clear_baked_channels(obj: bpy.types.Object, avatar: LiveAvatar) -> None:
+    """Take out what an earlier bake keyed on ``obj`` and its accessories: every "EA " key's curve, the
+    "EA mirror NN" keys themselves (a re-bake with fewer or no mirror modes left old ones playing), the head's
+    transform curves when the head's action is a bake's own. (The templates' curves are rewritten whole.)"""
+    from .keyframes import BAKE_ACTION_SUFFIX, fcurves_of, remove_fcurves
+
+    for target in (obj, *(a.obj for a in avatar.accessories)):
+        shape_keys = target.data.shape_keys
+        if shape_keys is None:
+            continue
+        remove_fcurves(shape_keys, _owned_paths(shape_keys))
+        for key in [k for k in shape_keys.key_blocks if k.name.startswith(MIRROR_KEY_PREFIX)]:
+            target.shape_key_remove(key)
+    action = obj.animation_data.action if obj.animation_data else None
+    if action is not None and action.name.endswith(BAKE_ACTION_SUFFIX):
+        remove_fcurves(obj, [f for f in fcurves_of(obj) if f.data_path in ("location", "rotation_quaternion")])
+
+
+def _write_bake(obj, avatar: LiveAvatar, frame_start: int, times, values, live, quats, scene) -> None:
     from .keyframes import write_keys
 
-    scene = bpy.context.scene
     fps = scene.render.fps / scene.render.fps_base
     frames = frame_start + times * fps
     names = [n for n in values[0] if n != LIVE_KEY]

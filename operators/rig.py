@@ -105,44 +105,58 @@ def owned_keys(obj: bpy.types.Object) -> set[str]:
     return {n for n in names if isinstance(n, str)} if isinstance(names, list) else set()
 
 
-def _free_name(keys, name: str) -> str:
-    """``<name> (user)``, or ``(user 2)``, ... : a name for the user's key that no key has."""
-    candidate, n = f"{name} (user)", 2
-    while keys.get(candidate) is not None:
-        candidate, n = f"{name} (user {n})", n + 1
-    return candidate
-
-
-def reserve_key_names(obj: bpy.types.Object, names) -> list[str]:
-    """Rename the user's own shape keys that carry one of set-up's ``names``; returns one message each.
+def planned_renames(obj: bpy.types.Object, names) -> dict[str, str]:
+    """``{name: new name}`` for the user's own shape keys that carry one of set-up's ``names``.
 
     Set-up's names are reserved: a user key called "EA happy" would otherwise be overwritten silently.
     """
     if obj.data.shape_keys is None:
-        return []
-    keys, ours, messages = obj.data.shape_keys.key_blocks, owned_keys(obj), []
+        return {}
+    keys, ours, renames = obj.data.shape_keys.key_blocks, owned_keys(obj), {}
+    taken = set(keys.keys())
     for name in names:
-        key = keys.get(name)
-        if key is not None and name not in ours:
-            key.name = _free_name(keys, name)
-            messages.append(f"your shape key '{name}' was renamed '{key.name}': Avatar Set-up owns that name")
-    return messages
+        if keys.get(name) is not None and name not in ours:
+            candidate, n = f"{name} (user)", 2
+            while candidate in taken:
+                candidate, n = f"{name} (user {n})", n + 1
+            renames[name] = candidate
+            taken.add(candidate)
+    return renames
+
+
+def _apply_renames(obj: bpy.types.Object, renames: dict[str, str]) -> list[str]:
+    keys = obj.data.shape_keys.key_blocks if obj.data.shape_keys else {}
+    for name, new in renames.items():
+        keys[name].name = new
+    return [f"your shape key '{name}' was renamed '{new}': Avatar Set-up owns that name"
+            for name, new in renames.items()]
 
 
 def write_setup(obj: bpy.types.Object, rig: AvatarRig, basis, offsets: dict, mesh) -> list[str]:
-    """Store the rig, the fixed group and the expression keys (our "EA " keys only) on ``obj``.
+    """Store the rig, the fixed group and the expression keys (our "EA " keys only) on ``obj``, and give
+    its accessories the counterparts.
 
-    A user's key with one of our names is renamed first (see ``reserve_key_names``); returns those
-    messages for the operator to report.
+    Everything, the accessories' keys included, is computed before the first write: a damaged accessory
+    binding fails the set-up with the face as it was. A user's key with one of our names is renamed
+    (see ``planned_renames``); returns those messages for the operator to report.
     """
+    from .accessories import plan_accessory_keys, write_planned_keys
+
     names = [*offsets, LIVE_KEY]
+    rest = mesh.vertices.astype(np.float32)
+    renames = planned_renames(obj, names)
+    current = face_key_offsets(obj)
+    for name, new in renames.items():                   # the user's shapes live on under their new names
+        current[new] = current.pop(name)
+    ours = {**offsets, LIVE_KEY: np.zeros_like(rest)}
+    accessory_keys = plan_accessory_keys(obj, {**current, **ours})      # raises before anything is written
+
     before = owned_keys(obj)
-    renamed = reserve_key_names(obj, names)
+    renamed = _apply_renames(obj, renames)
     if obj.data.shape_keys is None:
         obj.shape_key_add(name="Basis", from_mix=False)
-    rest = mesh.vertices.astype(np.float32)
     keys = obj.data.shape_keys.key_blocks
-    for name, offset in {**offsets, LIVE_KEY: np.zeros_like(rest)}.items():
+    for name, offset in ours.items():
         key = keys.get(name) or obj.shape_key_add(name=name, from_mix=False)
         key.points.foreach_set("co", (rest + offset).ravel())
         key.slider_min, key.slider_max, key.value = -1.0, 2.0, 0.0
@@ -153,7 +167,8 @@ def write_setup(obj: bpy.types.Object, rig: AvatarRig, basis, offsets: dict, mes
     obj[RIG_PROP] = rig.to_json()
     obj.data.update()
     _basis_cache.put(_basis_key(rig), basis)
-    write_accessory_keys_for(obj)
+    for accessory, planned in accessory_keys:
+        write_planned_keys(accessory, planned)
     return renamed
 
 
@@ -175,14 +190,12 @@ def write_accessory_keys_for(obj: bpy.types.Object, progress=lambda done: None) 
 
     ``progress(done)`` is called after each accessory.
     """
-    from .accessories import accessories_of, follower_for, write_accessory_keys
+    from .accessories import plan_accessory_keys, write_planned_keys
 
-    accessories = accessories_of(obj)
-    if accessories:
-        offsets = face_key_offsets(obj)
-        for done, accessory in enumerate(accessories, 1):
-            write_accessory_keys(accessory, follower_for(accessory), offsets)
-            progress(done)
+    planned = plan_accessory_keys(obj, face_key_offsets(obj))       # all computed before any is written
+    for done, (accessory, keys) in enumerate(planned, 1):
+        write_planned_keys(accessory, keys)
+        progress(done)
 
 
 def basis_job(obj: bpy.types.Object):
