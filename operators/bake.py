@@ -6,7 +6,7 @@ the "emotional-avatar-bake" thread while a window-manager timer shows progress; 
 the run's cancel event. Nothing touches Blender data before the whole video is analysed, so a
 cancelled or failed bake leaves the scene as it was.
 
-At most one bake runs, kept in this module (``_active``) for the reason live.py gives: file-load
+At most one bake runs, kept in the job registry (``running``) for the reason live.py gives: file-load
 handlers, ``unregister()`` and interpreter exit must find and stop it without the operator.
 """
 
@@ -19,13 +19,13 @@ import bpy
 from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 
 from ..properties import landmark_crop_shifts
+from . import running
 from .base import AvatarOperator, add_app_handlers, end_orphaned_modal_handlers, remove_app_handlers, SetUpAvatarPoll, WhileRunningPoll
 
 TIMER_STEP = 0.1                      # s; progress needs no more, and the finish waits at most this
 JOIN_TIMEOUT = 10.0                   # s; a basis fit in progress cannot be interrupted
 CANCELLED = "Bake cancelled: nothing was written"
 
-_active: list = []                    # [BakeRun] while a modal bake runs
 
 
 class BakeRun:
@@ -75,18 +75,12 @@ class BakeRun:
 
 
 def active_bake() -> BakeRun | None:
-    return _active[0] if _active else None
+    return running.running(running.BAKE)
 
 
 def refuse_if_busy() -> None:
-    """One bake at a time, and none during live mode (both drive the same keys)."""
-    from ..emotional_avatar.errors import AvatarError
-    from .live import active_run
-
-    if active_bake() is not None:
-        raise AvatarError("a bake is already running: wait for it or cancel it first")
-    if active_run() is not None:
-        raise AvatarError("live mode is running: stop it before baking")
+    """No bake while another bake, live mode or set-up writes the avatar's keys (``running``'s rule)."""
+    running.refuse(running.BAKE)
 
 
 def start_bake(context, obj, source, make_analyzer, settings, frame_start: int) -> BakeRun:
@@ -96,7 +90,7 @@ def start_bake(context, obj, source, make_analyzer, settings, frame_start: int) 
     refuse_if_busy()
     run = BakeRun(obj, context.scene, source, make_analyzer, bake_driver(obj, settings), preparation_jobs(obj),
                   settings, frame_start)
-    _active.append(run)
+    running.claim(running.BAKE, run)
     run.thread.start()
     context.window_manager.progress_begin(0, run.total)
     _publish(run)
@@ -130,7 +124,7 @@ def stop_bake(message: str = "", at_exit: bool = False) -> BakeRun | None:
     run = active_bake()
     if run is None:
         return None
-    _active.clear()
+    running.release(running.BAKE, run)
     if run.thread.is_alive():
         run.cancel.set()
         run.thread.join(timeout=JOIN_TIMEOUT)

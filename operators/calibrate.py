@@ -13,10 +13,10 @@ from pathlib import Path
 import bpy
 
 from ..properties import CLASS_NAMES, landmark_crop_shifts
+from . import running
 from .base import AvatarOperator, add_app_handlers, end_orphaned_modal_handlers, remove_app_handlers, WhileRunningPoll
 from .live import TIMER_STEP, source_factory, write_preview
 
-_active: list = []          # [CalibrationRun]; module state for the same reason as live.py's
 
 
 class CalibrationRun:
@@ -27,7 +27,7 @@ class CalibrationRun:
 
 
 def active_calibration() -> CalibrationRun | None:
-    return _active[0] if _active else None
+    return running.running(running.CALIBRATION)
 
 
 def default_calibration_path() -> Path:
@@ -49,8 +49,7 @@ def start_calibration(context) -> CalibrationRun:
     from ..emotional_avatar.files import check_output
     from ..emotional_avatar.live.wizard import CalibrationWizard
 
-    if active_calibration() is not None:
-        raise AvatarError("a calibration is already running")
+    running.refuse(running.CALIBRATION)   # live mode has the webcam, or a calibration runs already
     settings = context.scene.emotional_avatar
     labels = [name for name, on in zip(CLASS_NAMES, settings.calibration_classes) if on]
     out = Path(bpy.path.abspath(settings.calibration_path)) if settings.calibration_path else default_calibration_path()
@@ -64,7 +63,7 @@ def start_calibration(context) -> CalibrationRun:
                                settings.calibration_frames, settings.calibration_countdown,
                                crop_shifts=landmark_crop_shifts(), appearance=settings.calibration_network)
     run = CalibrationRun(wizard)
-    _active.append(run)
+    running.claim(running.CALIBRATION, run)
     wizard.start()
     settings.calibration_running = True
     settings.calibration_stage = "starting"
@@ -104,7 +103,7 @@ def stop_calibration() -> CalibrationRun | None:
     run = active_calibration()
     if run is None:
         return None
-    _active.clear()
+    running.release(running.CALIBRATION, run)
     run.wizard.stop()
     if run.timer is not None:
         try:

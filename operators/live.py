@@ -4,9 +4,9 @@ Capture and analysis run on the worker of ``emotional_avatar.live.session.LiveSe
 thread only applies the newest DriveFrame (shape-key values, the live key, the head rotation) and,
 a few times a second, copies the preview pixels into the "EA Camera Preview" image.
 
-At most one live session runs. It is kept in this module (``_active``) rather than on the operator
+At most one live session runs. It is kept in the job registry (``running``) rather than on the operator
 because the file-load handlers, ``unregister()`` and interpreter exit must find and stop it even when
-the operator's modal handler is gone.
+the operator's modal handler is gone; the registry also keeps a calibration off the webcam meanwhile.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from collections import deque
 import bpy
 
 from ..properties import landmark_crop_shifts
+from . import running
 from .base import AvatarOperator, add_app_handlers, end_orphaned_modal_handlers, remove_app_handlers, WhileRunningPoll
 
 PREVIEW_IMAGE = "EA Camera Preview"
@@ -42,7 +43,6 @@ def _limit_blas_threads():
         return None
     return threadpool_limits(limits=1, user_api="blas")
 
-_active: list = []                    # [LiveRun] while a live session runs
 
 
 def _settings(context):
@@ -134,7 +134,7 @@ class LiveRun:
 
 
 def active_run() -> LiveRun | None:
-    return _active[0] if _active else None
+    return running.running(running.LIVE)
 
 
 def write_preview(pixels, size) -> bpy.types.Image:
@@ -152,16 +152,10 @@ def write_preview(pixels, size) -> bpy.types.Image:
 def start_live(context, obj) -> LiveRun:
     """Build the avatar's LiveAvatar, start the worker session; returns the run (registered as active)."""
     from ..emotional_avatar.animation.driver import DriveSettings
-    from ..emotional_avatar.errors import AvatarError
     from ..emotional_avatar.live.session import LiveSession
     from .drive import LiveAvatar
 
-    from .bake import active_bake
-
-    if active_run() is not None:
-        raise AvatarError("live mode is already running: stop it first")
-    if active_bake() is not None:
-        raise AvatarError("a bake is running: wait for it or cancel it before starting live mode")
+    running.refuse(running.LIVE)          # one webcam user, one writer of the keys (before the costly start)
     settings = _settings(context)
     drive = DriveSettings(gain=settings.gain, mirror_mix=settings.mirror_mix,
                           smoothing=effective_smoothing(settings), head_rotation=settings.head_rotation)
@@ -169,7 +163,7 @@ def start_live(context, obj) -> LiveRun:
     session = LiveSession(source_factory(settings), analyzer_factory(settings), avatar.driver,
                           preview_interval=0.2 if settings.show_preview else 0.0)
     run = LiveRun(obj, session, avatar, settings.show_preview)
-    _active.append(run)
+    running.claim(running.LIVE, run)
     sys.setswitchinterval(min(SWITCH_INTERVAL, run.switch_interval))
     run.blas_limit = _limit_blas_threads()
     from .live_view import RedrawTimer
@@ -181,6 +175,18 @@ def start_live(context, obj) -> LiveRun:
     return run
 
 
+def _update_drive_settings(driver, settings) -> None:
+    """The panel's controls into the driver, as one new frozen DriveSettings (the worker's step reads
+    ``driver.settings`` once per frame: it never sees half an update)."""
+    import dataclasses
+
+    now = driver.settings
+    wanted = dict(gain=settings.gain, mirror_mix=settings.mirror_mix, smoothing=effective_smoothing(settings),
+                  head_rotation=settings.head_rotation)
+    if any(getattr(now, name) != value for name, value in wanted.items()):
+        driver.settings = dataclasses.replace(now, **wanted)
+
+
 def live_tick(run: LiveRun, scene) -> str:
     """One timer tick on the main thread: apply the newest result, maybe the preview; returns the state.
 
@@ -189,9 +195,7 @@ def live_tick(run: LiveRun, scene) -> str:
     """
     t0 = time.perf_counter()
     settings = scene.emotional_avatar
-    drive = run.avatar.driver.settings
-    drive.gain, drive.mirror_mix = settings.gain, settings.mirror_mix
-    drive.smoothing, drive.head_rotation = effective_smoothing(settings), settings.head_rotation
+    _update_drive_settings(run.avatar.driver, settings)
     session = run.session
     state = session.state
     result, skipped = session.latest_result()
@@ -253,7 +257,7 @@ def stop_live(restore: bool = True, at_exit: bool = False) -> LiveRun | None:
     run = active_run()
     if run is None:
         return None
-    _active.clear()
+    running.release(running.LIVE, run)
     run.session.stop()
     sys.setswitchinterval(run.switch_interval)
     if run.blas_limit is not None:

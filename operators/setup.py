@@ -7,6 +7,7 @@ import time
 import bpy
 from bpy.props import BoolProperty, StringProperty
 
+from . import running
 from .base import ActiveMeshPoll, AvatarOperator, SetUpAvatarPoll, avatar_of
 
 SETS_PROP = "emotional_avatar_sets"     # the displacement-set file the face was set up with ("" = defaults)
@@ -31,6 +32,7 @@ class AVATAR_OT_setup_avatar(ActiveMeshPoll, AvatarOperator):
 
         obj = context.active_object
         wm = context.window_manager
+        running.refuse(running.SETUP)           # live mode or a bake is writing these keys
         wm.progress_begin(0, 3)
         try:
             sets_path = bpy.path.abspath(self.displacement_sets) if self.displacement_sets else ""

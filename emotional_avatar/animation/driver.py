@@ -23,9 +23,14 @@ from ..landmarks.pose import align_to_neutral, to_quaternion
 from . import EXPRESSIONS
 from .patterns import DETAIL_KEYS, LIVE_KEY, expression_key
 
-@dataclass
+
+@dataclass(frozen=True)
 class DriveSettings:
-    """User-facing controls of the per-frame step."""
+    """User-facing controls of the per-frame step.
+
+    Frozen: the main thread changes them by putting a new object in ``AvatarDriver.settings`` (one
+    reference assignment), so ``step`` on the worker always reads one consistent snapshot, never a gain
+    from one tick and a mirror mix from the next."""
 
     gain: float = 1.0                  # emotion intensity: 1 = as recognised, >1 exaggerates
     mirror_mix: float = 0.0            # 0 = emphasised expressions only, 1 = mirror the user only
@@ -84,7 +89,7 @@ class AvatarDriver:
         (the live key keeps its last shape) and so is the head rotation. With the face partly hidden
         (``analysis.low_confidence``: a hand over the mouth) the landmarks under the hand are guesses, so
         the live shape and the detail keys hold their last values; the head still turns."""
-        s = self.settings
+        s = self.settings                  # one snapshot for the whole frame (see DriveSettings)
         found = bool(analysis.face_found and analysis.landmarks is not None and analysis.probabilities is not None)
         target = np.zeros(len(EXPRESSIONS))
         if found:

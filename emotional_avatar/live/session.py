@@ -129,18 +129,38 @@ class LiveSession:
         return self._thread.is_alive()
 
     def stop(self, timeout: float = 3.0) -> None:
-        """Stop the worker and the capture thread and release the source; safe to call twice."""
+        """Stop the worker and the capture thread and release the source; safe to call twice.
+
+        If the worker is inside a slow step (a camera open, a model load) when ``timeout`` ends, it keeps
+        the source until that step returns, then sees the stop and releases it itself: the source is never
+        released under a worker that may still read it, and the state stays "stopped".
+        """
         self._stop.set()
         if self._thread.is_alive():
             self._thread.join(timeout)
-            if self._thread.is_alive():
-                log.warning("live worker did not stop within %.1f s", timeout)
-        if self.capture is not None:
-            self.capture.stop()
-        elif self._stamped is not None:
-            self._stamped.release()
-        if self.state in ("starting", "running"):
-            self.state = "stopped"
+        self._set_state("stopped")
+        if self._thread.is_alive():
+            log.warning("live worker did not stop within %.1f s; it releases the source when its step ends", timeout)
+            return
+        self._release()
+
+    def _set_state(self, state: str) -> None:
+        """Move to ``state``; "stopped" is final (the worker cannot overwrite it with "running")."""
+        with self._lock:
+            if self.state == "stopped":
+                return
+            if state != "stopped" or self.state in ("starting", "running"):
+                self.state = state
+
+    def _release(self) -> None:
+        """Release the capture (or the bare source) once, whichever thread gets here first."""
+        with self._lock:
+            capture, stamped = self.capture, self._stamped
+            self.capture, self._stamped = None, None
+        if capture is not None:
+            capture.stop()
+        elif stamped is not None:
+            stamped.release()
 
     def latest_result(self) -> tuple[LiveResult | None, int]:
         """The newest result not handed out yet (or None) and how many newer-than-last results it replaces."""
@@ -162,33 +182,47 @@ class LiveSession:
     def _run(self) -> None:
         self._stage = "source"
         try:
-            self._stamped = StampedSource(self._make_source(), self.clock)
-            if self._stop.is_set():
-                return
-            self._stage = "models"
-            self.analyzer = self._make_analyzer()
-            if self._stop.is_set():        # stopped while the models loaded: stop() released the source
-                return
-            self._stage = "source"
-            self.capture = LatestFrameCapture(self._stamped).start()
-            self.state = "running"
-            self._loop()
+            self._start_up()
+            if not self._stop.is_set():
+                self._loop()
         except Exception as exc:        # the consumer reads state/error on the main thread and reports
             self.error = failure_message(self._stage, exc)
             self.error_stage = self._stage
             log.warning("live session failed (%s): %s", self._stage, self.error)
             if not self._stop.is_set():
-                self.state = "lost"
+                self._set_state("lost")
+        finally:
+            if self._stop.is_set():      # stop() may have timed out while a slow step ran: release here
+                self._release()
+
+    def _start_up(self) -> None:
+        """Open the source, load the models, start the capture; each slow step is followed by a stop check."""
+        stamped = StampedSource(self._make_source(), self.clock)
+        with self._lock:
+            self._stamped = stamped
+        if self._stop.is_set():
+            return
+        self._stage = "models"
+        self.analyzer = self._make_analyzer()
+        if self._stop.is_set():
+            return
+        self._stage = "source"
+        capture = LatestFrameCapture(stamped).start()
+        with self._lock:
+            self.capture = capture
+        if not self._stop.is_set():
+            self._set_state("running")
 
     def _loop(self) -> None:
         from .preview import preview_rgb, to_blender_pixels
 
+        capture = self.capture                 # released only after this thread ends (see stop)
         last_frame_at = self.clock()
         last_index = -1
         next_preview = 0.0
         while not self._stop.is_set():
             try:
-                frame = self.capture.latest(timeout=0.1)
+                frame = capture.latest(timeout=0.1)
             except InvalidInputError:
                 if self._stamped.error is not None:
                     raise
@@ -196,7 +230,7 @@ class LiveSession:
                     raise InvalidInputError(f"no frame from the source for {self.lost_after:.0f} s") from None
                 continue
             if frame is None:
-                self.state = "ended"
+                self._set_state("ended")
                 return
             started = self.clock()
             last_frame_at = started
@@ -206,6 +240,8 @@ class LiveSession:
             analysis = self.analyzer.analyze(frame.rgb, frame.time, frame.index)
             if self.driver._neutral is None and self.analyzer.neutral is not None:
                 self.driver.set_user_neutral(self.analyzer.neutral.landmarks)
+            if self._stop.is_set():          # the analysis is the slow step of a frame
+                return
             drive = self.driver.step(analysis)
             self._stage = "source"
             preview = None

@@ -151,3 +151,16 @@ def test_a_partly_hidden_face_holds_the_live_shape_and_details(smile_analyses):
     assert held.face_found and held.live_handles is None and held.head_quaternion is not None
     details = [k for k in seen.values if k.startswith("EA detail")]
     assert details and all(held.values[k] == seen.values[k] for k in details)
+
+
+def test_drive_settings_are_a_snapshot_the_worker_cannot_see_half_changed():
+    """The main thread replaces the settings object; it can no longer change a field under a running step."""
+    import dataclasses
+
+    from emotional_avatar.animation.driver import DriveSettings
+
+    settings = DriveSettings(gain=1.0, mirror_mix=0.2)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        settings.gain = 2.0
+    newer = dataclasses.replace(settings, gain=2.0, mirror_mix=0.7)
+    assert (settings.gain, settings.mirror_mix) == (1.0, 0.2) and (newer.gain, newer.mirror_mix) == (2.0, 0.7)

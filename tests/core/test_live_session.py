@@ -138,6 +138,65 @@ def test_a_session_stopped_while_its_models_load_stays_stopped():
     assert not [t for t in threading.enumerate() if t.name.startswith("emotional-avatar")]
 
 
+class _WatchedSource:
+    """A real video source that records reads after its release (there must be none) and counts releases."""
+
+    def __init__(self):
+        from emotional_avatar.live.paced import PacedSource
+
+        self.inner = PacedSource(shared(*SMILE))
+        self.released = 0
+        self.reads_after_release = 0
+
+    def read(self):
+        if self.released:
+            self.reads_after_release += 1
+        return self.inner.read()
+
+    def release(self):
+        self.released += 1
+        self.inner.release()
+
+
+@pytest.mark.parametrize("stage", ["source", "models", "capture", "analysis"])
+def test_stopping_at_each_start_up_stage_stays_stopped_and_releases_once(stage):
+    """Stop while each slow step runs, with stop()'s join shorter than the step: the worker outlives
+    stop(), must not say "running" afterwards, must not read the released source, and releases it once."""
+    from emotional_avatar.expression.analyzer import ExpressionAnalyzer
+    from emotional_avatar.live.session import LiveSession
+
+    inside, source = threading.Event(), _WatchedSource()
+
+    def slow(step, make):
+        def run():
+            if stage == step:
+                inside.set()
+                time.sleep(1.5)
+            return make()
+        return run
+
+    class SlowAnalyzer(ExpressionAnalyzer):
+        def analyze(self, *args, **kwargs):
+            if stage == "analysis" and not inside.is_set():
+                inside.set()
+                time.sleep(1.5)
+            return super().analyze(*args, **kwargs)
+
+    session = LiveSession(slow("source", lambda: source), slow("models", SlowAnalyzer), _driver())
+    if stage == "capture":                               # the capture thread's first read is slow
+        original = source.read
+        source.read = lambda: (inside.set(), time.sleep(1.5), original())[2] if not source.released else original()
+    session.start()
+    assert inside.wait(30)
+    session.stop(timeout=0.2)
+    assert session.state == "stopped"
+    session._thread.join(15)
+    time.sleep(0.3)
+    assert session.state == "stopped" and not session.alive
+    assert source.released == 1 and source.reads_after_release == 0, (source.released, source.reads_after_release)
+    assert not [t for t in threading.enumerate() if t.name.startswith("emotional-avatar")]
+
+
 def test_wizard_needs_neutral_and_enough_frames(tmp_path):
     from emotional_avatar.errors import InvalidInputError
     from emotional_avatar.live.wizard import CalibrationWizard
