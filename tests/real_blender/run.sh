@@ -4,6 +4,7 @@
 # saved file reopened in a second Blender process (reopen.py). Needs root (chroot, mount).
 #
 #   bash tests/real_blender/run.sh ZIP OUT_DIR
+#   EA_SOAK_SECONDS=600 bash tests/real_blender/run.sh ZIP OUT_DIR     (adds a 10-minute live soak)
 #
 # Writes OUT_DIR/report.json, OUT_DIR/reopen.json, screenshots and blender.log.
 set -euo pipefail
@@ -35,7 +36,7 @@ mount --bind "$OUT" "$RUN/out"; mounts+=("$RUN/out")
 
 in_root() {  # a clean environment: nothing of the host's Python or venv leaks in
   chroot "$ROOTFS" /usr/bin/env -i HOME=/ea/user PATH=/usr/bin:/bin LANG=C.UTF-8 TMPDIR=/ea/tmp \
-    BLENDER_USER_RESOURCES=/ea/user "$@"
+    BLENDER_USER_RESOURCES=/ea/user EA_SOAK_SECONDS="${EA_SOAK_SECONDS:-0}" "$@"
 }
 zip_name=$(basename "$ZIP")
 echo "== real Blender: $(in_root blender --version 2>/dev/null | head -1), window 1600x1000 under Xvfb"

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import faulthandler
 import json
+import os
 import subprocess
 import sys
 import threading
@@ -378,6 +379,43 @@ def step_live():
     report["steps"]["live"] = out
 
 
+SOAK_SECONDS = float(os.environ.get("EA_SOAK_SECONDS", "0"))     # a long live run (run.sh passes it through)
+SOAK_SAMPLE = 15.0                                                # s between resource samples
+
+
+def process_resources() -> dict:
+    """What a leak would grow: resident memory, OS threads, open file descriptors, Blender data and handlers."""
+    status = dict(line.split(":", 1) for line in Path("/proc/self/status").read_text().splitlines() if ":" in line)
+    handlers = sum(len(getattr(bpy.app.handlers, name)) for name in dir(bpy.app.handlers)
+                   if isinstance(getattr(bpy.app.handlers, name), list))
+    return {"rss_mb": int(status["VmRSS"].split()[0]) / 1024, "os_threads": int(status["Threads"]),
+            "fds": len(os.listdir("/proc/self/fd")), "python_threads": threading.active_count(),
+            "images": len(bpy.data.images), "actions": len(bpy.data.actions), "handlers": handlers}
+
+
+def step_soak():
+    """``EA_SOAK_SECONDS`` of live mode in the visible 3D view, sampling the process's resources."""
+    if SOAK_SECONDS <= 0:
+        return
+    live = ext_module("operators.live")
+    s = settings()
+    s.source_kind, s.video_path, s.loop_video = 'VIDEO', str(LIVE_VIDEO), True
+    out = {"seconds": SOAK_SECONDS, "started": op("avatar.live"), "samples": []}
+    t0 = time.perf_counter()
+    applied = 0
+    while time.perf_counter() - t0 < SOAK_SECONDS and live.active_run() is not None:
+        yield SOAK_SAMPLE
+        run = live.active_run()
+        applied = run.applied if run is not None else applied
+        out["samples"].append({"t": round(time.perf_counter() - t0, 1), "applied": applied, **process_resources()})
+        save_report()
+    out["stopped"] = op("avatar.live_stop") if live.active_run() is not None else ["ended early"]
+    yield 1.0
+    out["after"] = process_resources()
+    out["threads_after"] = our_threads()
+    report["steps"]["soak"] = out
+
+
 def step_webcam_missing():
     s = settings()
     s.source_kind, s.camera_index = 'CAMERA', 0
@@ -521,7 +559,7 @@ def step_quit_while_live():
     report["steps"]["quit_while_live"]["applied"] = run.applied if run is not None else 0
 
 
-STEPS = [step_install, step_open_tab, step_avatar, step_live, step_webcam_missing, step_calibrate, step_bake,
+STEPS = [step_install, step_open_tab, step_avatar, step_live, step_soak, step_webcam_missing, step_calibrate, step_bake,
          step_save, step_disable_while_live, step_reports, step_quit_while_live]
 
 

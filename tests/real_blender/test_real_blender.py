@@ -173,3 +173,19 @@ def test_screenshots_of_the_sidebar_in_each_state(session):
             "07_baking.png", "08_baked.png"} <= shots
     for name in shots:
         assert (OUT / name).stat().st_size > 10_000
+
+
+def test_a_long_live_run_keeps_memory_threads_and_handles_flat(session):
+    """Only when the scenario ran its soak (``EA_SOAK_SECONDS``, bench/real_blender_soak.py); else it says so."""
+    soak = session["steps"].get("soak")
+    if soak is None:
+        pytest.skip("no soak in this run (EA_SOAK_SECONDS unset): bench/real_blender_soak.py runs one")
+    samples = soak["samples"]
+    assert len(samples) >= 4 and samples[-1]["applied"] > samples[0]["applied"]
+    settled = [x for x in samples if x["t"] >= 60.0] or samples[1:]       # the first minute warms caches
+    rss = [x["rss_mb"] for x in settled]
+    assert max(rss) - rss[0] < 40, rss                                     # MB over the run after warm-up
+    for name in ("os_threads", "fds", "python_threads", "images", "actions", "handlers"):
+        values = {x[name] for x in settled}
+        assert len(values) == 1, (name, sorted(values))
+    assert soak["threads_after"] == []
