@@ -235,10 +235,11 @@ def _fcurves(action, anim):
 
 
 def apply_templates(obj: bpy.types.Object, templates: dict, roughness: bool = True,
-                    size: int = TEXTURE_SIZE) -> dict:
+                    size: int = TEXTURE_SIZE, progress=lambda done: None) -> dict:
     """Align ``templates`` (emotion -> core Template) to ``obj``'s UVs and mix them into its skin material.
 
     Everything is computed before the material changes; re-applying replaces earlier templates.
+    ``progress(done)`` follows each aligned template (then one more step for the material).
     Returns a report: per emotion the alignment figures, plus the total seconds.
     """
     from ..emotional_avatar.templates import align_template
@@ -257,7 +258,10 @@ def apply_templates(obj: bpy.types.Object, templates: dict, roughness: bool = Tr
         raise AvatarError(f"'{obj.name}' has no UV map: unwrap it first")
     mesh = polymesh_from_mesh(obj.data)
     handles = handle_vertices_for(obj)
-    aligned = {e: align_template(templates[e], mesh, handles, size) for e in EXPRESSIONS if e in templates}
+    aligned = {}
+    for emotion in (e for e in EXPRESSIONS if e in templates):
+        aligned[emotion] = align_template(templates[emotion], mesh, handles, size)
+        progress(len(aligned))
     t_align = time.perf_counter() - t0
     remove_templates(obj)
     group, images = build_group(aligned, obj.data.uv_layers.active.name, PAINT_ROUGHNESS if roughness else None)
@@ -394,7 +398,14 @@ class AVATAR_OT_apply_templates(ActiveMeshPoll, AvatarOperator):
         return out
 
     def run(self, context):
-        report = apply_templates(context.active_object, self.chosen(), self.roughness, self.size)
+        chosen = self.chosen()
+        wm = context.window_manager
+        wm.progress_begin(0, len(chosen) + 1)           # a few seconds: the window's progress indicator
+        try:
+            report = apply_templates(context.active_object, chosen, self.roughness, self.size,
+                                     progress=wm.progress_update)
+        finally:
+            wm.progress_end()
         parts = [f"{e} {r['points_used']} points" for e, r in report["templates"].items()]
         self.report({'INFO'}, f"Templates in '{report['material']}': {', '.join(parts)} "
                               f"({report['seconds']:.1f} s)")

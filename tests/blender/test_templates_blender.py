@@ -249,7 +249,7 @@ def test_live_apply_and_bake_drive_the_template_factors(ext, head, empty_scene):
     frames = [dict({k: 0.0 for k in live.keys}, **{"EA angry": float(r), "EA sad": float(1 - r)}) for r in ramp]
     live_handles = np.zeros((5, 100, 3), np.float32)
     quats = np.tile([1.0, 0.0, 0.0, 0.0], (5, 1))
-    drive._write_bake(head, live, 1, times, frames, live_handles, quats)
+    drive._write_bake(head, live, 1, times, frames, live_handles, quats, bpy.context.scene)
     tree = head.data.materials[0].node_tree
     assert tree.animation_data is not None and tree.animation_data.action is not None
     for k, r in enumerate(ramp):
