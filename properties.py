@@ -98,6 +98,10 @@ class SceneSettings(bpy.types.PropertyGroup):
     calibration_path: StringProperty(name="Calibration", subtype='FILE_PATH', options=RELATIVE,
                                      description="Per-user calibration JSON used by live mode and bake")
     calibration_frames: IntProperty(name="Frames per Expression", default=30, min=3, max=600)
+    calibration_takes: IntProperty(
+        name="Takes per Expression", default=2, min=1, max=5,
+        description="Record every expression in this many short takes, in rounds; the report is then a test on "
+                    "takes it was not trained on (1 take: validated on parts of one take, optimistic)")
     calibration_countdown: FloatProperty(name="Countdown", default=3.0, min=0.0, max=10.0, unit='TIME_ABSOLUTE')
     calibration_classes: BoolVectorProperty(name="Expressions", size=5, default=(True,) * 5)
     calibration_network: BoolProperty(

@@ -62,7 +62,8 @@ def start_calibration(context) -> CalibrationRun:
     # every frame of a video (unpaced), in order: the countdown runs in the video's own time
     wizard = CalibrationWizard(source_factory(settings, paced=False), out, labels,
                                settings.calibration_frames, settings.calibration_countdown,
-                               crop_shifts=landmark_crop_shifts(), appearance=settings.calibration_network)
+                               crop_shifts=landmark_crop_shifts(), appearance=settings.calibration_network,
+                               takes=min(settings.calibration_takes, settings.calibration_frames))
     run = CalibrationRun(wizard)
     _active.append(run)
     wizard.start()
@@ -76,7 +77,9 @@ def start_calibration(context) -> CalibrationRun:
 def report_dict(report) -> dict:
     """The report as the panel stores it (JSON in a string property)."""
     return {"classes": list(report.classes), "accuracy": report.accuracy,
-            "recall": report.recall, "confusion": report.confusion.tolist(), "warnings": list(report.warnings)}
+            "balanced_accuracy": report.balanced_accuracy, "across": report.across, "folds": report.folds,
+            "recall": report.recall, "confusion": report.confusion.tolist(), "warnings": list(report.warnings),
+            "weak": list(report.weak), "alike": [list(pair) for pair in report.alike]}
 
 
 def calibration_tick(run: CalibrationRun, scene) -> str:
@@ -96,7 +99,10 @@ def calibration_tick(run: CalibrationRun, scene) -> str:
         settings.calibration_accuracy = wizard.report.accuracy
         settings.calibration_report = json.dumps(report_dict(wizard.report))
     elif status.stage in ("failed", "stopped"):
-        settings.calibration_report = json.dumps({"error": status.message})
+        failed = {"error": status.message}
+        if status.stage == "failed" and wizard.report is not None:      # refused: show what was measured
+            failed.update(report_dict(wizard.report))
+        settings.calibration_report = json.dumps(failed)
     return status.stage
 
 
@@ -160,8 +166,8 @@ class AVATAR_OT_calibrate(AvatarOperator):
             report = run.wizard.report
             for warning in report.warnings:
                 self.report({'WARNING'}, warning)
-            self.report({'INFO'}, f"Calibration saved to {run.wizard.out_path} "
-                                  f"(cross-validated accuracy {report.accuracy:.0%})")
+            self.report({'INFO'}, f"Calibration saved to {run.wizard.out_path} (balanced accuracy "
+                                  f"{report.balanced_accuracy:.0%} on held-out {report.across})")
             return {'FINISHED'}
         if stage == "failed":
             stop_calibration()

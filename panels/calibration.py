@@ -20,7 +20,8 @@ class VIEW3D_PT_emotional_avatar_calibration(SidebarPanel, bpy.types.Panel):
             if settings.calibration_stage == "countdown":
                 box.label(text=f"Recording in {settings.calibration_countdown_left:.0f} s")
             elif settings.calibration_stage == "recording":
-                box.label(text=f"Recorded {settings.calibration_recorded} / {settings.calibration_frames} frames")
+                box.label(text=f"Recorded {settings.calibration_recorded} / {settings.calibration_frames} frames "
+                               f"in {settings.calibration_takes} takes")
             elif settings.calibration_stage == "training":
                 box.label(text="Training on the recorded frames...")
             layout.operator("avatar.calibrate_stop", icon='CANCEL')
@@ -29,6 +30,7 @@ class VIEW3D_PT_emotional_avatar_calibration(SidebarPanel, bpy.types.Panel):
         for i, name in enumerate(CLASS_NAMES):
             row.prop(settings, "calibration_classes", index=i, text=name[:3].title(), toggle=True)
         layout.prop(settings, "calibration_frames")
+        layout.prop(settings, "calibration_takes")
         layout.prop(settings, "calibration_countdown")
         layout.prop(settings, "calibration_network")
         layout.prop(settings, "calibration_path")
@@ -41,16 +43,23 @@ class VIEW3D_PT_emotional_avatar_calibration(SidebarPanel, bpy.types.Panel):
                 layout.label(text="Uncalibrated: person-independent expression network", icon='INFO')
             return
         if "error" in report:
-            layout.label(text=report["error"], icon='ERROR')
-            return
+            alert = layout.column()
+            alert.alert = True
+            alert.label(text=report["error"], icon='ERROR')
+            if "confusion" not in report:
+                return
         draw_report(layout.box(), report)
 
 
 def draw_report(box, report):
-    """Accuracy, the confusion matrix (rows: true class with its recall) and the weak-class warnings."""
-    box.label(text=f"Cross-validated accuracy {report['accuracy']:.0%}",
-              icon='CHECKMARK' if report['accuracy'] >= 0.95 else 'INFO')
+    """Balanced accuracy on held-out takes, the confusion matrix (rows: true class with its recall) and, in
+    red, the classes below 0.6 recall, the pairs that look alike and the other warnings."""
+    score = report.get("balanced_accuracy", report["accuracy"])
+    across = report.get("across", "folds")
+    box.label(text=f"Balanced accuracy {score:.0%} on held-out {across}",
+              icon='CHECKMARK' if score >= 0.95 else 'INFO')
     classes = report["classes"]
+    weak = set(report.get("weak", ()))
     grid = box.column(align=True)
     header = grid.row(align=True)
     header.label(text="true \\ found")
@@ -58,8 +67,11 @@ def draw_report(box, report):
         header.label(text=c[:4])
     for c, counts in zip(classes, report["confusion"]):
         row = grid.row(align=True)
+        row.alert = c in weak                    # red: this class is not recognised reliably
         row.label(text=f"{c} {report['recall'][c]:.0%}")
         for v in counts:
             row.label(text=str(v))
+    warnings = box.column()
+    warnings.alert = True
     for warning in report["warnings"]:
-        box.label(text=warning, icon='ERROR')
+        warnings.label(text=warning, icon='ERROR')

@@ -1,4 +1,9 @@
-"""A single image or a folder of images as a frame source."""
+"""A single image, a folder of images or a list of image files as a frame source.
+
+The photos are *stills*: each one is a separate picture, typically of a different moment or person, so
+consumers (``analyze``, calibration) detect the face afresh in each and carry nothing from one photo
+to the next (no tracking, no temporal filter, no smoothing); ``ImageFolderSource.stills`` says so.
+"""
 
 from __future__ import annotations
 
@@ -26,19 +31,35 @@ def read_rgb(path) -> np.ndarray:
     return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
 
 
+def image_files(spec) -> list[Path]:
+    """The image files of ``spec``: one image, a folder (its images in name order) or a list of either."""
+    if isinstance(spec, (list, tuple)):
+        if not spec:
+            raise InvalidInputError("no images given")
+        return [f for item in spec for f in image_files(item)]
+    path = Path(spec)
+    if path.is_file():
+        if path.suffix.lower() not in IMAGE_SUFFIXES:
+            raise InvalidInputError(f"{path} is not an image ({', '.join(IMAGE_SUFFIXES)}): give videos one at a time")
+        return [path]
+    if path.is_dir():
+        files = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+        if not files:
+            raise InvalidInputError(f"no images ({', '.join(IMAGE_SUFFIXES)}) in folder {path}")
+        return files
+    raise InvalidInputError(f"image or folder not found: {path}")
+
+
 class ImageFolderSource:
-    """The images of a folder in name order (or one image file); time advances by 1/fps per image."""
+    """The images of a folder in name order, one image file, or a list of them; time advances by 1/fps per image.
+
+    ``stills`` is True: every image is analysed on its own (see the module docstring).
+    """
+
+    stills = True
 
     def __init__(self, path, fps: float = 30.0):
-        path = Path(path)
-        if path.is_file():
-            self.files = [path]
-        elif path.is_dir():
-            self.files = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
-            if not self.files:
-                raise InvalidInputError(f"no images ({', '.join(IMAGE_SUFFIXES)}) in folder {path}")
-        else:
-            raise InvalidInputError(f"image or folder not found: {path}")
+        self.files = image_files(path)
         self.fps = fps
         self._next = 0
 

@@ -11,7 +11,11 @@ from .video import VideoSource
 
 def open_source(spec):
     """A frame source for ``spec``: an int (or digit string) is a camera index; a folder or an image file
-    gives an ImageFolderSource; any other file a VideoSource."""
+    gives an ImageFolderSource, and so does a list of images or folders; any other file a VideoSource."""
+    if isinstance(spec, (list, tuple)):
+        if len(spec) == 1:
+            return open_source(spec[0])
+        return ImageFolderSource(list(spec))      # several inputs: photos, each analysed on its own
     if isinstance(spec, int) or (isinstance(spec, str) and spec.isdigit()):
         from .camera import CameraSource
 

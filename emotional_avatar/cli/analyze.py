@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..errors import OutputError
+from ..errors import InvalidInputError, OutputError
 from ..files import atomic_write, check_outputs, write_bytes
 from .options import integer, number
 
@@ -16,8 +16,10 @@ HELP = "track the face in a video and write per-frame landmarks, AU features, pr
 
 
 def add_arguments(parser):
-    parser.add_argument("--video", required=True,
-                        help="video file, image, folder of images, or a camera index (0, 1, ...)")
+    parser.add_argument("--video", required=True, nargs="+", metavar="INPUT",
+                        help="video file, camera index (0, 1, ...), or photos: an image, a folder of images or "
+                        "several of either. Photos are analysed one by one (a fresh detection each, no "
+                        "tracking, smoothing or temporal filter); videos and cameras are tracked and filtered")
     parser.add_argument("--max-frames", type=int, default=0,
                         help="stop after this many frames (0 = all; a camera runs until Ctrl-C without it)")
     parser.add_argument("--calibration", help="per-user calibration JSON (from 'calibrate'); without it the "
@@ -61,6 +63,20 @@ def _frame_json(result) -> dict:
     return doc
 
 
+def _inputs(video) -> list:
+    """``--video`` as a list (argparse gives a list; scripts may pass one string)."""
+    return list(video) if isinstance(video, (list, tuple)) else [video]
+
+
+def source_mode(source) -> str:
+    """How a source is analysed: 'stills' (photos, each on its own), 'camera' or 'video' (tracked, filtered)."""
+    from ..capture import CameraSource
+
+    if getattr(source, "stills", False):
+        return "stills"
+    return "camera" if isinstance(source, CameraSource) else "video"
+
+
 def check(args) -> None:
     """Every option and output path, before any work (``InvalidInputError``/``OutputError``, one line)."""
     import cv2
@@ -70,7 +86,8 @@ def check(args) -> None:
     integer(args.neutral_frames, "--neutral-frames", 1, 10_000)
     number(args.min_cutoff, "--min-cutoff", 0.0, low_open=True)
     number(args.beta, "--beta", 0.0)
-    check_outputs({"--out": args.out, "--contact-sheet": args.contact_sheet}, inputs=(args.video, args.calibration))
+    check_outputs({"--out": args.out, "--contact-sheet": args.contact_sheet},
+                  inputs=(*_inputs(args.video), args.calibration))
     if args.contact_sheet and not cv2.haveImageWriter(str(args.contact_sheet)):
         raise OutputError(f"--contact-sheet {args.contact_sheet}: not an image type OpenCV writes (use .png or .jpg)")
 
@@ -92,10 +109,17 @@ def run(args) -> int:
     from ..expression.prototypes import PrototypeClassifier
 
     classifier = load(args.calibration) if args.calibration else (PrototypeClassifier() if args.rules else None)
-    smoothing = OneEuroFilter(args.min_cutoff, args.beta) if args.smooth else None
+    videos = _inputs(args.video)
+    source = open_source(videos if len(videos) > 1 else videos[0])
+    mode = source_mode(source)
+    if mode != "stills" and len(videos) > 1:
+        source.release()
+        raise InvalidInputError("--video: several inputs must all be images or folders of images")
+    if mode == "stills" and args.smooth:
+        print("photos: --smooth ignored (each photo is analysed on its own)")
+    smoothing = OneEuroFilter(args.min_cutoff, args.beta) if args.smooth and mode != "stills" else None
     analyzer = ExpressionAnalyzer(classifier=classifier, smoothing=smoothing, neutral_frames=args.neutral_frames,
-                                  crop_shifts=ONE_CROP if args.one_crop else None)
-    source = open_source(args.video)
+                                  crop_shifts=ONE_CROP if args.one_crop else None, stills=mode == "stills")
     live = isinstance(source, CameraSource)
     if live:
         # live: analyse the newest frame, never a backlog, and free the camera however this ends
@@ -111,6 +135,8 @@ def run(args) -> int:
         while (frame := read()) is not None:
             result = analyzer.analyze(frame.rgb, frame.time, frame.index)
             frames.append(_frame_json(result))
+            if frame.name:
+                frames[-1]["image"] = frame.name
             if args.contact_sheet and frame.index % step == 0 and len(kept) < args.sheet_frames:
                 caption = f"{frame.index} {result.label or 'no face'}"
                 kept.append(draw(frame.rgb, result.landmarks, caption))
@@ -123,15 +149,18 @@ def run(args) -> int:
     finally:
         release()
     kind = ("user_svc" if args.calibration else "prototype_rules" if args.rules else "expression_network")
-    doc = {"schema": 1, "kind": "emotional_avatar.analysis", "source": str(args.video),
-           "classifier": kind, "classes": list(CLASSES),
+    # mode: 'stills' = each photo analysed on its own ('label' is the photo's own, 'filtered' its raw
+    # probabilities); 'video' / 'camera' = tracked, and 'label' / 'filtered' come from the temporal filter
+    doc = {"schema": 1, "kind": "emotional_avatar.analysis", "source": " ".join(str(v) for v in videos),
+           "mode": mode, "classifier": kind, "classes": list(CLASSES),
            "feature_names": list(FEATURE_NAMES), "frames": frames}
-    inputs = (args.video, args.calibration)
+    inputs = (*videos, args.calibration)
     with atomic_write(args.out, inputs=inputs, what="--out") as f:
         json.dump(doc, f)
     found = sum(fr["face_found"] for fr in frames)
     counts = {c: sum(fr["label"] == c for fr in frames) for c in CLASSES}
-    print(f"{len(frames)} frames, face in {found}; labels: " + ", ".join(f"{c} {n}" for c, n in counts.items()))
+    what = "photos (each on its own: no tracking, no temporal filter)" if mode == "stills" else f"frames ({mode})"
+    print(f"{len(frames)} {what}, face in {found}; labels: " + ", ".join(f"{c} {n}" for c, n in counts.items()))
     if args.contact_sheet and kept:
         ok, encoded = cv2.imencode(Path(args.contact_sheet).suffix,
                                    cv2.cvtColor(contact_sheet(kept), cv2.COLOR_RGB2BGR))

@@ -66,13 +66,18 @@ class ExpressionAnalyzer:
     smoothing : One Euro filter for the landmarks, or None to switch it off.
     appearance : the expression network on the face crop; None = loaded when the classifier needs it.
     visibility : the face-visibility estimator (0.4 ms a frame); None = a new one, False = none.
+    stills : True for photos (``ImageFolderSource.stills``): every image is analysed on its own, with a
+        fresh detection, no landmark smoothing, no temporal filter (the label is the image's own) and a
+        visibility with no memory; False (default) for videos and cameras, which keep all three.
+        Why: photos of different moments or people are not a sequence; filtering them as one let the
+        label of one photo leak into the next (issue 19: balanced 0.30 filtered against 0.51 raw).
     """
 
     def __init__(self, tracker: FaceTracker | None = None, classifier=None, neutral: Neutral | None = None,
                  smoothing: OneEuroFilter | None = None, temporal: ExpressionFilter | None = None,
                  neutral_frames: int = 1, appearance: AppearanceModel | None = None,
                  visibility: VisibilityEstimator | None | bool = None,
-                 crop_shifts: tuple[float, ...] | None = None):
+                 crop_shifts: tuple[float, ...] | None = None, stills: bool = False):
         crop_shifts = getattr(classifier, "crop_shifts", None) or crop_shifts or CROP_SHIFTS
         self.tracker = tracker or FaceTracker(crop_shifts=crop_shifts)
         self.classifier = classifier if classifier is not None else NetworkClassifier()
@@ -84,10 +89,22 @@ class ExpressionAnalyzer:
         self.temporal = temporal or ExpressionFilter(len(CLASSES))
         self.neutral_frames = neutral_frames
         self.visibility = VisibilityEstimator() if visibility is None else (visibility or None)
+        self.stills = bool(stills)
         self._neutral_samples: list[np.ndarray] = []
+
+    @property
+    def mode(self) -> str:
+        """'stills' (each image on its own) or 'sequence' (tracked, smoothed if asked, filtered)."""
+        return "stills" if self.stills else "sequence"
 
     def _landmarks(self, rgb: np.ndarray, time: float) -> tuple[np.ndarray | None, float | None]:
         """(landmarks, visibility) of the frame; visibility reads the raw landmarks (smoothing lags a hand)."""
+        if self.stills:
+            result = self.tracker.process_image(rgb)
+            if self.visibility is not None:
+                self.visibility.reset()      # a photo's visibility must not lean on the photo before
+            seen = None if self.visibility is None else self.visibility.update(rgb, result.landmarks)
+            return (result.landmarks if result.face_found else None), seen
         result = self.tracker.update(rgb)
         seen = None if self.visibility is None else self.visibility.update(rgb, result.landmarks)
         if not result.face_found:
@@ -111,7 +128,8 @@ class ExpressionAnalyzer:
         """Analyse one RGB frame (h, w, 3) uint8 taken at ``time`` seconds."""
         landmarks, seen = self._landmarks(rgb, time)
         if landmarks is None or not self._ensure_neutral(landmarks):
-            filtered, _ = self.temporal.update(None)
+            filtered = (np.full(len(CLASSES), 1.0 / len(CLASSES)) if self.stills
+                        else self.temporal.update(None)[0])
             # no label without a face (or before the neutral is known): say so rather than repeat the last one
             return FrameAnalysis(time, index, landmarks is not None, landmarks, None, None, None, None, None,
                                  filtered, None, visibility=seen)
@@ -122,7 +140,10 @@ class ExpressionAnalyzer:
             appearance = self.appearance.read(rgb, landmarks).net_probabilities
         euler = to_euler_degrees(rotation)
         probabilities = self._classify(values, appearance, euler)
-        filtered, label = self.temporal.update(probabilities, 1.0 if seen is None else seen)
+        if self.stills:
+            filtered, label = probabilities.copy(), int(probabilities.argmax())
+        else:
+            filtered, label = self.temporal.update(probabilities, 1.0 if seen is None else seen)
         return FrameAnalysis(time, index, True, landmarks, values, to_quaternion(rotation), euler, probabilities,
                              CLASSES[int(probabilities.argmax())], filtered, CLASSES[label], appearance, seen)
 

@@ -17,8 +17,16 @@ from .units import to_au
 
 log = logging.getLogger(__name__)
 
-#: below this cross-validated recall a class is reported as unreliable (VSeeFace asks 0.95-0.98 overall)
-WARN_RECALL = 0.90
+#: below this recall across takes a class is reported as unreliable (the panel shows it in red)
+WARN_RECALL = 0.60
+#: two classes whose held-out frames go to each other at least this often (summed both ways) look alike:
+#: the same recording given twice, or two expressions the user makes the same way
+ALIKE_CONFUSION = 0.5
+#: a calibration whose balanced accuracy across takes is not above chance by at least this share of the way
+#: to 1 is refused: it has learnt nothing that holds from one take to the next (nonsense labels: issue 19)
+REFUSE_MARGIN = 0.25
+#: a class recorded in one take only is cut into this many consecutive parts to validate across
+PARTS_OF_ONE_TAKE = 3
 # C=2 as OpenSeeFace's expression SVM. No StandardScaler and a fixed gamma: every feature is already in one
 # physical unit (a fraction of the neutral's eye span), and per-feature scaling blew up features that only
 # carry noise for a given person (on the sad/happy video, held-out balanced accuracy 0.53 with scaling vs 0.86).
@@ -40,7 +48,12 @@ N_APPEARANCE = 7
 
 @dataclass
 class CalibrationReport:
-    """Cross-validated accuracy, per-class recall, confusion matrix (rows true, columns predicted)."""
+    """Validated across takes: balanced accuracy, per-class recall, confusion (rows true, columns predicted).
+
+    ``folds``: how many held-out takes; ``across``: "takes" (every class recorded in two or more takes) or
+    "parts" (some class in one take only, cut into consecutive parts: closer in time, so optimistic);
+    ``weak``: classes below ``WARN_RECALL``; ``alike``: pairs of classes mistaken for each other.
+    """
 
     classes: tuple[str, ...]
     accuracy: float
@@ -48,11 +61,26 @@ class CalibrationReport:
     confusion: np.ndarray
     folds: int
     warnings: list[str] = field(default_factory=list)
+    balanced_accuracy: float = float("nan")
+    across: str = "takes"
+    weak: list[str] = field(default_factory=list)
+    alike: list[tuple[str, str]] = field(default_factory=list)
+
+    @property
+    def chance(self) -> float:
+        """The balanced accuracy of guessing."""
+        return 1.0 / len(self.classes)
+
+    @property
+    def near_chance(self) -> bool:
+        """True when the balanced accuracy is within ``REFUSE_MARGIN`` of chance (nothing learnt)."""
+        return self.balanced_accuracy < self.chance + REFUSE_MARGIN * (1.0 - self.chance)
 
     def text(self) -> str:
         """Human-readable summary with the confusion matrix."""
         width = max(len(c) for c in self.classes) + 2
-        lines = [f"cross-validated accuracy {self.accuracy:.3f} ({self.folds}-fold)",
+        lines = [f"balanced accuracy {self.balanced_accuracy:.3f} across {self.folds} held-out {self.across} "
+                 f"(accuracy {self.accuracy:.3f}; chance {self.chance:.2f})",
                  " " * width + "".join(f"{c[:9]:>10}" for c in self.classes) + "   recall"]
         for c, row in zip(self.classes, self.confusion):
             lines.append(f"{c:<{width}}" + "".join(f"{v:>10d}" for v in row) + f"   {self.recall[c]:.3f}")
@@ -106,12 +134,18 @@ class ExpressionSVC(*_estimator_bases()):
     libsvm model) and ``proba_``: libsvm's probability formulas on that model in numpy (``libsvm_proba``),
     which give ``svm_.predict_proba``'s numbers in a fraction of its per-call time on one frame.
     The fixed ``random_state`` makes the Platt fit, and so a refit on the same data, reproducible.
+    ``class_weight`` reweights the probabilities too (``reweighted``); ``upright`` turns over Platt
+    sigmoids that came out decreasing (``LibsvmProbabilities.from_svc``). ``predict`` and
+    ``predict_proba`` then differ from ``svm_``'s, on purpose.
     """
 
-    def __init__(self, C: float = 2.0, gamma: float = 1.0, random_state: int = 0):
+    def __init__(self, C: float = 2.0, gamma: float = 1.0, random_state: int = 0, class_weight=None,
+                 upright: bool = False):
         self.C = C
         self.gamma = gamma
         self.random_state = random_state
+        self.class_weight = class_weight
+        self.upright = upright
 
     def fit(self, X, y):
         """Fit on X (n, n_features) and labels y (n,); returns self."""
@@ -121,10 +155,15 @@ class ExpressionSVC(*_estimator_bases()):
 
         X, y = check_X_y(X, y)
         check_classification_targets(y)
-        self.svm_ = SVC(C=self.C, kernel="rbf", gamma=self.gamma, probability=True,
+        self.svm_ = SVC(C=self.C, kernel="rbf", gamma=self.gamma, probability=True, class_weight=self.class_weight,
                         random_state=self.random_state).fit(X, y)
-        self.proba_ = LibsvmProbabilities.from_svc(self.svm_)
+        self.proba_ = LibsvmProbabilities.from_svc(self.svm_, upright=self.upright)
         self.classes_ = self.svm_.classes_
+        self.class_factor_ = None
+        if self.class_weight is not None:
+            from sklearn.utils.class_weight import compute_class_weight
+
+            self.class_factor_ = compute_class_weight(self.class_weight, classes=self.classes_, y=y)
         self.n_features_in_ = X.shape[1]
         return self
 
@@ -139,9 +178,10 @@ class ExpressionSVC(*_estimator_bases()):
         return checked
 
     def predict_proba(self, X):
-        """Probabilities (n, n_classes) in ``classes_`` order (libsvm's, ``svm_.predict_proba``)."""
+        """Probabilities (n, n_classes) in ``classes_`` order (libsvm's, ``svm_.predict_proba``), reweighted
+        by the class weights (``reweighted``) when there are any."""
         X = self._checked(X)                  # first: unfitted raises NotFittedError, not AttributeError
-        return self.proba_(X)
+        return reweighted(self.proba_(X), self.class_factor_)
 
     def predict(self, X):
         """Labels (n,): the most probable class.
@@ -164,57 +204,166 @@ class ExpressionSVC(*_estimator_bases()):
         return log_p
 
 
-def build_svc(C: float | None = None) -> ExpressionSVC:
-    """The per-user classifier with the project's hyper-parameters (``C`` from ``select_C`` if given)."""
-    return ExpressionSVC(C=SVC_PARAMS["C"] if C is None else float(C), gamma=SVC_PARAMS["gamma"])
+def build_svc(C: float | None = None, balanced: bool = True) -> ExpressionSVC:
+    """The per-user classifier with the project's hyper-parameters (``C`` from ``select_C`` if given).
 
-
-def _folds(y: np.ndarray, folds: int):
-    from sklearn.model_selection import StratifiedKFold
-
-    folds = int(min(folds, min(np.sum(y == c) for c in set(y))))
-    return StratifiedKFold(n_splits=folds, shuffle=True, random_state=0)
-
-
-def select_C(X: np.ndarray, y: np.ndarray, folds: int = 5, appearance: np.ndarray | None = None) -> float:
-    """The smallest of ``C_CHOICES`` whose cross-validated accuracy is within ``C_TOLERANCE`` of the best.
-
-    X are named features (n, n_features), ``appearance`` the network's (n, 7) probabilities or None;
-    deterministic for given data (fixed folds and seeds).
+    ``balanced``: class weights inversely proportional to the class sizes, so a long neutral recording
+    does not teach the SVC to say neutral (issue 19: 192 neutral frames against 3-15 of the others), and
+    upright Platt sigmoids (both from schema 5 on; older files load without, as they were made).
     """
-    from sklearn.model_selection import cross_val_score
+    return ExpressionSVC(C=SVC_PARAMS["C"] if C is None else float(C), gamma=SVC_PARAMS["gamma"],
+                         class_weight="balanced" if balanced else None, upright=balanced)
+
+
+def balanced_accuracy(truth, predicted) -> float:
+    """Mean recall over the classes present in ``truth``."""
+    truth, predicted = np.asarray(truth), np.asarray(predicted)
+    return float(np.mean([np.mean(predicted[truth == c] == c) for c in np.unique(truth)]))
+
+
+def take_groups(y: np.ndarray, takes: np.ndarray | None = None,
+                parts: int = PARTS_OF_ONE_TAKE) -> tuple[np.ndarray, str]:
+    """Validation groups (n,) ints and "takes" or "parts": fold k holds out the k-th take of every class.
+
+    ``takes`` (n,) says which recording each frame belongs to (None: one per class). A class with two or
+    more takes numbers them 0, 1, ... in order of appearance; a class with one take is cut into ``parts``
+    consecutive parts instead (frames in recording order), which are closer in time than real takes.
+    Why groups and not shuffled folds: neighbouring frames of one take are near copies, so a shuffled
+    fold tests on frames it has all but seen (issue 19: 98.7% on labels that were only the time in a clip).
+    """
+    y = np.asarray(y)
+    takes = np.zeros(len(y), int) if takes is None else np.asarray(takes)
+    groups = np.zeros(len(y), int)
+    across = "takes"
+    for label in np.unique(y):
+        rows = np.where(y == label)[0]
+        _, first, ranks = np.unique(takes[rows], return_index=True, return_inverse=True)
+        if len(first) >= 2:
+            order = np.argsort(np.argsort(first))            # takes numbered in order of appearance
+            groups[rows] = order[ranks]
+        else:
+            across = "parts"
+            k = max(1, min(parts, len(rows)))
+            groups[rows] = np.arange(len(rows)) * k // len(rows)
+    return groups, across
+
+
+def _compensate(X, y, head_pose, others=()):
+    """(X, *others) with the pose part removed by a compensation fitted on (X, y, head_pose) alone."""
+    if head_pose is None:
+        return (X, *[x for x, _ in others])
+    fit = fit_pose_compensation(X, y, head_pose)
+    return (fit.apply(X, head_pose), *[fit.apply(x, pose) for x, pose in others])
+
+
+def select_C(X: np.ndarray, y: np.ndarray, folds: int = PARTS_OF_ONE_TAKE, appearance: np.ndarray | None = None,
+             head_pose: np.ndarray | None = None, takes: np.ndarray | None = None, balanced: bool = True) -> float:
+    """The smallest of ``C_CHOICES`` whose balanced accuracy across held-out takes is within ``C_TOLERANCE``
+    of the best.
+
+    X are named features (n, n_features), uncompensated when ``head_pose`` (n, 3) is given: the pose
+    compensation is fitted inside each training split, as the C it is chosen with; ``appearance`` the
+    network's (n, 7) probabilities or None; ``takes`` (n,) the recording of each frame (``take_groups``;
+    ``folds`` parts per single take). Deterministic for given data.
+    """
+    from sklearn.svm import SVC
 
     X, y, appearance = _check(X, y, appearance)
-    Z, cv = design(X, appearance), _folds(y, folds)
-    scores = [float(np.mean(cross_val_score(build_svc(C), Z, y, cv=cv))) for C in C_CHOICES]
+    groups, _ = take_groups(y, takes, folds)
+    predicted = {C: np.empty(len(y), dtype=y.dtype) for C in C_CHOICES}
+    for g in np.unique(groups):
+        test, train = groups == g, groups != g
+        if len(np.unique(y[train])) < 2:
+            continue
+        X_train, X_test = _compensate(X[train], y[train], None if head_pose is None else head_pose[train],
+                                      [(X[test], None if head_pose is None else head_pose[test])])
+        Z_train = design(X_train, None if appearance is None else appearance[train])
+        Z_test = design(X_test, None if appearance is None else appearance[test])
+        for C in C_CHOICES:
+            # libsvm's vote, no Platt fit: the ranking of C is what matters here, and it is 5x faster
+            svc = SVC(C=C, kernel="rbf", gamma=SVC_PARAMS["gamma"], class_weight="balanced" if balanced else None)
+            predicted[C][test] = svc.fit(Z_train, y[train]).predict(Z_test)
+    scores = [balanced_accuracy(y, predicted[C]) for C in C_CHOICES]
     best = max(scores)
     return next(C for C, score in zip(C_CHOICES, scores) if score >= best - C_TOLERANCE)
 
 
-def cross_validate(X: np.ndarray, y: np.ndarray, folds: int = 5, C: float | None = None,
-                   appearance: np.ndarray | None = None) -> CalibrationReport:
-    """Stratified k-fold predictions -> accuracy, recall per class and the confusion matrix.
+def reweighted(p: np.ndarray, factor: np.ndarray | None) -> np.ndarray:
+    """Platt probabilities (n, k) times the class weights ``factor`` (k,), renormalised (None: unchanged).
 
-    ``C`` None = chosen by ``select_C`` on the same frames (as ``UserClassifier`` does), so the report
-    describes the classifier that is saved. Frames of one recording are strongly correlated, so this is
-    optimistic; the bench tools evaluate on separate segments as well.
+    Why: class weights move the SVC's boundary, but Platt's sigmoids are then fitted on the training frames
+    as they are, so they bring the class sizes back as a prior and the argmax says neutral again after a
+    long neutral recording. Weighting class c by w_c is a prior proportional to n_c w_c; multiplying the
+    posterior by w_c gives the posterior under that prior: with balanced weights (w_c ~ 1 / n_c), as if
+    every expression had been recorded equally long.
     """
-    from sklearn.metrics import confusion_matrix
-    from sklearn.model_selection import cross_val_predict
+    if factor is None:
+        return p
+    q = p * factor
+    return q / np.maximum(q.sum(axis=1, keepdims=True), 1e-300)
 
-    X, y, appearance = _check(X, y, appearance)
+
+def _fold_predictions(X_train, y_train, X_test, appearance=None, head_pose=None, takes=None, C=None,
+                      balanced=True, folds=PARTS_OF_ONE_TAKE):
+    """Labels of the test frames from a model built on the training frames alone (compensation and C too).
+
+    ``appearance``, ``head_pose``: (train, test) pairs or None; ``takes``: the training frames' takes.
+    """
+    A_train, A_test = appearance if appearance is not None else (None, None)
+    P_train, P_test = head_pose if head_pose is not None else (None, None)
+    if C is None:
+        C = select_C(X_train, y_train, folds, A_train, P_train, takes, balanced)
+    Xc_train, Xc_test = _compensate(X_train, y_train, P_train, [(X_test, P_test)])
+    model = build_svc(C, balanced).fit(design(Xc_train, A_train), y_train)
+    return model.predict(design(Xc_test, A_test))
+
+
+def _report(y, predicted, folds, across, alike_pairs=()) -> CalibrationReport:
+    """The report of held-out predictions, with its warnings."""
+    from sklearn.metrics import confusion_matrix
+
     classes = tuple(c for c in CLASSES if c in set(y))
-    cv = _folds(y, folds)
-    folds = cv.n_splits
-    C = select_C(X, y, appearance=appearance) if C is None else C
-    predicted = cross_val_predict(build_svc(C), design(X, appearance), y, cv=cv)
     confusion = confusion_matrix(y, predicted, labels=list(classes))
     recall = {c: float(confusion[i, i] / max(confusion[i].sum(), 1)) for i, c in enumerate(classes)}
-    warnings = [f"'{c}' is recognised in only {r:.0%} of its frames (< {WARN_RECALL:.0%}); "
-                f"record it again, more distinctly" for c, r in recall.items() if r < WARN_RECALL]
+    share = confusion / np.maximum(confusion.sum(axis=1, keepdims=True), 1)
+    alike = [(a, b) for i, a in enumerate(classes) for j, b in enumerate(classes)
+             if i < j and (share[i, j] + share[j, i] >= ALIKE_CONFUSION or (a, b) in alike_pairs)]
+    weak = [c for c, r in recall.items() if r < WARN_RECALL]
+    warnings = [f"'{c}' is recognised in only {recall[c]:.0%} of its held-out frames (< {WARN_RECALL:.0%}); "
+                f"record it again, more distinctly" for c in weak]
+    warnings += [f"'{a}' and '{b}' look alike (mistaken for each other, or the same recording): record them "
+                 f"again, each its own way" for a, b in alike]
+    if across == "parts":
+        warnings.append("some expression was recorded in one take: it was validated across parts of that one "
+                        "recording, which is optimistic; record each expression in two or more takes")
     for w in warnings:
         log.warning(w)
-    return CalibrationReport(classes, float(np.mean(predicted == y)), recall, confusion, folds, warnings)
+    report = CalibrationReport(classes, float(np.mean(predicted == y)), recall, confusion, folds, warnings,
+                               balanced_accuracy(y, predicted), across, weak, alike)
+    return report
+
+
+def cross_validate(X: np.ndarray, y: np.ndarray, folds: int = PARTS_OF_ONE_TAKE, C: float | None = None,
+                   appearance: np.ndarray | None = None, head_pose: np.ndarray | None = None,
+                   takes: np.ndarray | None = None, balanced: bool = True) -> CalibrationReport:
+    """Held-out predictions across takes -> balanced accuracy, recall per class and the confusion matrix.
+
+    Each fold leaves whole takes out (``take_groups``: ``takes`` (n,) per frame, or ``folds`` consecutive
+    parts of a class recorded once) and builds everything from the other takes: the pose compensation
+    (when ``head_pose`` (n, 3) is given; X uncompensated), C (an inner split of the training takes, unless
+    ``C`` is given) and the SVC. So the figure is that of a new take, as the user will make live.
+    The neutral reference is fixed here (X are already features); ``calibrate`` refits it per fold too.
+    """
+    X, y, appearance = _check(X, y, appearance)
+    groups, across = take_groups(y, takes, folds)
+    predicted = np.empty(len(y), dtype=y.dtype)
+    for g in np.unique(groups):
+        test, train = groups == g, groups != g
+        predicted[test] = _fold_predictions(
+            X[train], y[train], X[test], None if appearance is None else (appearance[train], appearance[test]),
+            None if head_pose is None else (head_pose[train], head_pose[test]),
+            None if takes is None else np.asarray(takes)[train], C, balanced, folds)
+    return _report(y, predicted, len(np.unique(groups)), across)
 
 
 class UserClassifier:
@@ -228,11 +377,14 @@ class UserClassifier:
     ``C`` None = chosen by ``select_C``. ``crop_shifts`` is the tracker setting the landmarks were taken
     with (``FaceTracker(crop_shifts=...)``): frames to classify must be tracked the same way, since one
     crop and the average of two place the points slightly differently; ``ExpressionAnalyzer`` follows it.
+    ``takes`` (n,) the recording of each frame, for choosing C across takes (None: one per class).
+    ``balanced`` (files from schema 5 on): class weights balanced and the class sizes divided out of the
+    probabilities, so a long neutral recording does not bias the label; older files load unbalanced.
     """
 
     def __init__(self, neutral: Neutral, X: np.ndarray, y: np.ndarray, C: float | None = None,
                  appearance: np.ndarray | None = None, crop_shifts: tuple[float, ...] = CROP_SHIFTS,
-                 head_pose: np.ndarray | None = None):
+                 head_pose: np.ndarray | None = None, takes: np.ndarray | None = None, balanced: bool = True):
         self.neutral = neutral
         self.crop_shifts = tuple(float(v) for v in crop_shifts)
         self.X, self.y, self.appearance = _check(X, y, appearance)
@@ -241,8 +393,10 @@ class UserClassifier:
         if self.head_pose is not None:
             self.compensation = fit_pose_compensation(self.X, self.y, self.head_pose)
         self.compensated_X = self._compensated(self.X, self.head_pose)
-        self.C = select_C(self.compensated_X, self.y, appearance=self.appearance) if C is None else float(C)
-        self.model = build_svc(self.C).fit(design(self.compensated_X, self.appearance), self.y)
+        self.balanced = bool(balanced)
+        self.C = (select_C(self.X, self.y, appearance=self.appearance, head_pose=self.head_pose, takes=takes,
+                           balanced=self.balanced) if C is None else float(C))
+        self.model = build_svc(self.C, self.balanced).fit(design(self.compensated_X, self.appearance), self.y)
         self.classes_ = tuple(self.model.classes_)
         self._columns = [CLASSES.index(c) for c in self.classes_]
 
@@ -277,7 +431,7 @@ class UserClassifier:
         """
         # straight to the fitted probability model: the design matrix is built here, so scikit-learn's input
         # checks in ExpressionSVC.predict_proba (~0.04 ms a call, a frame's whole SVC costs ~0.02) are skipped
-        p = self.model.proba_(self._design(X, appearance, head_pose))
+        p = reweighted(self.model.proba_(self._design(X, appearance, head_pose)), self.model.class_factor_)
         out = np.zeros((len(p), len(CLASSES)))
         out[:, self._columns] = p
         return out
@@ -288,27 +442,82 @@ class UserClassifier:
         return self.model.decision_function(self._design(X, appearance, head_pose))
 
 
-def calibrate(landmarks: dict, appearance: dict | None = None, folds: int = 5,
-              crop_shifts: tuple[float, ...] = CROP_SHIFTS) -> tuple[UserClassifier, CalibrationReport]:
-    """Train the per-user model from recorded faces: (classifier, cross-validation report).
+class CalibrationRefused(InvalidInputError):
+    """The recorded expressions cannot be told apart across takes; ``report`` says how it scored."""
+
+    def __init__(self, message: str, report: CalibrationReport):
+        super().__init__(message)
+        self.report = report
+
+
+def _frame_keys(frames: np.ndarray) -> set[bytes]:
+    return {np.round(f, 2).tobytes() for f in frames}
+
+
+def _duplicated(landmarks: dict, labels) -> list[tuple[str, str]]:
+    """Pairs of classes that share most of their frames (the same recording given for both)."""
+    keys = {label: _frame_keys(np.asarray(landmarks[label]).reshape(-1, 468, 3)) for label in labels}
+    return [(a, b) for i, a in enumerate(labels) for b in labels[i + 1:]
+            if len(keys[a] & keys[b]) >= 0.5 * min(len(keys[a]), len(keys[b]))]
+
+
+def validate_landmarks(marks: np.ndarray, y: np.ndarray, takes: np.ndarray | None = None,
+                       appearance: np.ndarray | None = None, folds: int = PARTS_OF_ONE_TAKE,
+                       reference: np.ndarray | None = None, duplicated=()) -> CalibrationReport:
+    """Held-out test of the whole calibration: per fold, the neutral, the features, the compensation, C, the SVC.
+
+    marks (n, 468, 3), labels y (n,), ``takes`` (n,) per frame (``take_groups``). The neutral reference is
+    the mean of the *training* fold's neutral frames, unless ``reference`` (m, 468, 3) frames are given
+    (a recording without neutral frames, for the bench). Nothing of a held-out take is seen before its test.
+    """
+    y = np.asarray(y).astype(str)
+    groups, across = take_groups(y, takes, folds)
+    predicted = np.empty(len(y), dtype=y.dtype)
+    for g in np.unique(groups):
+        test, train = groups == g, groups != g
+        neutral = make_neutral(reference if reference is not None else marks[train & (y == "neutral")])
+        X, head_pose = measure_frames(marks, neutral)
+        predicted[test] = _fold_predictions(
+            X[train], y[train], X[test], None if appearance is None else (appearance[train], appearance[test]),
+            (head_pose[train], head_pose[test]), None if takes is None else np.asarray(takes)[train], None, True,
+            folds)
+    return _report(y, predicted, len(np.unique(groups)), across, duplicated)
+
+
+def calibrate(landmarks: dict, appearance: dict | None = None, folds: int = PARTS_OF_ONE_TAKE,
+              crop_shifts: tuple[float, ...] = CROP_SHIFTS, takes: dict | None = None,
+              refuse: bool = True) -> tuple[UserClassifier, CalibrationReport]:
+    """Train the per-user model from recorded faces: (classifier, report validated across takes).
 
     ``landmarks`` maps each recorded label (``neutral`` among them: the features are measured against it)
-    to its frames' landmarks (n, 468, 3); ``appearance``, if given, maps the same labels to the network's
-    (n, 7) probabilities of those frames; ``crop_shifts`` is the tracker setting they were taken with.
-    The model compensates the head pose (learnt from these frames). Used by the ``calibrate`` command
-    and the calibration wizard.
+    to its frames' landmarks (n, 468, 3); ``takes``, if given, maps the same labels to each frame's take
+    (n,) ints (the wizard records every expression in two or more takes; without it each label is one
+    take, cut into ``folds`` consecutive parts); ``appearance`` maps them to the network's (n, 7)
+    probabilities; ``crop_shifts`` is the tracker setting they were taken with. The report is a held-out
+    test of the same procedure on takes it did not see (``validate_landmarks``). ``refuse``: raise
+    ``CalibrationRefused`` when that is near chance (nonsense labels, the same recording for every class).
     """
     if "neutral" not in landmarks:
         raise InvalidInputError("calibration needs neutral frames: the features are measured against them")
     labels = [c for c in CLASSES if c in landmarks]
-    neutral = make_neutral(np.asarray(landmarks["neutral"]))
-    X, head_pose = measure_frames(np.concatenate([np.asarray(landmarks[label]).reshape(-1, 468, 3)
-                                                  for label in labels]), neutral)
+    marks = np.concatenate([np.asarray(landmarks[label]).reshape(-1, 468, 3) for label in labels])
     y = np.array([label for label in labels for _ in range(len(landmarks[label]))])
+    T = None if takes is None else np.concatenate([np.asarray(takes[label]).reshape(-1) for label in labels])
+    if T is not None and len(T) != len(y):
+        raise InvalidInputError("takes must give one take number per recorded frame")
     A = None
     if appearance is not None:
         A = np.concatenate([np.asarray(appearance[label]).reshape(-1, N_APPEARANCE) for label in labels])
-    classifier = UserClassifier(neutral, X, y, appearance=A, crop_shifts=crop_shifts, head_pose=head_pose)
-    # the report describes the saved model: its C, on its pose-compensated features
-    report = cross_validate(classifier.compensated_X, y, folds, C=classifier.C, appearance=A)
+    neutral = make_neutral(marks[y == "neutral"])
+    X, head_pose = measure_frames(marks, neutral)
+    _check(X, y, A)
+    report = validate_landmarks(marks, y, T, A, folds, duplicated=_duplicated(landmarks, labels))
+    if refuse and report.near_chance:
+        raise CalibrationRefused(
+            f"calibration refused: across takes the expressions are recognised no better than guessing "
+            f"(balanced accuracy {report.balanced_accuracy:.2f}, chance {report.chance:.2f}). Record each "
+            f"expression distinctly, in its own takes" + (f"; {report.alike[0][0]} and {report.alike[0][1]} "
+                                                          f"look alike" if report.alike else ""), report)
+    classifier = UserClassifier(neutral, X, y, appearance=A, crop_shifts=crop_shifts, head_pose=head_pose,
+                                takes=T)
     return classifier, report

@@ -25,18 +25,18 @@ class CollectedFaces:
 def collect_faces(spec, tracker: FaceTracker, max_frames: int | None = None, appearance=None) -> CollectedFaces:
     """Landmarks (and, given an ``AppearanceModel``, the network's output) of every frame with a face in ``spec``.
 
-    ``spec`` is a path or a camera index. Every source is treated as a sequence, folders of images too
-    (typically frames of one recording): the tracker follows the face from image to image and re-detects
-    when it is not where it was. That keeps calibration landmarks consistent with the tracked landmarks
-    seen live, which a fresh detection per image is not (its crop differs, and the points shift by ~1 px).
-    Raises InvalidInputError when no frame has a face.
+    ``spec`` is a path or a camera index. A video or camera is tracked from frame to frame, as live; images
+    (a folder of photos: ``ImageFolderSource.stills``) are each detected afresh, as ``analyze`` reads
+    photos: they are separate pictures, and a track carried from one to the next would start each
+    photo's crop where the previous face was. Raises InvalidInputError when no frame has a face.
     """
     source = open_source(spec)
     tracker.reset()
+    track = tracker.process_image if getattr(source, "stills", False) else tracker.update
     found, readings = [], []
     try:
         while (frame := source.read()) is not None:
-            result = tracker.update(frame.rgb)
+            result = track(frame.rgb)
             if result.face_found:
                 found.append(result.landmarks)
                 if appearance is not None:

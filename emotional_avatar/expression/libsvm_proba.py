@@ -38,8 +38,16 @@ class LibsvmProbabilities:
     n_classes: int
 
     @classmethod
-    def from_svc(cls, svc) -> "LibsvmProbabilities":
-        """From a fitted ``sklearn.svm.SVC(kernel="rbf", gamma=<number>, probability=True)``."""
+    def from_svc(cls, svc, upright: bool = False) -> "LibsvmProbabilities":
+        """From a fitted ``sklearn.svm.SVC(kernel="rbf", gamma=<number>, probability=True)``.
+
+        ``upright``: a pair whose Platt sigmoid came out decreasing (``probA > 0``: the larger the SVC's
+        decision value for class i, the *less* likely i) gets its slope turned over, its size kept. Why:
+        libsvm fits the sigmoid on decision values of its own internal 5-fold split; with a handful of
+        frames a class (a 6-frame wizard take) those folds hold one or two frames each and the fit can
+        invert, so that the probabilities contradict an SVC whose vote is right (seen: 3 of 3 folds of an
+        8 + 8 frame calibration, every held-out frame right by the vote and wrong by the probabilities).
+        """
         if svc.kernel != "rbf" or isinstance(svc.gamma, str) or svc.probA_.size == 0:
             raise ValueError("needs an RBF SVC with a numeric gamma, fitted with probability=True")
         k = len(svc.classes_)
@@ -53,8 +61,11 @@ class LibsvmProbabilities:
             # libsvm's sv_coef[j-1] weighs class i's vectors in pair (i, j), sv_coef[i] class j's
             pair_coef[p, start[i]:start[i + 1]] = coef[j - 1, start[i]:start[i + 1]]
             pair_coef[p, start[j]:start[j + 1]] = coef[i, start[j]:start[j + 1]]
+        prob_a = np.array(svc.probA_, dtype=np.float64)
+        if upright:
+            prob_a = -np.abs(prob_a)
         return cls(np.array(svc.support_vectors_, dtype=np.float64), pair_coef,
-                   np.array(intercept, dtype=np.float64), np.array(svc.probA_, dtype=np.float64),
+                   np.array(intercept, dtype=np.float64), prob_a,
                    np.array(svc.probB_, dtype=np.float64), float(svc.gamma), k)
 
     def decision_values(self, x: np.ndarray) -> np.ndarray:

@@ -8,7 +8,10 @@ stored. Schema 2 adds the expression network's probabilities of the same frames 
 schema 1 files (geometry only) still load, as geometry-only models. Schema 3 adds the tracker's crop
 setting ("crop_shifts"); older files were recorded with one crop and load with ``(0.0,)``, so live mode
 tracks the way their frames were tracked. Schema 4 adds each frame's head pose ("head_pose"), from
-which the pose compensation is refitted; older files load without it, as they were made. To catch a
+which the pose compensation is refitted; older files load without it, as they were made. Schema 5 fits
+with balanced class weights and divides the class sizes out of the probabilities (``svc.balanced``);
+older files load unbalanced, as they were made, and its report holds the balanced accuracy across
+takes. To catch a
 scikit-learn whose libsvm gives a different model, the file also keeps the decision values of a few
 training frames; a reload that differs beyond a tolerance raises.
 """
@@ -26,8 +29,8 @@ from . import CLASSES
 from .calibration import N_APPEARANCE, SVC_PARAMS, UserClassifier
 from .features import FEATURE_NAMES, make_neutral
 
-SCHEMA = 4
-READABLE_SCHEMAS = (1, 2, 3, 4)
+SCHEMA = 5
+READABLE_SCHEMAS = (1, 2, 3, 4, 5)
 SINGLE_CROP = ONE_CROP    # how every file before schema 3 was tracked
 MAX_CROP_SHIFT = 0.25     # a crop moved further than a quarter of its side loses the face
 KIND = "emotional_avatar.calibration"
@@ -75,7 +78,7 @@ def to_json(classifier: UserClassifier, report=None) -> dict:
     check_pose = None if classifier.head_pose is None else classifier.head_pose[rows][:N_CHECK]
     doc = {
         "schema": SCHEMA, "kind": KIND,
-        "feature_names": list(FEATURE_NAMES), "classes": list(CLASSES), "svc": {**SVC_PARAMS, "C": classifier.C},
+        "feature_names": list(FEATURE_NAMES), "classes": list(CLASSES), "svc": {**SVC_PARAMS, "C": classifier.C, "balanced": classifier.balanced},
         "crop_shifts": list(classifier.crop_shifts),
         "neutral_landmarks": _array(classifier.neutral.landmarks),
         "features": _array(classifier.X), "labels": [str(v) for v in classifier.y],
@@ -89,8 +92,10 @@ def to_json(classifier: UserClassifier, report=None) -> dict:
         doc["head_pose"] = _array(classifier.head_pose)
         doc["check"]["head_pose"] = _array(check_pose)
     if report is not None:
-        doc["report"] = {"accuracy": report.accuracy, "recall": report.recall, "folds": report.folds,
-                         "classes": list(report.classes), "confusion": report.confusion.tolist()}
+        doc["report"] = {"accuracy": report.accuracy, "balanced_accuracy": report.balanced_accuracy,
+                         "across": report.across, "recall": report.recall, "folds": report.folds,
+                         "classes": list(report.classes), "confusion": report.confusion.tolist(),
+                         "weak": list(report.weak), "alike": [list(pair) for pair in report.alike]}
     return doc
 
 
@@ -115,6 +120,9 @@ def from_json(doc: dict) -> UserClassifier:
     C = svc.get("C") if isinstance(svc, dict) else None
     if type(C) not in (int, float) or not 0 < C <= MAX_C:                 # NaN and Infinity fail the range
         raise InvalidInputError(f"calibration file: 'svc' must give the SVC's C (a number in (0, {MAX_C:g}])")
+    balanced = svc.get("balanced", False) if doc["schema"] >= 5 else False
+    if type(balanced) is not bool:
+        raise InvalidInputError("calibration file: 'svc.balanced' must be true or false")
     appearance = None
     if doc.get("appearance") is not None:
         appearance = _read_array(doc["appearance"], (N_APPEARANCE,), "appearance")
@@ -126,7 +134,7 @@ def from_json(doc: dict) -> UserClassifier:
         if len(head_pose) != len(X):
             raise InvalidInputError("calibration file: 'head_pose' must have one row per feature row")
     classifier = UserClassifier(neutral, X, np.array(labels, dtype=str), C=C, appearance=appearance,
-                                crop_shifts=_crop_shifts(doc), head_pose=head_pose)
+                                crop_shifts=_crop_shifts(doc), head_pose=head_pose, balanced=balanced)
     check = doc.get("check")
     if check is not None and not isinstance(check, dict):
         raise InvalidInputError("calibration file: 'check' must be an object")

@@ -154,7 +154,8 @@ def test_c_is_chosen_per_user_and_kept_in_the_calibration():
     labels = np.where(np.arange(len(still)) % 2, "angry", "neutral")
     assert cross_validate(still, labels, C=2.0).accuracy < 0.7
     subtle = UserClassifier(neutral, still, labels)
-    assert subtle.C > C_CHOICES[0] and cross_validate(still, labels).accuracy > 0.9
+    # held out across consecutive parts with C chosen inside each training part (nested): 0.85 here
+    assert subtle.C > C_CHOICES[0] and cross_validate(still, labels).balanced_accuracy > 0.8
     doc = to_json(subtle)
     assert doc["svc"]["C"] == subtle.C
     again = from_json(json.loads(json.dumps(doc)))
@@ -182,7 +183,7 @@ def test_calibration_with_the_network_round_trips_and_old_files_still_load(tmp_p
     path = tmp_path / "with_network.json"
     save(clf, path)
     doc = json.loads(path.read_text())
-    assert doc["schema"] == 4 and doc["appearance"]["shape"] == [int(keep.sum()), 7]
+    assert doc["schema"] == 5 and doc["appearance"]["shape"] == [int(keep.sum()), 7]
     again = load(path)
     assert np.allclose(again.predict_proba(X[keep], A), clf.predict_proba(X[keep], A), atol=1e-9)
     tampered = json.loads(json.dumps(doc))
@@ -190,7 +191,7 @@ def test_calibration_with_the_network_round_trips_and_old_files_still_load(tmp_p
     with pytest.raises(InvalidInputError, match="reproduce"):
         from_json(tampered)
     # a schema-1 file (before the network) is a geometry-only model and keeps working
-    old = to_json(UserClassifier(neutral, X[keep], labels[keep].astype(str)))
+    old = to_json(UserClassifier(neutral, X[keep], labels[keep].astype(str), balanced=False))   # as made then
     old["schema"] = 1
     legacy = from_json(old)
     assert not legacy.uses_appearance and legacy.predict_proba(X[keep]).shape == (int(keep.sum()), 5)
@@ -259,7 +260,7 @@ def test_a_calibration_keeps_how_its_frames_were_tracked():
     one = from_json({**doc, "crop_shifts": [0.0]})
     assert ExpressionAnalyzer(classifier=one, visibility=False).tracker.crop_shifts == (0.0,)
     # files from before schema 3 were tracked with one crop, and live mode tracks them that way
-    older = {k: v for k, v in doc.items() if k != "crop_shifts"}
+    older = {k: v for k, v in to_json(UserClassifier(neutral, X, y, balanced=False)).items() if k != "crop_shifts"}
     assert from_json({**older, "schema": 2}).crop_shifts == (0.0,)
     for bad in ([], [0.5], ["up"], [True], None):
         with pytest.raises(InvalidInputError, match="crop_shifts"):
@@ -280,7 +281,7 @@ def _svc_fits():
             "neutral/happy/sad": (design(np.vstack([X1[k1], X2[k2]])), np.concatenate([y1[k1], y2[k2]]))}
     for name, (Z, y) in sets.items():
         for C in (C_CHOICES[0], C_CHOICES[-1]):
-            yield name, C, Z, build_svc(C).fit(Z, y.astype(str))
+            yield name, C, Z, build_svc(C, balanced=False).fit(Z, y.astype(str))   # libsvm as it is
 
 
 def test_numpy_probabilities_are_libsvms():

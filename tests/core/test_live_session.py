@@ -153,8 +153,9 @@ def test_wizard_records_in_video_time_and_trains(tmp_path):
     from emotional_avatar.expression.persist import load
     from emotional_avatar.live.wizard import CalibrationWizard
 
+    # one take each: the smile video has one neutral stretch only (two takes in rounds: test below)
     wizard = CalibrationWizard(lambda: open_source(shared(*SMILE)), tmp_path / "me.json", ("neutral", "happy"),
-                               frames_per_class=8, countdown=0.3).start()
+                               frames_per_class=8, countdown=0.3, takes=1).start()
     wizard._thread.join(60)
     assert wizard.status.stage == "done", wizard.status.message
     assert wizard.status.counts == {"neutral": 8, "happy": 8}

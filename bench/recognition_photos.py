@@ -1,0 +1,165 @@
+"""Person-independent recognition on the labelled photos, leave-subjects-out (issue 19).
+
+Every photo of ../shared/data/faces/labelled is analysed as ``analyze`` reads photos (stills: a fresh
+detection each, no tracking, no filter). Protocol:
+- Options for the network's input (test-time augmentation: mirror, crop scales; crop alignment) were
+  chosen on the *dev* half of the muxspace subjects (even-indexed in name order) only. The *test*
+  half (odd-indexed subjects, never looked at for any choice), the posed photos (faceapi, pyfeat; 11
+  people) and every photo are reported per option, so a choice that only fits dev shows.
+- A combination of the network with the geometry (logistic regression on the network's probabilities
+  and AU measures from a generic neutral) is trained with subject-disjoint folds: 5 folds over the
+  muxspace subjects (GroupKFold), each subject's photos predicted by a model that never saw that person
+  (nor, for the geometry's generic neutral, their photos). It is a reference: the photos are test data
+  and nothing fitted on them ships.
+Per class recall and the confusion matrix are printed for each row that counts.
+
+Run from the project root: ``python bench/recognition_photos.py`` (landmarks cached in
+build/recognition_photos.npz; ``--fresh`` re-detects).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from common import ROOT, one_thread, report
+from photos import load_photos
+
+CACHE = ROOT / "build" / "recognition_photos.npz"
+
+
+def cached_photos(fresh: bool):
+    """(landmarks, labels, subjects, sets, found, rgb list) of every labelled photo, stills mode."""
+    from emotional_avatar.capture.images import read_rgb
+    from emotional_avatar.landmarks import FaceTracker
+
+    marks, labels, subjects, sets, found, _ = (None,) * 6
+    if CACHE.is_file() and not fresh:
+        with np.load(CACHE, allow_pickle=False) as z:
+            marks, labels, subjects, sets, found = (z[k] for k in ("marks", "labels", "subjects", "sets", "found"))
+            paths = list(z["paths"])
+    else:
+        marks, labels, subjects, sets, found, _ = load_photos(FaceTracker())
+        paths = [str(p) for p in photo_paths()]
+        CACHE.parent.mkdir(exist_ok=True)
+        np.savez(CACHE, marks=marks, labels=labels, subjects=subjects, sets=sets, found=found, paths=np.array(paths))
+    return marks, labels, subjects, sets, found, [read_rgb(p) for p in paths]
+
+
+def photo_paths():
+    """The photos in load_photos' order."""
+    import csv
+
+    from common import SHARED
+    from emotional_avatar.expression import CLASSES
+
+    folder = SHARED / "faces" / "labelled"
+    paths = [folder / "muxspace" / "images" / row["image"]
+             for row in csv.DictReader(open(folder / "muxspace" / "labels.csv"))]
+    for set_name in ("faceapi", "pyfeat"):
+        paths += [p for p in sorted((folder / set_name).glob("*.jpg")) if p.stem in CLASSES]
+    return paths
+
+
+def network_probabilities(net, rgbs, marks, found, option):
+    """(n, 7) network probabilities under one test-time option (NaN where no face)."""
+    from emotional_avatar.appearance.crop import face_crop, tta_crops
+
+    out = np.full((len(rgbs), 7), np.nan)
+    for i in np.where(found)[0]:
+        if option == "one crop":
+            crops = [face_crop(rgbs[i], marks[i])]
+        else:
+            crops = tta_crops(rgbs[i], marks[i], **OPTIONS[option])
+        out[i] = np.mean([net(c) for c in crops], axis=0)
+    return out
+
+
+#: test-time options (appearance/crop.py: tta_crops); chosen on the dev half only
+OPTIONS = {
+    "mirror": {"mirror": True, "scales": (1.1,)},
+    "scales 1.0/1.1/1.2": {"mirror": False, "scales": (1.0, 1.1, 1.2)},
+    "mirror + scales 1.0/1.1/1.2": {"mirror": True, "scales": (1.0, 1.1, 1.2)},
+    "mirror + scales 1.0/1.2": {"mirror": True, "scales": (1.0, 1.2)},
+}
+
+
+def generic_features(marks, labels, subjects, found, train):
+    """AU measures of every photo from a generic neutral: the mean neutral photo of the ``train`` subjects."""
+    from emotional_avatar.expression.features import features, make_neutral
+    from emotional_avatar.expression.units import to_au
+
+    pool = np.where(found & (labels == "neutral") & train)[0]
+    neutral = make_neutral(marks[pool])
+    X = np.zeros((len(marks), 15))
+    for i in np.where(found)[0]:
+        X[i] = to_au(features(marks[i], neutral)[0][None])[0]
+    return X
+
+
+def stacked(net, marks, labels, subjects, sets, found, folds=5):
+    """Subject-disjoint predictions of a logistic regression on [log network probabilities, AU measures]."""
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.model_selection import GroupKFold
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+
+    predicted = np.full(len(labels), "none", dtype=object)
+    rows = np.where(found)[0]
+    for train_i, test_i in GroupKFold(n_splits=folds).split(rows, groups=subjects[rows]):
+        train, test = rows[train_i], rows[test_i]
+        in_train = np.isin(subjects, subjects[train])
+        X = generic_features(marks, labels, subjects, found, in_train)
+        Z = np.hstack([np.log(np.clip(net, 1e-4, 1)), X])
+        model = make_pipeline(StandardScaler(), LogisticRegression(C=0.3, class_weight="balanced", max_iter=2000))
+        predicted[test] = model.fit(Z[train], labels[train]).predict(Z[test])
+    return predicted
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--fresh", action="store_true")
+    args = parser.parse_args()
+    one_thread()
+    from emotional_avatar.appearance import load_expression_net, pool_probabilities
+    from emotional_avatar.expression import CLASSES
+
+    classes = list(CLASSES)
+    marks, labels, subjects, sets, found, rgbs = cached_photos(args.fresh)
+    print(f"{len(labels)} photos, face found in {found.sum()}; stills mode (a fresh detection per photo)")
+    mux = sets == "muxspace"
+    people = sorted(set(subjects[mux]))
+    dev = mux & np.isin(subjects, people[0::2])
+    test = mux & np.isin(subjects, people[1::2])
+    posed = ~mux
+    net = load_expression_net()
+    by_option, summary = {}, []
+    for option in ("one crop", *OPTIONS):
+        t0 = time.perf_counter()
+        p = network_probabilities(net, rgbs, marks, found, option)
+        ms = 1000 * (time.perf_counter() - t0) / found.sum()
+        by_option[option] = p
+        predicted = np.full(len(labels), "none", dtype=object)
+        predicted[found] = np.array(classes)[pool_probabilities(p[found]).argmax(axis=1)]
+        scores = {}
+        for name, keep in (("dev", dev), ("test", test), ("posed", posed), ("all", np.ones(len(labels), bool))):
+            scores[name] = report(f"network, {option} [{name}]", labels[keep], predicted[keep], classes)
+        summary.append((option, scores, ms))
+    print("\nsummary (balanced accuracy; a missed face counts as wrong)")
+    print(f"{'option':<30}{'dev':>8}{'test':>8}{'posed':>8}{'all':>8}   ms/face (network only)")
+    for option, scores, ms in summary:
+        print(f"{option:<30}" + "".join(f"{scores[k]:>8.3f}" for k in ("dev", "test", "posed", "all")) + f"   {ms:.1f}")
+    best = max(summary, key=lambda row: row[1]["dev"])[0]
+    print(f"chosen on dev: {best}")
+
+    for option in ("one crop", best):
+        predicted = stacked(by_option[option], marks, labels, subjects, sets, found)
+        for name, keep in (("muxspace, 5 subject-disjoint folds", mux), ("test half", test)):
+            report(f"reference only (fitted on the photos): network ({option}) + geometry, logistic regression, "
+                   f"{name}", labels[keep], predicted[keep], classes)
+
+
+if __name__ == "__main__":
+    main()

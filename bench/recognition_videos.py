@@ -1,0 +1,80 @@
+"""Per-user calibration on the two shared videos: the calibration's own report against a held-out test (issue 19).
+
+Each video is one person, so per user = calibrated on that person's frames, tested on other frames of the
+same person that the calibration never saw (subject-disjoint from everything else by construction: no
+other person's frame enters). The product's own code runs: ``validate_landmarks`` is what ``calibrate``
+reports (every fold refits the neutral, the pose compensation, C and the SVC on the training takes), and
+``UserClassifier`` is what it saves. Splits (labels: bench/labels/video_segments.csv, transitions left out):
+- blocks: 12-frame blocks of each class alternate between calibration and test; the calibration's blocks
+  are its takes (several short takes per expression, as the wizard records them);
+- halves: the first half of each class's frames calibrates (cut into two consecutive takes), the second
+  half tests (harder: the crying half ends with a hand over the mouth, the laughing half tilted by ~25 deg).
+The report should match the held-out figure within 0.05 (issue 19's criterion); both are printed.
+sad_to_happy has no neutral stretch: its calm frames 228-247 are the neutral *reference* (features are
+measured against them), not a class. Run from the project root: ``python bench/recognition_videos.py``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from common import VIDEOS, one_thread, report, segment_labels, track_video
+
+BLOCK = 12
+REFERENCE = {VIDEOS[1]: slice(228, 248)}
+
+
+def blocks(labels):
+    """(calibration rows, their takes, test rows): alternate 12-frame blocks; each block is one take."""
+    valid = np.where(labels != "transition")[0]
+    block = valid // BLOCK
+    train = valid[block % 2 == 0]
+    return train, block[block % 2 == 0], valid[block % 2 == 1]
+
+
+def halves(labels):
+    """(calibration rows, their takes, test rows): the first half of each class (two takes), the second half."""
+    train, takes, test = [], [], []
+    for c in np.unique(labels[labels != "transition"]):
+        rows = np.where(labels == c)[0]
+        first = rows[: len(rows) // 2]
+        train += list(first)
+        takes += list(np.arange(len(first)) * 2 // len(first))
+        test += list(rows[len(rows) // 2:])
+    return np.array(train), np.array(takes), np.array(test)
+
+
+def main():
+    one_thread()
+    from emotional_avatar.expression import CLASSES
+    from emotional_avatar.expression.calibration import UserClassifier, validate_landmarks
+    from emotional_avatar.expression.features import make_neutral, measure_frames
+    from emotional_avatar.landmarks import FaceTracker
+
+    classes = list(CLASSES)
+    tracker = FaceTracker()
+    rows = []
+    for video in VIDEOS:
+        labels, _ = segment_labels(video)
+        marks, found, _, _ = track_video(video, tracker)
+        labels = np.where(found, labels, "transition")          # a frame without a face is not scored
+        reference = marks[REFERENCE[video]] if video in REFERENCE else None
+        for name, split in (("blocks", blocks), ("halves", halves)):
+            train, takes, test = split(labels)
+            cal = validate_landmarks(marks[train], labels[train], takes, reference=reference)
+            print(f"\n===== {video}, split '{name}': calibration {len(train)} frames in "
+                  f"{len(np.unique(takes))} takes, test {len(test)} frames\ncalibration report:\n{cal.text()}")
+            neutral = make_neutral(reference if reference is not None else marks[train][labels[train] == "neutral"])
+            X, pose = measure_frames(marks, neutral)
+            clf = UserClassifier(neutral, X[train], labels[train], head_pose=pose[train], takes=takes)
+            said = np.array(classes)[clf.predict_proba(X[test], head_pose=pose[test]).argmax(axis=1)]
+            held = report(f"held-out test of the saved model (C={clf.C:g}) [{video}, {name}]", labels[test], said,
+                          classes)
+            rows.append((video, name, cal.balanced_accuracy, held))
+    print("\nsummary: balanced accuracy, per user (calibration report vs held-out test)")
+    for video, name, cal, held in rows:
+        print(f"{video:<28}{name:<8} report {cal:.3f}   held-out {held:.3f}   difference {cal - held:+.3f}")
+
+
+if __name__ == "__main__":
+    main()
