@@ -96,7 +96,7 @@ def calibration_tick(run: CalibrationRun, scene) -> str:
         write_preview(*preview)
     if status.stage == "done" and not wizard.alive:
         settings.calibration_path = str(wizard.out_path)
-        settings.calibration_accuracy = wizard.report.accuracy
+        settings.calibration_accuracy = wizard.report.balanced_accuracy
         settings.calibration_report = json.dumps(report_dict(wizard.report))
     elif status.stage in ("failed", "stopped"):
         failed = {"error": status.message}

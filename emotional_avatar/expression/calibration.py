@@ -266,9 +266,14 @@ def select_C(X: np.ndarray, y: np.ndarray, folds: int = PARTS_OF_ONE_TAKE, appea
     network's (n, 7) probabilities or None; ``takes`` (n,) the recording of each frame (``take_groups``;
     ``folds`` parts per single take). Deterministic for given data.
     """
+    X, y, appearance = _check(X, y, appearance)
+    return _select_C(X, y, folds, appearance, head_pose, takes, balanced)
+
+
+def _select_C(X, y, folds, appearance, head_pose, takes, balanced) -> float:
+    """``select_C`` on checked data (inside a fold a class may have fewer frames than a calibration needs)."""
     from sklearn.svm import SVC
 
-    X, y, appearance = _check(X, y, appearance)
     groups, _ = take_groups(y, takes, folds)
     predicted = {C: np.empty(len(y), dtype=y.dtype) for C in C_CHOICES}
     for g in np.unique(groups):
@@ -312,7 +317,7 @@ def _fold_predictions(X_train, y_train, X_test, appearance=None, head_pose=None,
     A_train, A_test = appearance if appearance is not None else (None, None)
     P_train, P_test = head_pose if head_pose is not None else (None, None)
     if C is None:
-        C = select_C(X_train, y_train, folds, A_train, P_train, takes, balanced)
+        C = _select_C(X_train, y_train, folds, A_train, P_train, takes, balanced)
     Xc_train, Xc_test = _compensate(X_train, y_train, P_train, [(X_test, P_test)])
     model = build_svc(C, balanced).fit(design(Xc_train, A_train), y_train)
     return model.predict(design(Xc_test, A_test))

@@ -104,6 +104,7 @@ def calibration(video, out_path):
     settings.source_kind, settings.video_path = 'VIDEO', video
     settings.calibration_classes = (True, True, False, False, False)
     settings.calibration_frames, settings.calibration_countdown = 8, 0.3
+    settings.calibration_takes = 1          # the smile video has one neutral stretch: one take each
     settings.calibration_path = out_path
     started = sorted(bpy.ops.avatar.calibrate())
     run = sys.modules[MODULE + ".operators.calibrate"].active_calibration()

@@ -119,7 +119,8 @@ def make_avatar(accessories: bool = False):
     return bpy.context.active_object
 
 
-def run_panel_calibration(video: str, classes=(True, True, False, False, False), frames: int = 4, **settings):
+def run_panel_calibration(video: str, classes=(True, True, False, False, False), frames: int = 4,
+                          countdown: float = 0.3, **settings):
     """Start a calibration as the panel's button does, on a shared video, wait for it and return the wizard.
 
     ``settings``: more scene settings to set first (e.g. ``calibration_network=True``).
@@ -130,7 +131,10 @@ def run_panel_calibration(video: str, classes=(True, True, False, False, False),
     scene = bpy.context.scene.emotional_avatar
     scene.source_kind = 'VIDEO'
     scene.video_path = str(shared("video", video))
-    scene.calibration_frames, scene.calibration_countdown, scene.calibration_classes = frames, 0.0, classes
+    # 0.3 s of countdown (in video time) before each: the smile video's neutral from frame 9, its smile
+    # from frame ~22; with none, both would be recorded from its first, neutral frames
+    scene.calibration_frames, scene.calibration_countdown, scene.calibration_classes = frames, countdown, classes
+    scene.calibration_takes = 1            # the sample videos show each expression in one stretch
     for name, value in settings.items():
         setattr(scene, name, value)
     run = calibrate.start_calibration(bpy.context)

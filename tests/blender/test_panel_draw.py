@@ -105,7 +105,7 @@ def test_calibration_panel_shows_accuracy_confusion_and_warnings(ext, empty_scen
     settings.calibration_report = json.dumps(report)
     layout = draw(bpy.types.VIEW3D_PT_emotional_avatar_calibration)
     labels = layout.labels()
-    assert "Cross-validated accuracy 83%" in labels and "sad 55%" in labels and "| 9 |" in labels
+    assert "Balanced accuracy 83% on held-out folds" in labels and "sad 55%" in labels and "| 9 |" in labels
     assert "record it again" in labels and "avatar.calibrate" in layout.operators()
     settings.calibration_report = json.dumps({"error": "the source ended before the calibration was complete"})
     assert "source ended" in draw(bpy.types.VIEW3D_PT_emotional_avatar_calibration).labels()

@@ -29,6 +29,7 @@ def _calibration_scene(tmp_path, frames=8, countdown=0.3):
     settings.calibration_classes = (True, True, False, False, False)   # the video has neutral and happy only
     settings.calibration_frames = frames
     settings.calibration_countdown = countdown
+    settings.calibration_takes = 1          # the smile video has one neutral stretch: one take each
     settings.calibration_path = str(tmp_path / "me.json")
     return settings
 

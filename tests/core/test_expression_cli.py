@@ -77,14 +77,17 @@ def test_calibrate_then_analyze_with_the_calibration(tmp_path, capsys):
         flipped = cv2.flip(cv2.imread(str(src)), 1)
         cv2.imwrite(str(dst / f"{src.parent.name}_flipped.png"), flipped)
     neutral = _frames_to_folder(SAD, 228, 247, tmp_path / "neutral")
-    sad = _frames_to_folder(SAD, 0, 227, tmp_path / "sad", step=6)
-    happy = _frames_to_folder(SAD, 248, 471, tmp_path / "happy", step=6)
+    # sad and happy in two takes each (two folders): validated on the take left out
+    sad = [_frames_to_folder(SAD, first, last, tmp_path / f"sad{first}", step=6) for first, last in ((0, 113),
+                                                                                                  (114, 227))]
+    happy = [_frames_to_folder(SAD, first, last, tmp_path / f"happy{first}", step=6) for first, last in ((248, 359),
+                                                                                                      (360, 471))]
     out = tmp_path / "c.json"
-    code = main(["calibrate", "--neutral", str(neutral), "--happy", str(happy), "--angry", str(angry),
-                 "--surprised", str(surprised), "--sad", str(sad), "--out", str(out)])
+    code = main(["calibrate", "--neutral", str(neutral), "--happy", *map(str, happy), "--angry", str(angry),
+                 "--surprised", str(surprised), "--sad", *map(str, sad), "--out", str(out)])
     assert code == 0
     text = capsys.readouterr().out
-    assert "cross-validated accuracy" in text and "recall" in text
+    assert "balanced accuracy" in text and "recall" in text and "sad        38 frames with a face in 2 take(s)" in text
     doc = json.loads(out.read_text())
     assert doc["report"]["classes"] == list(CLASSES)
     result = tmp_path / "r.json"

@@ -402,6 +402,7 @@ def step_calibrate():
     s.source_kind, s.video_path = 'VIDEO', str(SHORT_VIDEO)
     s.calibration_frames, s.calibration_countdown = 6, 0.3     # in video time: neutral 9-14, smile 24-29
     s.calibration_classes = (True, True, False, False, False)      # the video shows neutral, then a smile
+    s.calibration_takes = 1            # one neutral stretch only: two takes in rounds would ask it twice
     s.calibration_path = str(OUT / "calibration.json")
     yield from set_panel_open("Calibration", True)
     t0 = time.perf_counter()
