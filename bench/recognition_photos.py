@@ -65,7 +65,7 @@ def photo_paths():
 
 def network_probabilities(net, rgbs, marks, found, option):
     """(n, 7) network probabilities under one test-time option (NaN where no face)."""
-    from emotional_avatar.appearance.crop import face_crop, tta_crops
+    from emotional_avatar.appearance.crop import face_crop
 
     out = np.full((len(rgbs), 7), np.nan)
     for i in np.where(found)[0]:
@@ -77,7 +77,23 @@ def network_probabilities(net, rgbs, marks, found, option):
     return out
 
 
-#: test-time options (appearance/crop.py: tta_crops); chosen on the dev half only
+def tta_crops(rgb: np.ndarray, landmarks: np.ndarray, mirror: bool = True,
+              scales: tuple[float, ...] = (1.1,), size: int = 112) -> list[np.ndarray]:
+    """Test-time augmentation: the face crop at each of ``scales``, and (``mirror``) each mirrored.
+
+    Averaging the network over mirrored crops cancels the left/right biases of one view (a face turned
+    to one side, light from one side); several scales make it less sensitive to how tightly the
+    landmarks frame the face. Each crop is one more forward pass (~2.5 ms).
+    """
+    from emotional_avatar.appearance.crop import face_crop
+
+    crops = [face_crop(rgb, landmarks, scale, size) for scale in scales]
+    if mirror:
+        crops += [np.ascontiguousarray(c[:, ::-1]) for c in crops]
+    return crops
+
+
+#: test-time options (tta_crops); chosen on the dev half only
 OPTIONS = {
     "mirror": {"mirror": True, "scales": (1.1,)},
     "scales 1.0/1.1/1.2": {"mirror": False, "scales": (1.0, 1.1, 1.2)},
@@ -118,6 +134,24 @@ def stacked(net, marks, labels, subjects, sets, found, folds=5):
     return predicted
 
 
+def modes(rgbs, labels, found, seed=0):
+    """The product's ExpressionAnalyzer over the photos in a random order: as stills, and as one sequence
+    (tracked from photo to photo and temporally filtered: how a folder was read before issue 19)."""
+    from emotional_avatar.expression.analyzer import ExpressionAnalyzer
+
+    order = np.random.default_rng(seed).permutation(len(rgbs))
+    out = {}
+    for name, stills in (("stills (now)", True), ("one sequence, filtered label (before)", False)):
+        analyzer = ExpressionAnalyzer(stills=stills)
+        said = np.full(len(rgbs), "none", dtype=object)
+        raw = np.full(len(rgbs), "none", dtype=object)
+        for i in order:
+            result = analyzer.analyze(rgbs[i])
+            said[i], raw[i] = result.label or "none", result.raw_label or "none"
+        out[name] = (said, raw)
+    return out
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--fresh", action="store_true")
@@ -153,6 +187,12 @@ def main():
         print(f"{option:<30}" + "".join(f"{scores[k]:>8.3f}" for k in ("dev", "test", "posed", "all")) + f"   {ms:.1f}")
     best = max(summary, key=lambda row: row[1]["dev"])[0]
     print(f"chosen on dev: {best}")
+
+    for name, (said, raw) in modes(rgbs, labels, found).items():
+        keep = sets == "muxspace"
+        report(f"analyze on the muxspace photos in a random order, {name}: label", labels[keep], said[keep], classes)
+        if "before" in name:
+            report(f"... the same run's raw_label", labels[keep], raw[keep], classes)
 
     for option in ("one crop", best):
         predicted = stacked(by_option[option], marks, labels, subjects, sets, found)

@@ -32,16 +32,3 @@ def face_crop(rgb: np.ndarray, landmarks: np.ndarray, scale: float = CROP_SCALE,
     warp[:, 2] += size / 2 - centre
     return cv2.warpAffine(rgb, warp, (size, size), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
 
-
-def tta_crops(rgb: np.ndarray, landmarks: np.ndarray, mirror: bool = True,
-              scales: tuple[float, ...] = (CROP_SCALE,), size: int = INPUT_SIZE) -> list[np.ndarray]:
-    """Test-time augmentation: the face crop at each of ``scales``, and (``mirror``) each mirrored.
-
-    Averaging the network over mirrored crops cancels the left/right biases of one view (a face turned
-    to one side, light from one side); several scales make it less sensitive to how tightly the
-    landmarks frame the face. Each crop is one more forward pass (~2.5 ms).
-    """
-    crops = [face_crop(rgb, landmarks, scale, size) for scale in scales]
-    if mirror:
-        crops += [np.ascontiguousarray(c[:, ::-1]) for c in crops]
-    return crops

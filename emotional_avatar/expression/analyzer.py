@@ -71,13 +71,15 @@ class ExpressionAnalyzer:
         visibility with no memory; False (default) for videos and cameras, which keep all three.
         Why: photos of different moments or people are not a sequence; filtering them as one let the
         label of one photo leak into the next (issue 19: balanced 0.30 filtered against 0.51 raw).
+    adapt_neutral : videos and cameras: re-estimate the neutral slowly from frames the classifier calls
+        neutral (``neutral_adaptation.NeutralAdaptation``), for a calibration used in another session.
     """
 
     def __init__(self, tracker: FaceTracker | None = None, classifier=None, neutral: Neutral | None = None,
                  smoothing: OneEuroFilter | None = None, temporal: ExpressionFilter | None = None,
                  neutral_frames: int = 1, appearance: AppearanceModel | None = None,
                  visibility: VisibilityEstimator | None | bool = None,
-                 crop_shifts: tuple[float, ...] | None = None, stills: bool = False):
+                 crop_shifts: tuple[float, ...] | None = None, stills: bool = False, adapt_neutral: bool = False):
         crop_shifts = getattr(classifier, "crop_shifts", None) or crop_shifts or CROP_SHIFTS
         self.tracker = tracker or FaceTracker(crop_shifts=crop_shifts)
         self.classifier = classifier if classifier is not None else NetworkClassifier()
@@ -90,6 +92,8 @@ class ExpressionAnalyzer:
         self.neutral_frames = neutral_frames
         self.visibility = VisibilityEstimator() if visibility is None else (visibility or None)
         self.stills = bool(stills)
+        self.adapt_neutral = bool(adapt_neutral) and not self.stills
+        self.adaptation = None           # made when the neutral is known
         self._neutral_samples: list[np.ndarray] = []
 
     @property
@@ -140,12 +144,23 @@ class ExpressionAnalyzer:
             appearance = self.appearance.read(rgb, landmarks).net_probabilities
         euler = to_euler_degrees(rotation)
         probabilities = self._classify(values, appearance, euler)
+        if self.adapt_neutral:
+            self._adapt(landmarks, probabilities)
         if self.stills:
             filtered, label = probabilities.copy(), int(probabilities.argmax())
         else:
             filtered, label = self.temporal.update(probabilities, 1.0 if seen is None else seen)
         return FrameAnalysis(time, index, True, landmarks, values, to_quaternion(rotation), euler, probabilities,
                              CLASSES[int(probabilities.argmax())], filtered, CLASSES[label], appearance, seen)
+
+    def _adapt(self, landmarks: np.ndarray, probabilities: np.ndarray) -> None:
+        """Feed the running neutral; the next frame is measured against it."""
+        from .neutral_adaptation import NeutralAdaptation
+
+        if self.adaptation is None:
+            self.adaptation = NeutralAdaptation(self.neutral, neutral_index=CLASSES.index("neutral"))
+        self.adaptation.update(landmarks, probabilities)
+        self.neutral = self.adaptation.neutral
 
     def _classify(self, values: np.ndarray, appearance: np.ndarray | None, euler: np.ndarray) -> np.ndarray:
         """The classifier's (5,) probabilities of one frame; a pose-compensated calibration also gets the pose."""

@@ -1,0 +1,73 @@
+"""Cross-session stand-in: calibrated on a video as recorded, used on the same video under another light,
+without and with the neutral adaptation (issue 19, part 4).
+
+The light change is made on the real frames (no renders needed): darker (gain 0.55), more contrast in the
+shadows (gamma 1.4), a warm cast (RGB x 1.0 / 0.85 / 0.7) and a side light (a left-to-right ramp 1.3 -> 0.5).
+Calibration: the product's ``UserClassifier`` on the even 12-frame blocks of the original video (the
+blocks are its takes). Test: the odd blocks of the relit video, analysed in sequence by the product's
+``ExpressionAnalyzer`` (raw per-frame label), with ``adapt_neutral`` off and on. Also printed: the same
+test on the original light (what the calibration gives within its session). sad_to_happy has no neutral
+class (its calm frames are only the reference), so the adaptation, which learns from frames called
+neutral, cannot act there; it is shown for completeness.
+Run from the project root: ``python bench/recognition_sessions.py``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from common import SHARED, VIDEOS, one_thread, report, segment_labels, track_video
+from recognition_videos import REFERENCE, blocks
+
+
+def relit(rgb: np.ndarray) -> np.ndarray:
+    """The frame under another light (see the module docstring)."""
+    x = rgb.astype(np.float32) / 255.0
+    ramp = np.linspace(1.3, 0.5, x.shape[1], dtype=np.float32)[None, :, None]
+    x = (0.55 * x) ** 1.4 * np.array([1.0, 0.85, 0.7], np.float32) * ramp
+    return np.clip(x * 255.0 + 0.5, 0, 255).astype(np.uint8)
+
+
+def labels_of(video, classifier, light, adapt):
+    """Raw labels of every frame of ``video`` under ``light`` (a function of the frame) by the product's analyzer."""
+    from emotional_avatar.capture import VideoSource
+    from emotional_avatar.expression.analyzer import ExpressionAnalyzer
+
+    analyzer = ExpressionAnalyzer(classifier=classifier, visibility=False, adapt_neutral=adapt)
+    said = [analyzer.analyze(light(f.rgb), f.time, f.index).raw_label or "none"
+            for f in VideoSource(SHARED / "video" / video)]
+    adapted = analyzer.adaptation.frames if analyzer.adaptation is not None else 0
+    return np.array(said, dtype=object), adapted
+
+
+def main():
+    one_thread()
+    from emotional_avatar.expression import CLASSES
+    from emotional_avatar.expression.calibration import UserClassifier
+    from emotional_avatar.expression.features import make_neutral, measure_frames
+
+    classes = list(CLASSES)
+    rows = []
+    for video in VIDEOS:
+        labels, _ = segment_labels(video)
+        marks, found, _, _ = track_video(video)
+        labels = np.where(found, labels, "transition")
+        train, takes, test = blocks(labels)
+        reference = marks[REFERENCE[video]] if video in REFERENCE else marks[train][labels[train] == "neutral"]
+        neutral = make_neutral(reference)
+        X, pose = measure_frames(marks, neutral)
+        clf = UserClassifier(neutral, X[train], labels[train], head_pose=pose[train], takes=takes)
+        for light_name, light in (("same light", lambda rgb: rgb), ("another light", relit)):
+            for adapt in (False, True):
+                said, adapted = labels_of(video, clf, light, adapt)
+                name = f"{light_name}, neutral adaptation {'on' if adapt else 'off'}"
+                score = report(f"{video}: calibrated as recorded, tested on the odd blocks, {name} "
+                               f"({adapted} frames adapted)", labels[test], said[test], classes)
+                rows.append((video, name, score))
+    print("\nsummary (balanced accuracy, raw per frame, odd blocks)")
+    for video, name, score in rows:
+        print(f"{video:<28}{name:<45}{score:.3f}")
+
+
+if __name__ == "__main__":
+    main()
