@@ -8,8 +8,11 @@ reports (every fold refits the neutral, the pose compensation, C and the SVC on 
 - blocks: 12-frame blocks of each class alternate between calibration and test; the calibration's blocks
   are its takes (several short takes per expression, as the wizard records them);
 - halves: the first half of each class's frames calibrates (cut into two consecutive takes), the second
-  half tests (harder: the crying half ends with a hand over the mouth, the laughing half tilted by ~25 deg).
+  half tests (harder: the crying half ends with a hand over the mouth, the laughing half tilted by ~25 deg);
+- small k: a wizard-sized calibration, two takes of 6 frames per class at random places in the first half
+  of each class (one in each quarter, so they never overlap) (draw k = 0..4), tested on the second half.
 The report should match the held-out figure within 0.05 (issue 19's criterion); both are printed.
+Also printed: the person-independent network on every labelled frame (nothing fitted: posed footage).
 sad_to_happy has no neutral stretch: its calm frames 228-247 are the neutral *reference* (features are
 measured against them), not a class. Run from the project root: ``python bench/recognition_videos.py``.
 """
@@ -44,11 +47,31 @@ def halves(labels):
     return np.array(train), np.array(takes), np.array(test)
 
 
+def small(seed):
+    """A split function: two 6-frame takes per class, drawn in the first half of it; the second half tests."""
+    def split(labels):
+        rng = np.random.default_rng(seed)
+        train, takes, test = [], [], []
+        for c in np.unique(labels[labels != "transition"]):
+            rows = np.where(labels == c)[0]
+            first = rows[: len(rows) // 2]
+            half = len(first) // 2
+            size = min(6, half)                  # the two takes never share a frame
+            for take, (low, high) in enumerate(((0, half - size), (half, len(first) - size))):
+                start = int(rng.integers(low, high + 1))
+                train += list(first[start:start + size])
+                takes += [take] * size
+            test += list(rows[len(rows) // 2:])
+        return np.array(train), np.array(takes), np.array(test)
+    return split
+
+
 def main():
     one_thread()
     from emotional_avatar.expression import CLASSES
     from emotional_avatar.expression.calibration import UserClassifier, validate_landmarks
     from emotional_avatar.expression.features import make_neutral, measure_frames
+    from emotional_avatar.appearance import AppearanceModel, NetworkClassifier
     from emotional_avatar.landmarks import FaceTracker
 
     classes = list(CLASSES)
@@ -56,10 +79,14 @@ def main():
     rows = []
     for video in VIDEOS:
         labels, _ = segment_labels(video)
-        marks, found, _, _ = track_video(video, tracker)
+        marks, found, net, _ = track_video(video, tracker, AppearanceModel())
         labels = np.where(found, labels, "transition")          # a frame without a face is not scored
+        valid = labels != "transition"
+        by_net = np.array(classes)[NetworkClassifier().predict_proba(None, net[valid]).argmax(axis=1)]
+        pi = report(f"person-independent network, raw per frame [{video}]", labels[valid], by_net, classes)
+        rows.append((video, "person-independent network", float("nan"), pi))
         reference = marks[REFERENCE[video]] if video in REFERENCE else None
-        for name, split in (("blocks", blocks), ("halves", halves)):
+        for name, split in (("blocks", blocks), ("halves", halves), *((f"small {k}", small(k)) for k in range(5))):
             train, takes, test = split(labels)
             cal = validate_landmarks(marks[train], labels[train], takes, reference=reference)
             print(f"\n===== {video}, split '{name}': calibration {len(train)} frames in "

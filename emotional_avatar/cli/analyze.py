@@ -35,6 +35,9 @@ def add_arguments(parser):
     parser.add_argument("--one-crop", action="store_true",
                         help="one FaceMesh pass a frame instead of two (~3 ms faster, a little shakier); a "
                         "calibration is always tracked as it was recorded")
+    parser.add_argument("--adapt-neutral", action="store_true",
+                        help="videos and cameras: re-estimate the neutral slowly from frames recognised as neutral "
+                        "(a calibration from another session, light or day)")
     parser.add_argument("--smooth", action="store_true", help="One Euro smoothing of the landmarks")
     parser.add_argument("--min-cutoff", type=float, default=1.0, help="One Euro min cut-off, Hz (default 1.0)")
     parser.add_argument("--beta", type=float, default=0.05, help="One Euro speed coefficient (default 0.05)")
@@ -119,7 +122,8 @@ def run(args) -> int:
         print("photos: --smooth ignored (each photo is analysed on its own)")
     smoothing = OneEuroFilter(args.min_cutoff, args.beta) if args.smooth and mode != "stills" else None
     analyzer = ExpressionAnalyzer(classifier=classifier, smoothing=smoothing, neutral_frames=args.neutral_frames,
-                                  crop_shifts=ONE_CROP if args.one_crop else None, stills=mode == "stills")
+                                  crop_shifts=ONE_CROP if args.one_crop else None, stills=mode == "stills",
+                                  adapt_neutral=getattr(args, "adapt_neutral", False))
     live = isinstance(source, CameraSource)
     if live:
         # live: analyse the newest frame, never a backlog, and free the camera however this ends

@@ -80,3 +80,22 @@ def test_an_empty_or_missing_photo_list_is_an_input_error(bad):
 
     with pytest.raises(InvalidInputError):
         image_files(bad)
+
+
+def test_analyze_adapts_the_neutral_of_a_video_on_request(tmp_path):
+    from emotional_avatar.expression.calibration import calibrate
+    from emotional_avatar.expression.persist import save
+    from trackdata import landmarks
+
+    marks = landmarks(SMILE)
+    classifier, _ = calibrate({"neutral": marks[0:16], "happy": marks[22:66]},
+                              takes={"neutral": np.repeat([0, 1], 8), "happy": np.repeat([0, 1], 22)})
+    save(classifier, tmp_path / "me.json")
+    doc = _analyze(tmp_path, "adapted", shared("video", SMILE),
+                   extra=["--calibration", str(tmp_path / "me.json"), "--adapt-neutral"])
+    plain = _analyze(tmp_path, "plain", shared("video", SMILE), extra=["--calibration", str(tmp_path / "me.json")])
+    assert doc["mode"] == "video" and doc["classifier"] == "user_svc"
+    # frames after the first neutral ones are measured against the adapted neutral: their features move
+    moved = [abs(a["features"]["brow_gap"] - b["features"]["brow_gap"])
+             for a, b in zip(doc["frames"][10:16], plain["frames"][10:16])]
+    assert max(moved) > 0 and [f["raw_label"] for f in doc["frames"][:16]] == ["neutral"] * 16
