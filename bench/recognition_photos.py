@@ -71,6 +71,8 @@ def network_probabilities(net, rgbs, marks, found, option):
     for i in np.where(found)[0]:
         if option == "one crop":
             crops = [face_crop(rgbs[i], marks[i])]
+        elif option.startswith("eye-aligned"):
+            crops = [eye_crop(rgbs[i], marks[i], **OPTIONS[option])]
         else:
             crops = tta_crops(rgbs[i], marks[i], **OPTIONS[option])
         out[i] = np.mean([net(c) for c in crops], axis=0)
@@ -93,12 +95,32 @@ def tta_crops(rgb: np.ndarray, landmarks: np.ndarray, mirror: bool = True,
     return crops
 
 
+def eye_crop(rgb: np.ndarray, landmarks: np.ndarray, side: float, down: float, size: int = 112) -> np.ndarray:
+    """Alignment by the eyes, as face alignment usually is: the eye line horizontal, the square's side
+    ``side`` eye spans (outer corners), its centre ``down`` eye spans below the eyes' midpoint."""
+    import cv2
+
+    from emotional_avatar.landmarks import indices as ix
+
+    right, left = landmarks[ix.RIGHT_EYE_OUTER, :2], landmarks[ix.LEFT_EYE_OUTER, :2]
+    span = float(np.linalg.norm(left - right))
+    angle = float(np.degrees(np.arctan2(*(left - right)[::-1])))
+    normal = np.array([-(left - right)[1], (left - right)[0]]) / max(span, 1e-9)   # image "down" in the face
+    centre = (left + right) / 2 + down * span * normal
+    warp = cv2.getRotationMatrix2D((float(centre[0]), float(centre[1])), angle, size / (side * span))
+    warp[:, 2] += size / 2 - centre
+    return cv2.warpAffine(rgb, warp, (size, size), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+
+
 #: test-time options (tta_crops); chosen on the dev half only
 OPTIONS = {
     "mirror": {"mirror": True, "scales": (1.1,)},
     "scales 1.0/1.1/1.2": {"mirror": False, "scales": (1.0, 1.1, 1.2)},
     "mirror + scales 1.0/1.1/1.2": {"mirror": True, "scales": (1.0, 1.1, 1.2)},
     "mirror + scales 1.0/1.2": {"mirror": True, "scales": (1.0, 1.2)},
+    "eye-aligned, side 2.0, centre 0.4 down": {"side": 2.0, "down": 0.4},
+    "eye-aligned, side 2.4, centre 0.5 down": {"side": 2.4, "down": 0.5},
+    "eye-aligned, side 2.8, centre 0.6 down": {"side": 2.8, "down": 0.6},
 }
 
 

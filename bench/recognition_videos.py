@@ -15,9 +15,13 @@ The report should match the held-out figure within 0.05 (issue 19's criterion); 
 Also printed: the person-independent network on every labelled frame (nothing fitted: posed footage).
 sad_to_happy has no neutral stretch: its calm frames 228-247 are the neutral *reference* (features are
 measured against them), not a class. Run from the project root: ``python bench/recognition_videos.py``.
+``--stills``: every frame is read as a photo (a fresh detection each, as ``analyze`` and ``calibrate`` read
+folders of images): the per-user figures of the photo path, on photos of one person.
 """
 
 from __future__ import annotations
+
+import argparse
 
 import numpy as np
 
@@ -66,7 +70,25 @@ def small(seed):
     return split
 
 
+def detect_video(video, tracker, appearance):
+    """As ``track_video``, but each frame detected afresh (``FaceTracker.process_image``), as photos are."""
+    from common import SHARED
+    from emotional_avatar.capture import VideoSource
+
+    marks, found, net = [], [], []
+    for frame in VideoSource(SHARED / "video" / video):
+        result = tracker.process_image(frame.rgb)
+        found.append(result.face_found)
+        marks.append(result.landmarks if result.face_found else np.full((468, 3), np.nan))
+        net.append(appearance.read(frame.rgb, result.landmarks).net_probabilities if result.face_found
+                   else np.full(7, np.nan))
+    return np.array(marks), np.array(found), np.array(net), None
+
+
 def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--stills", action="store_true", help="read every frame as a photo")
+    args = parser.parse_args()
     one_thread()
     from emotional_avatar.expression import CLASSES
     from emotional_avatar.expression.calibration import UserClassifier, validate_landmarks
@@ -79,7 +101,7 @@ def main():
     rows = []
     for video in VIDEOS:
         labels, _ = segment_labels(video)
-        marks, found, net, _ = track_video(video, tracker, AppearanceModel())
+        marks, found, net, _ = (detect_video if args.stills else track_video)(video, tracker, AppearanceModel())
         labels = np.where(found, labels, "transition")          # a frame without a face is not scored
         valid = labels != "transition"
         by_net = np.array(classes)[NetworkClassifier().predict_proba(None, net[valid]).argmax(axis=1)]
@@ -98,7 +120,8 @@ def main():
             held = report(f"held-out test of the saved model (C={clf.C:g}) [{video}, {name}]", labels[test], said,
                           classes)
             rows.append((video, name, cal.balanced_accuracy, held))
-    print("\nsummary: balanced accuracy, per user (calibration report vs held-out test)")
+    print(f"\nsummary: balanced accuracy, per user (calibration report vs held-out test)"
+          f"{', every frame read as a photo' if args.stills else ''}")
     for video, name, cal, held in rows:
         print(f"{video:<28}{name:<8} report {cal:.3f}   held-out {held:.3f}   difference {cal - held:+.3f}")
 

@@ -29,8 +29,11 @@ class RecordingLayout:
     """Stands in for ``UILayout``; every call is recorded in ``calls`` (shared with sub-layouts).
 
     ``prop`` checks that the property exists on its data, ``operator`` that the operator is registered,
-    so a typo in a panel fails the test instead of passing silently.
+    so a typo in a panel fails the test instead of passing silently. Labels drawn in a layout with
+    ``alert = True`` (Blender draws them red) are also recorded as "alert".
     """
+
+    alert = False
 
     def __init__(self, calls=None):
         self.calls = [] if calls is None else calls
@@ -56,6 +59,8 @@ class RecordingLayout:
 
     def label(self, text="", **kw):
         self.calls.append(("label", text))
+        if self.alert:
+            self.calls.append(("alert", text))
 
     def progress(self, text="", factor=0.0, **kw):
         assert "progress" in bpy.types.UILayout.bl_rna.functions, "UILayout.progress needs Blender 4.0+"
@@ -76,6 +81,10 @@ class RecordingLayout:
 
     def labels(self) -> str:
         return " | ".join(text for kind, text in self.calls if kind == "label")
+
+    def red_labels(self) -> str:
+        """The labels drawn in red (an ``alert`` layout)."""
+        return " | ".join(text for kind, text in self.calls if kind == "alert")
 
     def operators(self) -> list[str]:
         return [v for kind, v in self.calls if kind == "operator"]

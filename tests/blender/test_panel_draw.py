@@ -107,6 +107,14 @@ def test_calibration_panel_shows_accuracy_confusion_and_warnings(ext, empty_scen
     labels = layout.labels()
     assert "Balanced accuracy 83% on held-out folds" in labels and "sad 55%" in labels and "| 9 |" in labels
     assert "record it again" in labels and "avatar.calibrate" in layout.operators()
+    # a class below 0.6 recall and two classes that look alike are drawn in red
+    report.update({"balanced_accuracy": 0.78, "across": "takes", "weak": ["sad"], "alike": [["neutral", "sad"]],
+                   "warnings": report["warnings"] + ["'neutral' and 'sad' look alike"]})
+    settings.calibration_report = json.dumps(report)
+    layout = draw(bpy.types.VIEW3D_PT_emotional_avatar_calibration)
+    assert "Balanced accuracy 78% on held-out takes" in layout.labels()
+    red = layout.red_labels()
+    assert "sad 55%" in red and "look alike" in red and "record it again" in red and "happy 100%" not in red
     settings.calibration_report = json.dumps({"error": "the source ended before the calibration was complete"})
     assert "source ended" in draw(bpy.types.VIEW3D_PT_emotional_avatar_calibration).labels()
     settings.calibration_report = "not json"
