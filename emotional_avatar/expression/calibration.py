@@ -1,4 +1,9 @@
-"""Per-user expression classifier: an SVC (libsvm, as the paper) trained on the user's own frames."""
+"""Per-user expression classifier: an SVC (libsvm, as the paper) trained on the user's own frames.
+
+The report is a held-out test across takes (issue 19): folds never split one take, and the neutral
+reference, the pose compensation, C and the SVC are all rebuilt inside each training fold (nested), so
+the figure is what a new take of the same person gets. Nonsense labels score near chance and are refused.
+"""
 
 from __future__ import annotations
 
@@ -32,8 +37,8 @@ PARTS_OF_ONE_TAKE = 3
 # carry noise for a given person (on the sad/happy video, held-out balanced accuracy 0.53 with scaling vs 0.86).
 # The SVC sees the AU measures (left/right pooled, units.py): 0.89 instead of 0.86 on that split, same elsewhere.
 SVC_PARAMS = {"C": 2.0, "kernel": "rbf", "gamma": 1.0}
-# C is chosen per user among these: the smallest whose cross-validated accuracy on the calibration frames is
-# within C_TOLERANCE of the best. C=2 (strong regularisation) is what extrapolates best on the real videos, and
+# C is chosen per user among these: the smallest whose balanced accuracy on held-out takes of the calibration
+# (inside each training fold when the report is made: nested) is within C_TOLERANCE of the best. C=2 (strong regularisation) is what extrapolates best on the real videos, and
 # their CV is 1.0 at every C, so they keep it; subtle expressions (the avatar's renders: brows move ~0.01 eye
 # span) need a larger C, and with C=2 their Platt probabilities even invert (30 calibration renders: 0.8 held-out
 # accuracy at C=2000 against 0.01 at C=2; bench/NOTES.md).
