@@ -38,10 +38,11 @@ PARTS_OF_ONE_TAKE = 3
 # The SVC sees the AU measures (left/right pooled, units.py): 0.89 instead of 0.86 on that split, same elsewhere.
 SVC_PARAMS = {"C": 2.0, "kernel": "rbf", "gamma": 1.0}
 # C is chosen per user among these: the smallest whose balanced accuracy on held-out takes of the calibration
-# (inside each training fold when the report is made: nested) is within C_TOLERANCE of the best. C=2 (strong regularisation) is what extrapolates best on the real videos, and
-# their CV is 1.0 at every C, so they keep it; subtle expressions (the avatar's renders: brows move ~0.01 eye
-# span) need a larger C, and with C=2 their Platt probabilities even invert (30 calibration renders: 0.8 held-out
-# accuracy at C=2000 against 0.01 at C=2; bench/NOTES.md).
+# (inside each training fold when the report is made: nested) is within C_TOLERANCE of the best. C=2 (strong
+# regularisation) is what extrapolates best on the real videos, and their CV is 1.0 at every C, so they keep
+# it; subtle expressions (the avatar's renders: brows move ~0.01 eye span) need a larger C, and with C=2 their
+# Platt probabilities even invert (30 calibration renders: 0.8 held-out accuracy at C=2000 against 0.01 at C=2;
+# bench/NOTES.md).
 C_CHOICES = (2.0, 20.0, 200.0, 2000.0)
 C_TOLERANCE = 0.01
 #: the expression network's seven probabilities join the AU measures scaled by this (they span 0-1, the AU

@@ -78,7 +78,8 @@ def to_json(classifier: UserClassifier, report=None) -> dict:
     check_pose = None if classifier.head_pose is None else classifier.head_pose[rows][:N_CHECK]
     doc = {
         "schema": SCHEMA, "kind": KIND,
-        "feature_names": list(FEATURE_NAMES), "classes": list(CLASSES), "svc": {**SVC_PARAMS, "C": classifier.C, "balanced": classifier.balanced},
+        "feature_names": list(FEATURE_NAMES), "classes": list(CLASSES),
+        "svc": {**SVC_PARAMS, "C": classifier.C, "balanced": classifier.balanced},
         "crop_shifts": list(classifier.crop_shifts),
         "neutral_landmarks": _array(classifier.neutral.landmarks),
         "features": _array(classifier.X), "labels": [str(v) for v in classifier.y],

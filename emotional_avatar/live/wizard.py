@@ -50,7 +50,8 @@ class CalibrationWizard:
     """Guided recording of ``labels`` (neutral first: the features are measured against it) and training.
 
     ``make_source()`` is called on the worker; ``frames_per_class`` frames with a face are kept per label,
-    in ``takes`` takes recorded in rounds, each after a ``countdown`` (seconds of frame time). Training runs cross-validation, fits the
+    in ``takes`` takes recorded in rounds, each after a ``countdown`` (seconds of frame time). Training
+    tests on held-out takes (``calibration.calibrate``: a near-chance result is refused), fits the
     ``UserClassifier`` and saves it to ``out_path`` as JSON; ``report`` and ``status`` tell the result.
     ``preview_interval`` (frame-time seconds) sets how often ``latest_preview()`` gets a new image.
     ``appearance``: False (default) calibrates on the geometry alone; an ``AppearanceModel``, or True to
@@ -183,10 +184,8 @@ class CalibrationWizard:
             source.release()
 
     def _train(self) -> None:
-        from ..expression.calibration import calibrate
+        from ..expression.calibration import CalibrationRefused, calibrate
         from ..expression.persist import save
-
-        from ..expression.calibration import CalibrationRefused
 
         self._set(stage="training", prompt="Training the classifier", message="")
         appearance = self.appearance if self._appearance_model else None

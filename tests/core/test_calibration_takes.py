@@ -50,11 +50,12 @@ def test_a_long_neutral_and_short_expressions_still_recognise_every_class():
     """Unbalanced material: 200 sad frames in two takes against 8 happy ones (the issue: the SVC said neutral)."""
     marks, labels = landmarks(SAD), segment_labels(SAD)
     happy = np.where(labels == "happy")[0]
-    frames = {"neutral": marks[228:248], "sad": marks[0:200], "happy": marks[happy[[0, 40, 80, 120, 130, 160, 190, 215]]]}
+    few = happy[[0, 40, 80, 120, 130, 160, 190, 215]]
+    frames = {"neutral": marks[228:248], "sad": marks[0:200], "happy": marks[few]}
     takes = {"neutral": np.repeat([0, 1], 10), "sad": np.repeat([0, 1], 100), "happy": np.repeat([0, 1], 4)}
     classifier, report = calibrate(frames, takes=takes)
     assert report.across == "takes" and report.recall["happy"] >= 0.75, report.text()
-    held_out = np.setdiff1d(happy, happy[[0, 40, 80, 120, 130, 160, 190, 215]])
+    held_out = np.setdiff1d(happy, few)
     from emotional_avatar.expression.features import measure_frames
 
     X, pose = measure_frames(marks[held_out], classifier.neutral)
