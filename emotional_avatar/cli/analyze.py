@@ -120,6 +120,9 @@ def run(args) -> int:
         raise InvalidInputError("--video: several inputs must all be images or folders of images")
     if mode == "stills" and args.smooth:
         print("photos: --smooth ignored (each photo is analysed on its own)")
+    if mode == "stills" and args.rules:
+        print("photos with --rules: the first face found is the neutral of every photo (the rules need the "
+              "person's neutral; photos of different people have none)")
     smoothing = OneEuroFilter(args.min_cutoff, args.beta) if args.smooth and mode != "stills" else None
     analyzer = ExpressionAnalyzer(classifier=classifier, smoothing=smoothing, neutral_frames=args.neutral_frames,
                                   crop_shifts=ONE_CROP if args.one_crop else None, stills=mode == "stills",
