@@ -69,3 +69,32 @@ def test_a_long_neutral_and_short_expressions_still_recognise_every_class():
     p_plain = plain.predict_proba(X, head_pose=pose)[:, CLASSES.index("happy")]
     p_balanced = classifier.predict_proba(X, head_pose=pose)[:, CLASSES.index("happy")]
     assert p_balanced.mean() > p_plain.mean()
+
+
+def test_calibrate_refuses_copies_of_one_folder_for_every_class(tmp_path, capsys):
+    """The same photos under five names (not the same path, so the path check cannot see it): refused."""
+    import shutil
+
+    import cv2
+
+    from emotional_avatar.cli import main
+
+    first = tmp_path / "neutral"
+    first.mkdir()
+    cap = cv2.VideoCapture(str(shared("video", SAD)))
+    for i in range(248, 266):
+        ok, bgr = cap.read() if cap.set(cv2.CAP_PROP_POS_FRAMES, i) else (False, None)
+        assert ok
+        if i % 3 == 0:
+            cv2.imwrite(str(first / f"{i}.png"), bgr)
+    cap.release()
+    args = []
+    for label in CLASSES:
+        if label != "neutral":
+            shutil.copytree(first, tmp_path / label)
+        args += [f"--{label}", str(tmp_path / label)]
+    out = tmp_path / "c.json"
+    assert main(["calibrate", *args, "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert "refused" in captured.err and "look alike" in captured.err and not out.exists()
+    assert "balanced accuracy 0.2" in captured.out          # the report is printed before the refusal
