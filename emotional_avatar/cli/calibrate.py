@@ -42,7 +42,7 @@ def check(args) -> None:
     for i, (label, path) in enumerate(files):
         for other, seen in files[:i]:
             if same_file(path, seen):
-                raise InvalidInputError(f"--{label} and --{other} give the same recording ({path}): "
+                raise InvalidInputError(f"--{label} and --{other} are the same recording ({path}): "
                                         "give each take of each expression its own video, image or folder")
     check_output(args.out, inputs=[path for _, path in paths])
 
