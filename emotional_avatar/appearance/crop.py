@@ -31,4 +31,3 @@ def face_crop(rgb: np.ndarray, landmarks: np.ndarray, scale: float = CROP_SCALE,
     warp = cv2.getRotationMatrix2D((float(centre[0]), float(centre[1])), angle, size / side)
     warp[:, 2] += size / 2 - centre
     return cv2.warpAffine(rgb, warp, (size, size), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
-
