@@ -29,8 +29,11 @@ class RecordingLayout:
     """Stands in for ``UILayout``; every call is recorded in ``calls`` (shared with sub-layouts).
 
     ``prop`` checks that the property exists on its data, ``operator`` that the operator is registered,
-    so a typo in a panel fails the test instead of passing silently.
+    so a typo in a panel fails the test instead of passing silently. Labels drawn in a layout with
+    ``alert = True`` (Blender draws them red) are also recorded as "alert".
     """
+
+    alert = False
 
     def __init__(self, calls=None):
         self.calls = [] if calls is None else calls
@@ -56,6 +59,8 @@ class RecordingLayout:
 
     def label(self, text="", **kw):
         self.calls.append(("label", text))
+        if self.alert:
+            self.calls.append(("alert", text))
 
     def progress(self, text="", factor=0.0, **kw):
         assert "progress" in bpy.types.UILayout.bl_rna.functions, "UILayout.progress needs Blender 4.0+"
@@ -76,6 +81,10 @@ class RecordingLayout:
 
     def labels(self) -> str:
         return " | ".join(text for kind, text in self.calls if kind == "label")
+
+    def red_labels(self) -> str:
+        """The labels drawn in red (an ``alert`` layout)."""
+        return " | ".join(text for kind, text in self.calls if kind == "alert")
 
     def operators(self) -> list[str]:
         return [v for kind, v in self.calls if kind == "operator"]
@@ -119,7 +128,8 @@ def make_avatar(accessories: bool = False):
     return bpy.context.active_object
 
 
-def run_panel_calibration(video: str, classes=(True, True, False, False, False), frames: int = 4, **settings):
+def run_panel_calibration(video: str, classes=(True, True, False, False, False), frames: int = 4,
+                          countdown: float = 0.3, **settings):
     """Start a calibration as the panel's button does, on a shared video, wait for it and return the wizard.
 
     ``settings``: more scene settings to set first (e.g. ``calibration_network=True``).
@@ -130,7 +140,10 @@ def run_panel_calibration(video: str, classes=(True, True, False, False, False),
     scene = bpy.context.scene.emotional_avatar
     scene.source_kind = 'VIDEO'
     scene.video_path = str(shared("video", video))
-    scene.calibration_frames, scene.calibration_countdown, scene.calibration_classes = frames, 0.0, classes
+    # 0.3 s of countdown (in video time) before each: the smile video's neutral from frame 9, its smile
+    # from frame ~22; with none, both would be recorded from its first, neutral frames
+    scene.calibration_frames, scene.calibration_countdown, scene.calibration_classes = frames, countdown, classes
+    scene.calibration_takes = 1            # the sample videos show each expression in one stretch
     for name, value in settings.items():
         setattr(scene, name, value)
     run = calibrate.start_calibration(bpy.context)
