@@ -98,6 +98,8 @@ def check(args) -> None:
 def run(args) -> int:
     import cv2
 
+    from .console import Console
+
     from ..capture import CameraSource, LatestFrameCapture, open_source
     from ..expression import CLASSES
     from ..expression.analyzer import ExpressionAnalyzer
@@ -137,6 +139,7 @@ def run(args) -> int:
         read, release = source.read, source.release
     frames, kept = [], []
     total = getattr(source, "frame_count", 0) or 0
+    console = Console()                  # a progress line on a terminal: a long video is not silent
     step = max(1, total // max(args.sheet_frames, 1)) if total else 1
     try:
         while (frame := read()) is not None:
@@ -147,6 +150,8 @@ def run(args) -> int:
             if args.contact_sheet and frame.index % step == 0 and len(kept) < args.sheet_frames:
                 caption = f"{frame.index} {result.label or 'no face'}"
                 kept.append(draw(frame.rgb, result.landmarks, caption))
+            if total:
+                console.progress("analysing", len(frames), total)
             if args.max_frames and len(frames) >= args.max_frames:
                 break
     except KeyboardInterrupt:
@@ -167,7 +172,7 @@ def run(args) -> int:
     found = sum(fr["face_found"] for fr in frames)
     counts = {c: sum(fr["label"] == c for fr in frames) for c in CLASSES}
     what = "photos (each on its own: no tracking, no temporal filter)" if mode == "stills" else f"frames ({mode})"
-    print(f"{len(frames)} {what}, face in {found}; labels: " + ", ".join(f"{c} {n}" for c, n in counts.items()))
+    console.line(f"{len(frames)} {what}, face in {found}; labels: " + ", ".join(f"{c} {n}" for c, n in counts.items()))
     if args.contact_sheet and kept:
         ok, encoded = cv2.imencode(Path(args.contact_sheet).suffix,
                                    cv2.cvtColor(contact_sheet(kept), cv2.COLOR_RGB2BGR))

@@ -65,3 +65,32 @@ def test_progress_redraws_one_line_on_a_terminal_and_nothing_in_a_log():
     piped = io.StringIO()
     Console(piped).progress("baking", 5, 10)
     assert piped.getvalue() == ""
+
+
+def test_analyze_shows_one_progress_line_on_a_terminal(tmp_path):
+    """On a terminal a long video shows its progress in place; piped (a CI log), only the summary."""
+    import os
+    import pty
+
+    from testdata import shared
+
+    command = [sys.executable, "-m", "emotional_avatar", "analyze", "--video",
+               str(shared("video", "smile_neutral_640x360.mp4")), "--out", str(tmp_path / "r.json")]
+    leader, follower = pty.openpty()
+    child = subprocess.Popen(command, cwd=ROOT, stdout=follower, stderr=subprocess.PIPE)
+    os.close(follower)
+    output = b""
+    while True:
+        try:
+            chunk = os.read(leader, 4096)
+        except OSError:                       # the child closed the terminal
+            break
+        if not chunk:
+            break
+        output += chunk
+    assert child.wait(timeout=120) == 0, child.stderr.read()
+    text = output.decode()
+    assert "\ranalysing: 72/72 (100%)" in text and "72 frames (video)" in text
+    assert text.count("\n") == 2                                  # the summary and "wrote ...", nothing else
+    piped = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert "analysing" not in piped.stdout and len(piped.stdout.splitlines()) == 2
