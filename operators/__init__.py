@@ -28,13 +28,16 @@ class AVATAR_OT_add_default_avatar(AvatarOperator):
         return {'FINISHED'}
 
 
-from .setup import (AVATAR_OT_add_default_accessories, AVATAR_OT_register_accessory,  # noqa: E402
+from .setup import (AVATAR_OT_add_default_accessories,  # noqa: E402
                     AVATAR_OT_resnap_handles, AVATAR_OT_setup_avatar, AVATAR_OT_show_handle_markers)
+from .accessory_ops import (AVATAR_OT_import_makehuman_asset, AVATAR_OT_register_accessory,  # noqa: E402
+                            AVATAR_OT_set_accessory_motion)
 
 from . import bake, calibrate, live, live_view  # noqa: E402
 
 classes = (AVATAR_OT_add_default_avatar, AVATAR_OT_add_default_accessories, AVATAR_OT_register_accessory,
            AVATAR_OT_setup_avatar, AVATAR_OT_show_handle_markers, AVATAR_OT_resnap_handles,
+           AVATAR_OT_import_makehuman_asset, AVATAR_OT_set_accessory_motion,
            *bake.classes, *live.classes, *live_view.classes, *calibrate.classes)
 
 from .templates import classes as template_classes  # noqa: E402

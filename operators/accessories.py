@@ -15,11 +15,13 @@ from mathutils import Matrix
 
 from ..emotional_avatar.accessories import AccessoryFollower, register_accessory
 from ..emotional_avatar.accessories.binding import Binding
+from ..emotional_avatar.accessories.rigid import RigidFollower
 from ..emotional_avatar.errors import AvatarError
 from ..emotional_avatar.mesh import PolyMesh
 from .meshes import mesh_from_polymesh, polymesh_from_mesh
 
 BINDING_PROP = "emotional_avatar_binding"
+FIT_PROP = "emotional_avatar_fit"          # JSON: the last registration's report (gap, penetration, convergence)
 DEFAULT_ACCESSORY_NAMES = ("beard", "moustache", "topknot", "eyebrows")
 
 
@@ -90,22 +92,74 @@ def add_default_accessories(face: bpy.types.Object, names=DEFAULT_ACCESSORY_NAME
             for a, reg in made]
 
 
-def register_existing(face: bpy.types.Object, obj: bpy.types.Object, rule: str = "triangle") -> dict:
-    """Register a user's accessory object on ``face`` from its current placement (ICP + LD points)."""
-    if obj.type != 'MESH' or obj is face:
-        raise AvatarError("pick a mesh object other than the face as the accessory")
-    face_mesh = polymesh_from_mesh(face.data)
+def _in_face_frame(face: bpy.types.Object, obj: bpy.types.Object) -> PolyMesh:
+    """``obj``'s mesh with its vertices in ``face``'s local frame (where the face's mesh data lives)."""
     acc = polymesh_from_mesh(obj.data)
     to_face = np.array(face.matrix_world.inverted() @ obj.matrix_world)
-    acc_in_face = PolyMesh(acc.vertices @ to_face[:3, :3].T + to_face[:3, 3], acc.loop_starts, acc.loop_totals,
-                           acc.corner_verts, acc.corner_uvs)
-    reg = register_accessory(face_mesh, acc_in_face, rule=rule)
+    return PolyMesh(acc.vertices @ to_face[:3, :3].T + to_face[:3, 3], acc.loop_starts, acc.loop_totals,
+                    acc.corner_verts, acc.corner_uvs)
+
+
+def check_converged(report: dict, accept_unconverged: bool) -> None:
+    """Raise AvatarError for a fit without ST points that did not converge (unless the user accepts it)."""
+    if report.get("converged") is False and not accept_unconverged:
+        raise AvatarError("the fit from the current placement did not converge; nothing changed. Move the "
+                          "accessory closer to its place, or tick 'Accept Unconverged'")
+
+
+def register_existing(face: bpy.types.Object, obj: bpy.types.Object, rule: str = "triangle", motion: str = "auto",
+                      accept_unconverged: bool = False) -> dict:
+    """Register a user's accessory object on ``face`` from its current placement (contact fit + LD points).
+
+    Everything is computed before anything is written: a failure leaves the scene as it was.
+    """
+    if obj.type != 'MESH' or obj is face:
+        raise AvatarError("pick a mesh object other than the face as the accessory")
+    reg = register_accessory(polymesh_from_mesh(face.data), _in_face_frame(face, obj), rule=rule, name=obj.name,
+                             motion=motion)
+    check_converged(reg.report, accept_unconverged)
+    write_registration(face, obj, reg)
+    return reg.report
+
+
+def write_registration(face: bpy.types.Object, obj: bpy.types.Object, reg) -> None:
+    """Put a registered accessory's fitted vertices, binding and fit report on ``obj``, parented to ``face``."""
     obj.parent = face
     obj.matrix_parent_inverse = Matrix.Identity(4)
     obj.matrix_basis = Matrix.Identity(4)                     # its vertices are now in the face's frame
+    if obj.data.shape_keys is not None:                       # stale keys of an earlier binding
+        obj.shape_key_clear()
     obj.data.vertices.foreach_set("co", reg.vertices.astype(np.float32).ravel())
     obj.data.update()
     obj[BINDING_PROP] = json.dumps(reg.binding.to_dict())
+    obj[FIT_PROP] = json.dumps({k: v for k, v in reg.report.items() if isinstance(v, (bool, int, float, str))})
+
+
+def fit_report(obj: bpy.types.Object) -> dict | None:
+    """The stored fit report of an accessory (None when absent or unreadable): for the panel."""
+    try:
+        doc = json.loads(obj.get(FIT_PROP, ""))
+    except (TypeError, ValueError):
+        return None
+    return doc if isinstance(doc, dict) else None
+
+
+def motion_of(obj: bpy.types.Object) -> str:
+    """``"rigid"`` or ``"deform"``: how a bound accessory follows the face (from its binding)."""
+    try:
+        return json.loads(obj.get(BINDING_PROP, "{}")).get("motion", "deform")
+    except (TypeError, ValueError, AttributeError):
+        return "deform"
+
+
+def rebind(face: bpy.types.Object, obj: bpy.types.Object, motion: str) -> dict:
+    """Bind an accessory again where it is, deforming or rigid (its shape stays as it is now)."""
+    if BINDING_PROP not in obj:
+        raise AvatarError(f"'{obj.name}' is not a bound accessory")
+    binding = Binding.from_json(obj[BINDING_PROP])
+    reg = register_accessory(polymesh_from_mesh(face.data), _in_face_frame(face, obj), rule=binding.rule,
+                             refine=False, ks=binding.ks, kb=binding.kb, name=obj.name, motion=motion)
+    write_registration(face, obj, reg)
     return reg.report
 
 
@@ -127,12 +181,19 @@ def _follower_inputs(obj: bpy.types.Object):
     return (obj.data.name, text, fingerprint(mesh)), binding, mesh
 
 
-def follower_for(obj: bpy.types.Object) -> AccessoryFollower:
+def _make_follower(binding: Binding, mesh: PolyMesh):
+    """A rigid prop's follower or a deforming accessory's, by the binding's motion."""
+    if binding.motion == "rigid":
+        return RigidFollower.from_binding(binding, mesh)
+    return AccessoryFollower.from_binding(binding, mesh)
+
+
+def follower_for(obj: bpy.types.Object):
     """The follower of a registered accessory (its basis is recomputed from the stored binding once,
     then cached while the binding and the mesh stay the same)."""
     key, binding, mesh = _follower_inputs(obj)
     if key not in _follower_cache:
-        _follower_cache[key] = AccessoryFollower.from_binding(binding, mesh)
+        _follower_cache[key] = _make_follower(binding, mesh)
     return _follower_cache[key]
 
 
@@ -143,7 +204,7 @@ def follower_job(obj: bpy.types.Object):
         return None
 
     def fit():
-        _follower_cache.setdefault(key, AccessoryFollower.from_binding(binding, mesh))
+        _follower_cache.setdefault(key, _make_follower(binding, mesh))
     return fit
 
 
@@ -166,7 +227,9 @@ class LiveAccessory:
     def __init__(self, obj: bpy.types.Object, face_basis, key_names):
         follower = follower_for(obj)
         self.obj = obj
-        self.composed = follower.composed(face_basis)            # (n_acc, 100) float32
+        # a rigid prop: the contact points' map S B (k, 100), then a rigid fit per frame; else B_acc S B (n_acc, 100)
+        self.rigid = follower if isinstance(follower, RigidFollower) else None
+        self.composed = follower.contact_map(face_basis) if self.rigid else follower.composed(face_basis)
         self.rest = polymesh_from_mesh(obj.data).vertices.astype(np.float32)
         self._live = np.empty_like(self.rest)
         keys = obj.data.shape_keys.key_blocks if obj.data.shape_keys else {}
@@ -180,7 +243,29 @@ class LiveAccessory:
 
     def apply(self, values: dict, live_handles, live_key: str) -> None:
         self.values.write(values)
-        if live_handles is not None:
+        if live_handles is not None and self.rigid is not None:
+            np.add(self.rest, self.rigid.pose(self.composed @ live_handles), out=self._live)
+            self.keys[live_key].points.foreach_set("co", self._live.ravel())
+        elif live_handles is not None:
             np.add(self.rest, self.composed @ live_handles, out=self._live)
             self.keys[live_key].points.foreach_set("co", self._live.ravel())
         self.obj.data.update_tag()
+
+
+def import_makehuman_asset(face: bpy.types.Object, path: str, motion: str = "auto",
+                           accept_unconverged: bool = False) -> tuple[bpy.types.Object, dict]:
+    """Add a MakeHuman asset (.mhclo + .obj, + .mhmat) to ``face``: exactly by its .mhclo on a MakeHuman-topology
+    face (the default avatar's included), registered on any other; then bound like any accessory."""
+    from ..emotional_avatar.accessories.makehuman import fit_asset, makehuman_index, read_asset
+    from ..emotional_avatar.assets.paths import data_dir, require_file
+    from ..emotional_avatar.mesh import read_obj
+
+    asset = read_asset(path)
+    base_path = require_file(data_dir() / "makehuman" / "base.obj", "MakeHuman base mesh")
+    face_mesh = polymesh_from_mesh(face.data)
+    index = makehuman_index(face_mesh, base_path, data_dir() / "avatar" / "default_head.npz")
+    reg = fit_asset(face_mesh, asset, read_obj(base_path).vertices, index, motion=motion)
+    check_converged(reg.report, accept_unconverged)
+    obj = _store(face, f"{face.name} {asset.name}", reg.vertices, asset.mesh, reg.binding, asset.colour())
+    obj[FIT_PROP] = json.dumps({k: v for k, v in reg.report.items() if isinstance(v, (bool, int, float, str))})
+    return obj, reg.report

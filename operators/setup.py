@@ -80,35 +80,6 @@ class AVATAR_OT_add_default_accessories(ActiveMeshPoll, AvatarOperator):
         return {'FINISHED'}
 
 
-class AVATAR_OT_register_accessory(AvatarOperator):
-    """Fit the selected accessory mesh onto the active face (similarity + linear deformation) and bind it"""
-
-    bl_idname = "avatar.register_accessory"
-    bl_label = "Register Accessory"
-    bl_options = {'REGISTER', 'UNDO'}
-
-    rule: bpy.props.EnumProperty(name="Binding", items=(
-        ('triangle', "Closest Point", "Bind each LD point to the closest point on a face triangle (more accurate)"),
-        ('vertex', "Nearest Vertex", "Bind each LD point to its nearest face vertex (the paper's rule)")))
-
-    @classmethod
-    def poll(cls, context):
-        return context.active_object is not None and len(context.selected_objects) == 2
-
-    def run(self, context):
-        from .accessories import register_existing
-        from .rig import write_accessory_keys_for
-
-        face = context.active_object
-        accessory = next(o for o in context.selected_objects if o is not face)
-        report = register_existing(face, accessory, self.rule)
-        if face.data.shape_keys is not None:
-            write_accessory_keys_for(face)
-        self.report({'INFO'}, f"Registered '{accessory.name}' with {report['ld_points']} LD points "
-                              f"(mean pull {report['ld_pull_mean']:.4f})")
-        return {'FINISHED'}
-
-
 class AVATAR_OT_show_handle_markers(SetUpAvatarPoll, AvatarOperator):
     """Show one marker per handle on the set-up face; move markers, then Re-snap Handles"""
 

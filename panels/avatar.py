@@ -55,16 +55,39 @@ class VIEW3D_PT_emotional_avatar_accessories(SidebarPanel, bpy.types.Panel):
         face = _avatar_or_hint(layout, context)
         if face is None:
             return
-        bound = [c for c in face.children if c.type == 'MESH' and "emotional_avatar_binding" in c]
+        from ..operators.accessories import accessories_of, fit_report, motion_of
+
+        bound = accessories_of(face)
         box = layout.box()
-        if bound:
-            for child in bound:
-                box.label(text=child.name, icon='OUTLINER_OB_MESH')
-        else:
+        if not bound:
             box.label(text="No accessories bound")
+        for child in bound:
+            _draw_accessory(box, child, motion_of(child), fit_report(child))
         layout.operator("avatar.add_default_accessories", icon='ADD')
-        layout.operator("avatar.register_accessory", icon='LINKED', text="Register Selected (re-bind)")
+        layout.operator("avatar.import_makehuman_asset", icon='IMPORT')
+        layout.operator("avatar.register_accessory", icon='LINKED', text="Register Selected")
         layout.label(text="Select the accessory, then the face (active)")
+
+
+def _draw_accessory(layout, obj, motion: str, report: dict | None) -> None:
+    """One bound accessory: its name, its binding kind (a toggle), and its last fit's figures."""
+    row = layout.row(align=True)
+    row.label(text=obj.name, icon='OUTLINER_OB_MESH')
+    other = 'deform' if motion == 'rigid' else 'rigid'
+    op = row.operator("avatar.set_accessory_motion", text="Rigid" if motion == 'rigid' else "Deform",
+                      icon='LOCKED' if motion == 'rigid' else 'MOD_SIMPLEDEFORM', depress=True)
+    op.accessory, op.motion = obj.name, other
+    if not report or "gap_mean" not in report:
+        return
+    height = report.get("head_height") or 1.0
+    col = layout.column(align=True)
+    col.scale_y = 0.8
+    col.label(text=f"Gap mean {100 * report['gap_mean'] / height:.2f}%, worst "
+                   f"{100 * report['gap_worst'] / height:.2f}% of head height")
+    col.label(text=f"Penetration {100 * report['penetration'] / height:.2f}%"
+                   + (", placed by .mhclo" if report.get("placement") == "mhclo" else ""))
+    if report.get("converged") is False:
+        col.label(text="Fit did not converge", icon='ERROR')
 
 
 class VIEW3D_PT_emotional_avatar_templates(SidebarPanel, bpy.types.Panel):

@@ -18,6 +18,7 @@ from ..mesh import PolyMesh
 from .closest import Surface
 
 RULES = ("vertex", "triangle")
+MOTIONS = ("deform", "rigid")    # deform: thin-shell basis over the LD points; rigid: a rigid motion of them
 SCHEMA = 1
 MAX_VERTICES = 10_000_000       # bound on the stored vertex counts (a face of 20k, an accessory of 100k)
 MAX_STIFFNESS = 1e6
@@ -72,6 +73,7 @@ class Binding:
     n_accessory_vertices: int
     ks: float = 0.1                   # the accessory basis' weights, to rebuild it after loading
     kb: float = 1.0
+    motion: str = "deform"            # "rigid": a prop that follows its contact points without bending
 
     def targets(self, face_vertices: np.ndarray) -> np.ndarray:
         """Where the LD points belong ``(k, 3)`` on a face with positions ``face_vertices (n, 3)``."""
@@ -109,7 +111,8 @@ class Binding:
                 "n_accessory_vertices": int(self.n_accessory_vertices),
                 "accessory_vertices": self.accessory_vertices.tolist(),
                 "face_vertices": self.face_vertices.tolist(), "weights": self.weights.tolist(),
-                "offsets": self.offsets.tolist(), "ks": float(self.ks), "kb": float(self.kb)}
+                "offsets": self.offsets.tolist(), "ks": float(self.ks), "kb": float(self.kb),
+                "motion": self.motion}
 
     @classmethod
     def from_dict(cls, doc: dict) -> "Binding":
@@ -136,7 +139,7 @@ class Binding:
                       _field(doc.get("weights"), (k, 3), "weights", float),
                       _field(doc.get("offsets"), (k, 3), "offsets", float),
                       counts["n_face_vertices"], doc["face_topology"], counts["n_accessory_vertices"],
-                      float(weights["ks"]), float(weights["kb"]))
+                      float(weights["ks"]), float(weights["kb"]), doc.get("motion", "deform"))
         binding.validate()
         return binding
 
@@ -150,6 +153,8 @@ class Binding:
         k = len(self.accessory_vertices)
         if self.rule not in RULES:
             raise InvalidInputError(f"accessory binding: unknown rule {self.rule!r}")
+        if not isinstance(self.motion, str) or self.motion not in MOTIONS:
+            raise InvalidInputError(f"accessory binding: motion must be one of {', '.join(MOTIONS)}")
         if not (self.face_vertices.shape == self.weights.shape == self.offsets.shape == (k, 3)):
             raise InvalidInputError("accessory binding: arrays differ in length")
         if k and (self.face_vertices.min() < 0 or self.face_vertices.max() >= self.n_face_vertices):

@@ -8,14 +8,28 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..deform import DeformationBasis, mesh_triangles
-from ..errors import InvalidInputError
+from ..errors import AvatarError, InvalidInputError
 from ..mesh import PolyMesh
 from .binding import Binding, bind
 from .closest import Surface
-from .feature_points import choose_ld_points
+from .contact_fit import fit_on_skin
+from .rigid import contact_points, default_motion
+from .feature_points import LD_DISTANCE_EDGES, choose_ld_points, mean_edge_length
 from ..geometry.similarity import Similarity, umeyama
 
 log = logging.getLogger(__name__)
+
+
+class RegistrationError(AvatarError):
+    """A registration that cannot be trusted (the fit from the current placement did not converge)."""
+
+
+# Thin layers on the skin (brows, lashes, a moustache) sit within about 1% of the head's height of it
+# all over: a wider window above the skin and a narrower one below fit them best
+# (bench/accessory_registration.py: eyebrow001 0.39% mean from its true placement, against 0.52%).
+THIN_LAYERS = ("eyebrow", "brow", "eyelash", "lash", "moustache", "mustache")
+THIN_PROFILE = {"windows": (0.03, 0.02, 0.012, 0.008, 0.005), "below_wider": 1.5}
+RIGID_CONTACT = 0.005           # a prop's contact points: its vertices this close to the skin (x head height)
 
 
 @dataclass
@@ -26,8 +40,17 @@ class Registration:
     aligned: np.ndarray          # (n, 3) accessory vertices after the similarity transform
     vertices: np.ndarray         # (n, 3) after the LD deformation: the fitted accessory
     binding: Binding
-    basis: DeformationBasis      # the accessory's own thin-shell basis, LD points as handles
+    basis: DeformationBasis | None   # the accessory's own thin-shell basis, LD points as handles (None: rigid)
     report: dict = field(default_factory=dict)
+
+    def follower(self):
+        """The follower that moves the fitted accessory with the face (rigid or deforming, by the binding)."""
+        from .follow import AccessoryFollower
+        from .rigid import RigidFollower
+
+        if self.binding.motion == "rigid":
+            return RigidFollower(self.binding, self.vertices)
+        return AccessoryFollower(self.binding, self.basis)
 
 
 def refine_similarity(surface: Surface, points: np.ndarray, initial: Similarity, ld: np.ndarray | None = None,
@@ -84,7 +107,8 @@ def refine_similarity(surface: Surface, points: np.ndarray, initial: Similarity,
 def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray, np.ndarray] | None = None,
                        ld: np.ndarray | None = None, rule: str = "triangle", refine: bool | None = None,
                        ld_distance: float | None = None, clearance: float | None = None,
-                       conform: float | None = None, ks: float = 0.1, kb: float = 1.0) -> Registration:
+                       conform: float | str | None = None, ks: float = 0.1, kb: float = 1.0,
+                       name: str = "", initial: Similarity | None = None, motion: str = "deform") -> Registration:
     """Fit ``accessory`` onto ``face`` and bind it so that it can follow the face.
 
     Parameters
@@ -94,8 +118,10 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
         similarity starts from their Umeyama fit, else from the accessory's current placement.
     ld : optional LD vertex indices of the accessory; chosen by :func:`choose_ld_points` otherwise.
     rule : "triangle" (closest point, barycentric) or "vertex" (the paper's nearest face vertex).
-    refine : run :func:`refine_similarity` after the initial transform. ``None`` (default): only
-        without ST pairs. Measured on the MakeHuman accessories (bench/accessory_truth.py), refining an
+    refine : fit the similarity further after the initial transform. ``None`` (default): only
+        without ST pairs, by :func:`contact_fit.fit_on_skin` (scale included, robust to what stands
+        off the skin; its windows chosen by the accessory's ``name``); with ST pairs and ``refine=True``,
+        by :func:`refine_similarity`. Measured on the MakeHuman accessories (bench/accessory_truth.py), refining an
         ST fit pulls the contact layer to a single clearance and mostly loses accuracy (mean error
         short02 0.0199 -> 0.0225 dm, ponytail 0.044 -> 0.047, eyebrow 0.0072 -> 0.0068), while from
         the current placement alone it is what brings the accessory down onto the skin (short02
@@ -105,15 +131,28 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
         :func:`refine_similarity` for the default).
     conform : ``None`` keeps the LD points' heights above the skin after the similarity (right for
         an accessory already shaped for this face); a height pulls every LD point to that height
-        above the skin, so that an accessory made for another face takes this one's shape.
+        above the skin, so that an accessory made for another face takes this one's shape;
+        ``"contact"`` (the default without ST pairs) pulls the contact layer onto the skin: LD points
+        below it come up to it, those above the layer's median height come down to that height.
     ks, kb : the accessory's thin-shell weights.
+    name : the accessory's name; "eyebrow", "eyelash", "moustache" (thin layers on the skin) pick the
+        contact fit's narrower profile.
+    initial : starting similarity without ST pairs (default: the current placement).
+    motion : "deform" (the thin-shell deformation over the LD points), "rigid" (a prop: only the
+        similarity; its contact points, the vertices touching the skin, are bound and it never bends)
+        or "auto" (:func:`rigid.default_motion`: by the name, else by how much of it touches the skin).
+
+    The report holds the contact layer's gap (mean and worst height of the LD points above the skin
+    after the deformation), the penetration (deepest accessory vertex under the skin), and, without
+    ST pairs, whether the contact fit converged (``converged``).
     """
     tris = mesh_triangles(face)
     surface = Surface(face.vertices, tris)
+    head_height = float(np.ptp(face.vertices[:, 1])) or 1.0
     if st is not None:
         st = (np.asarray(st[0], dtype=np.float64).reshape(-1, 3), np.asarray(st[1], dtype=np.float64).reshape(-1, 3))
         initial = umeyama(st[0], st[1])
-    else:
+    elif initial is None:
         initial = Similarity()
     if ld is not None:
         ld = np.unique(np.asarray(ld, dtype=np.int64))
@@ -121,18 +160,96 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
             raise InvalidInputError("LD point indices must be vertices of the accessory")
     if refine is None:
         refine = st is None
-    sim = refine_similarity(surface, accessory.vertices, initial, ld, st, clearance=clearance) if refine else initial
+    fit = None
+    if refine and st is None:
+        fit = fit_on_skin(surface, accessory.vertices, head_height, initial, **contact_profile(name))
+        sim = fit.similarity
+        if conform is None:
+            conform = "contact"
+    elif refine:
+        sim = refine_similarity(surface, accessory.vertices, initial, ld, st, clearance=clearance)
+    else:
+        sim = initial
     aligned = sim.apply(accessory.vertices)
+    if motion == "auto":
+        near = ld_distance if ld_distance is not None else LD_DISTANCE_EDGES * mean_edge_length(surface.V, surface.F)
+        touching = float(np.mean(np.abs(surface.closest(aligned).signed_distance) <= near))
+        motion = default_motion(name, touching)
+    if motion == "rigid":
+        return _register_rigid(face, surface, accessory, sim, aligned, ld, rule, ld_distance, head_height, fit)
+    if motion != "deform":
+        raise InvalidInputError(f"unknown accessory motion {motion!r} (choose deform or rigid)")
     if ld is None:
         ld = choose_ld_points(surface, accessory, aligned, ld_distance)
-    binding = bind(face, surface, aligned[ld], ld, accessory.n_vertices, rule, conform)
+    binding = _bind_ld(face, surface, accessory, aligned[ld], ld, rule, conform, ld_distance)
     binding.ks, binding.kb = ks, kb
     pull = binding.targets(face.vertices) - aligned[ld]
     basis = DeformationBasis(ks=ks, kb=kb).fit((aligned, mesh_triangles(accessory)), ld)
     vertices = aligned + basis.apply(pull)
-    gap = surface.closest(vertices[ld]).signed_distance
     report = {"ld_points": int(len(ld)), "ld_pull_mean": float(np.linalg.norm(pull, axis=1).mean()),
-              "ld_pull_max": float(np.linalg.norm(pull, axis=1).max()),
-              "ld_height_median": float(np.median(gap)), "scale": float(sim.scale)}
+              "ld_pull_max": float(np.linalg.norm(pull, axis=1).max()), "scale": float(sim.scale),
+              "head_height": head_height, "motion": "deform", **fit_quality(surface, vertices, ld, ld_distance)}
+    if fit is not None:
+        report.update(converged=fit.converged, fit_steps=fit.steps, contact_points=int(len(fit.contact)))
     log.info("registered accessory: %s", report)
     return Registration(sim, aligned, vertices, binding, basis, report)
+
+
+def _register_rigid(face, surface, accessory, sim, aligned, ld, rule, ld_distance, head_height, fit) -> Registration:
+    """A rigid prop: placed by the similarity alone, its contact points (within RIGID_CONTACT head heights of
+    the skin: the pads, the tips) bound where they are."""
+    near = ld_distance if ld_distance is not None else RIGID_CONTACT * head_height
+    if ld is None:
+        ld = contact_points(surface.closest(aligned).signed_distance, near)
+    binding = bind(face, surface, aligned[ld], ld, accessory.n_vertices, rule, None)
+    binding.motion = "rigid"
+    report = {"ld_points": int(len(ld)), "ld_pull_mean": 0.0, "ld_pull_max": 0.0, "scale": float(sim.scale),
+              "head_height": head_height, "motion": "rigid", **fit_quality(surface, aligned, ld, ld_distance)}
+    if fit is not None:
+        report.update(converged=fit.converged, fit_steps=fit.steps, contact_points=int(len(fit.contact)))
+    return Registration(sim, aligned, aligned.copy(), binding, None, report)
+
+
+def contact_profile(name: str) -> dict:
+    """The contact fit's robust windows for an accessory called ``name`` (see ``contact_fit``)."""
+    lowered = name.lower()
+    return dict(THIN_PROFILE) if any(word in lowered for word in THIN_LAYERS) else {}
+
+
+def _bind_ld(face: PolyMesh, surface: Surface, accessory: PolyMesh, points: np.ndarray, ld: np.ndarray, rule: str,
+             conform, ld_distance: float | None) -> Binding:
+    """The binding of the LD points; ``conform="contact"`` moves the touching ones onto the skin first."""
+    if conform != "contact":
+        return bind(face, surface, points, ld, accessory.n_vertices, rule, conform)
+    hit = surface.closest(points)
+    normal = np.einsum("ij,ijd->id", hit.weights, surface.normals[surface.F[hit.triangle]])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+    h = hit.signed_distance
+    near = ld_distance if ld_distance is not None else LD_DISTANCE_EDGES * mean_edge_length(surface.V, surface.F)
+    layer = np.abs(h) <= near
+    if np.any(layer):
+        target = h.copy()
+        target[layer] = np.maximum(h[layer], 0.0)
+        points = points + (target - h)[:, None] * normal
+    return bind(face, surface, points, ld, accessory.n_vertices, rule, None)
+
+
+def fit_quality(surface: Surface, vertices: np.ndarray, ld: np.ndarray, ld_distance: float | None = None) -> dict:
+    """What a user checks after registering: the contact layer's gap and the accessory's penetration.
+
+    ``gap_mean`` / ``gap_worst``: the height above the skin of the LD points within the contact
+    distance (the touching layer); ``penetration``: the depth of the deepest accessory vertex under
+    the skin (0 if none), ignoring vertices whose closest skin point is on the face's open boundary.
+    """
+    from .contact_fit import open_boundary_triangles
+
+    near = ld_distance if ld_distance is not None else LD_DISTANCE_EDGES * mean_edge_length(surface.V, surface.F)
+    hit = surface.closest(vertices)
+    h = hit.signed_distance
+    inside = ~open_boundary_triangles(surface.F)[hit.triangle]
+    layer = np.abs(h[ld]) <= near
+    gaps = np.abs(h[ld][layer]) if np.any(layer) else np.zeros(1)
+    below = inside & (h < 0)
+    return {"gap_mean": float(gaps.mean()), "gap_worst": float(gaps.max()),
+            "penetration": float(-h[below].min()) if np.any(below) else 0.0,
+            "ld_height_median": float(np.median(h[ld]))}

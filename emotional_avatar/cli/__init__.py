@@ -14,7 +14,7 @@ import sys
 
 from ..errors import AvatarError
 
-COMMANDS = ["setup", "info", "demo", "analyze", "calibrate", "register", "bake", "record"]
+COMMANDS = ["setup", "info", "demo", "analyze", "calibrate", "register", "import_asset", "bake", "record"]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 HELP = "fit an accessory mesh onto a face mesh (similarity + linear deformation) and save its binding"
@@ -27,6 +29,13 @@ def add_arguments(parser):
                              "face); default: keep their heights")
     parser.add_argument("--no-refine", action="store_true",
                         help="skip the ICP refinement of the similarity (by default it runs when no ST points are given)")
+    parser.add_argument("--name", help="what the accessory is (eyebrows, moustache, beard, hair, glasses...): picks "
+                                       "the contact fit and the motion; default: the accessory file's name")
+    parser.add_argument("--motion", choices=("auto", "deform", "rigid"), default="auto",
+                        help="deform with the face (hair, brows, beards) or move rigidly (glasses, hats); "
+                             "auto: by the name, else by how much of it touches the skin")
+    parser.add_argument("--accept-unconverged", action="store_true",
+                        help="write the result even when the fit without ST points did not converge")
     parser.add_argument("--reference", help="an OBJ of the accessory where it should end up (same vertex order): "
                                             "report the distance to it")
 
@@ -34,6 +43,7 @@ def add_arguments(parser):
 def run(args) -> int:
     from ..accessories import group_vertices, register_accessory, st_pairs_from_groups
     from ..accessories.evaluation import point_errors
+    from ..accessories.registration import RegistrationError
     from ..errors import InvalidInputError
     from ..files import check_outputs
     from ..mesh import read_obj, write_obj
@@ -62,7 +72,12 @@ def run(args) -> int:
     refine = False if args.no_refine else None
     if args.conform is not None:
         weights["conform"] = args.conform
-    reg = register_accessory(face, accessory, st=st, ld=ld, rule=args.rule, refine=refine, **weights)
+    name = args.name or (args.default or Path(args.accessory).stem)
+    reg = register_accessory(face, accessory, st=st, ld=ld, rule=args.rule, refine=refine, name=name,
+                             motion=args.motion, **weights)
+    if reg.report.get("converged") is False and not args.accept_unconverged:
+        raise RegistrationError("the fit from the current placement did not converge: nothing written. Place the "
+                                "accessory closer, give ST points (--st-group), or pass --accept-unconverged")
     write_obj(args.out, accessory, reg.vertices, inputs)
     if args.binding:
         reg.binding.save(args.binding, inputs)
@@ -72,6 +87,7 @@ def run(args) -> int:
           f"translation {np.linalg.norm(reg.similarity.translation):.4f}")
     print(f"LD points: {rep['ld_points']}; LD pull to the face mean {rep['ld_pull_mean']:.5f} "
           f"max {rep['ld_pull_max']:.5f}; LD median height above the skin {rep['ld_height_median']:.5f}")
+    print(fit_summary(rep))
     if args.reference:
         reference = read_obj(args.reference)
         if reference.n_vertices != accessory.n_vertices:
@@ -82,3 +98,15 @@ def run(args) -> int:
               f"({100 * err['mean'] / size:.2f}% / {100 * err['max'] / size:.2f}% of the face's bounding-box diagonal)")
     print(f"wrote {args.out}" + (f" and {args.binding}" if args.binding else ""))
     return 0
+
+
+def fit_summary(report: dict) -> str:
+    """One line a user reads after registering: motion, contact-layer gap, penetration, convergence."""
+    height = report.get("head_height") or 1.0
+    line = (f"{report.get('motion', 'deform')}: contact-layer gap mean {report['gap_mean']:.5f} worst "
+            f"{report['gap_worst']:.5f}, penetration {report['penetration']:.5f} "
+            f"({100 * report['gap_mean'] / height:.2f}% / {100 * report['gap_worst'] / height:.2f}% / "
+            f"{100 * report['penetration'] / height:.2f}% of the head's height)")
+    if "converged" in report:
+        line += "; fit converged" if report["converged"] else "; fit did NOT converge"
+    return line

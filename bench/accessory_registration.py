@@ -1,0 +1,216 @@
+"""Registration from a rough placement, exact MakeHuman import and rigid props, against the .mhclo truth.
+
+    OMP_NUM_THREADS=1 python bench/accessory_registration.py [--runs 10] [--seed 0] [--heads default,foreign]
+
+For each MakeHuman proxy in ../shared (eyebrow001, short02, ponytail01) the truth is where its .mhclo
+puts it on the head. The proxy starts there, moved as a user's rough placement would be (a rotation of
+4 deg about a random axis, a scale of 1 +- 3 %, a shift of 2 % of the head's height in a random
+direction, all about its centroid), and is registered without ST points. Errors are distances to the
+truth over all of the proxy's vertices, in % of the head's height (its vertical extent).
+The heads: the default avatar, and a foreign one made by code from it (reshaped, in centimetres, moved,
+every triangle split in four: another topology, so the .mhclo import falls back to registration).
+A code-built pair of glasses is bound rigidly and posed by every face unit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from emotional_avatar.accessories import Similarity, register_accessory  # noqa: E402
+from emotional_avatar.accessories.makehuman import base_positions, read_asset  # noqa: E402
+from emotional_avatar.mesh import PolyMesh, read_obj  # noqa: E402
+
+MAKEHUMAN = ROOT.parent / "shared" / "data" / "meshes" / "makehuman"
+PROXIES = ("eyebrow001", "short02", "ponytail01")
+CM_PER_DM = 10.0
+FOREIGN_SHIFT = np.array([3.0, -60.0, 2.0])      # cm
+
+
+def head_height(V: np.ndarray) -> float:
+    """The head's height: its vertical (Y) extent."""
+    return float(np.ptp(V[:, 1]))
+
+
+def perturbation(rng, centre: np.ndarray, height: float, degrees=4.0, scale=0.03, shift=0.02) -> Similarity:
+    """A rough placement's error: rotation of ``degrees`` about a random axis, scale 1 +- ``scale``,
+    a shift of ``shift`` head heights in a random direction, about ``centre``."""
+    axis = rng.normal(size=3)
+    direction = rng.normal(size=3)
+    rot = Rotation.from_rotvec(axis / np.linalg.norm(axis) * np.deg2rad(degrees)).as_matrix()
+    s = 1.0 + scale * rng.choice([-1.0, 1.0])
+    move = shift * height * direction / np.linalg.norm(direction)
+    return Similarity(s, rot, centre - s * rot @ centre + move)
+
+
+def warp(V: np.ndarray) -> np.ndarray:
+    """The foreign head's shape from the default one (dm in, cm out): wider, shorter, a fuller crown
+    and a longer nose region, then centimetres and moved."""
+    x, y, z = V.T
+    crown = 0.06 * np.exp(-((y - 8.2) ** 2) / 0.3)
+    W = np.stack([1.07 * x, 5.75 + 0.95 * (y - 5.75) + crown, 1.03 * z + 0.03 * np.exp(-((y - 7.0) ** 2) / 0.2)], 1)
+    return W * CM_PER_DM + FOREIGN_SHIFT
+
+
+def split_in_four(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each triangle of ``F (m, 3)`` into four at its edge midpoints (the same surface, another topology)."""
+    edges = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+    unique, inverse = np.unique(edges, axis=0, return_inverse=True)
+    mid = len(V) + inverse.ravel().reshape(3, -1).T                    # (m, 3) midpoints of edges 01, 12, 20
+    V2 = np.concatenate([V, 0.5 * (V[unique[:, 0]] + V[unique[:, 1]])])
+    a, b, c = F.T
+    m01, m12, m20 = mid.T
+    F2 = np.concatenate([np.stack(t, 1) for t in ((a, m01, m20), (m01, b, m12), (m20, m12, c), (m01, m12, m20))])
+    return V2, F2
+
+
+def triangle_mesh(V: np.ndarray, F: np.ndarray) -> PolyMesh:
+    n = len(F)
+    return PolyMesh(V, np.arange(n) * 3, np.full(n, 3), F.ravel())
+
+
+def heads():
+    """``{name: (face PolyMesh, base positions (N, 3) of the .mhclo truth)}`` for both heads."""
+    from emotional_avatar.avatar.default import load_default_avatar
+    from emotional_avatar.deform import mesh_triangles
+
+    avatar = load_default_avatar()
+    base = read_obj(MAKEHUMAN / "base" / "base.obj").vertices
+    default_positions = base_positions(avatar.head.vertices, avatar.base_index, base)
+    warped = warp(avatar.head.vertices)
+    V, F = split_in_four(warped, mesh_triangles(avatar.head))
+    foreign_positions = base_positions(warped, avatar.base_index, base * CM_PER_DM + FOREIGN_SHIFT)
+    foreign_positions[avatar.base_index] = warped
+    return {"default": (avatar.head, default_positions), "foreign": (triangle_mesh(V, F), foreign_positions)}
+
+
+def _tube(path: np.ndarray, radius: float, sides: int = 6, closed: bool = False) -> tuple[np.ndarray, list]:
+    """A tube of ``sides`` around the polyline ``path (k, 3)``: (vertices, quads)."""
+    k = len(path)
+    tangent = np.gradient(path, axis=0) if not closed else np.roll(path, -1, 0) - np.roll(path, 1, 0)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    helper = np.where(np.abs(tangent[:, [1]]) < 0.9, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
+    u = np.cross(tangent, helper)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    v = np.cross(tangent, u)
+    angle = np.linspace(0, 2 * np.pi, sides, endpoint=False)
+    ring = radius * (np.cos(angle)[None, :, None] * u[:, None] + np.sin(angle)[None, :, None] * v[:, None])
+    V = (path[:, None] + ring).reshape(-1, 3)
+    quads = [(i * sides + j, i * sides + (j + 1) % sides, ((i + 1) % k) * sides + (j + 1) % sides,
+              ((i + 1) % k) * sides + j) for i in range(k if closed else k - 1) for j in range(sides)]
+    return V, quads
+
+
+def glasses(face: PolyMesh, eye_centres: np.ndarray) -> PolyMesh:
+    """A pair of glasses built for ``face`` (core frame): two rims, a bridge, two nose pads resting on the
+    nose and two temples whose tips rest on the head above the ears. Eye centres ``(2, 3)``."""
+    from emotional_avatar.accessories import Surface
+    from emotional_avatar.deform import mesh_triangles
+
+    surface = Surface(face.vertices, mesh_triangles(face))
+    size = float(np.linalg.norm(eye_centres[0] - eye_centres[1]))      # between the eyes
+    front = eye_centres[:, 2].max() + 0.55 * size
+    parts, pieces = [], []
+    angle = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    for centre in eye_centres:
+        rim = np.stack([centre[0] + 0.42 * size * np.cos(angle), centre[1] + 0.3 * size * np.sin(angle),
+                        np.full(24, front)], 1)
+        pieces.append(_tube(rim, 0.02 * size, closed=True))
+    mid_x = eye_centres[:, 0].mean()
+    inner = np.sort(eye_centres[:, 0])
+    bridge = np.stack([np.linspace(inner[0] + 0.42 * size, inner[1] - 0.42 * size, 6),
+                       np.full(6, eye_centres[0, 1] + 0.08 * size), np.full(6, front + 0.02 * size)], 1)
+    pieces.append(_tube(bridge, 0.02 * size))
+    for side in (-1.0, 1.0):
+        # a nose pad: a small patch laid onto the skin of the nose's side
+        aim = np.array([mid_x + side * 0.16 * size, eye_centres[0, 1] - 0.12 * size, front])
+        grid = aim + np.array([[0, dy, dz] for dy in (-0.06, 0.0, 0.06) for dz in (-0.05, 0.0, 0.05)]) * size
+        pad = surface.closest(grid).point
+        pieces.append((pad, [(0, 1, 4, 3), (1, 2, 5, 4), (3, 4, 7, 6), (4, 5, 8, 7)]))
+        # a temple: from the rim's outer edge back to a tip resting on the head above the ear
+        outer = eye_centres[np.argmax(side * eye_centres[:, 0])]
+        tip_aim = np.array([outer[0] + side * 0.9 * size, outer[1] + 0.05 * size, outer[2] - 1.6 * size])
+        tip = surface.closest(tip_aim[None]).point[0]
+        start = np.array([outer[0] + side * 0.42 * size, outer[1], front])
+        path = np.linspace(start, tip, 10)
+        path[:-1, 0] += side * 0.08 * size * np.sin(np.linspace(0, np.pi, 10))[:-1]   # clear the temples of the head
+        pieces.append(_tube(path, 0.02 * size, sides=4))
+        pieces[-1][0][-4:] = tip                                        # the tip closes on the skin point
+    for V, quads in pieces:
+        parts.append((V, quads))
+    offsets = np.cumsum([0] + [len(V) for V, _ in parts])
+    vertices = np.concatenate([V for V, _ in parts])
+    quads = np.array([[i + o for i in q] for (V, qs), o in zip(parts, offsets) for q in qs], dtype=np.int64)
+    return PolyMesh(vertices, np.arange(len(quads)) * 4, np.full(len(quads), 4), quads.ravel())
+
+
+def registration_rows(face: PolyMesh, positions: np.ndarray, runs: int, seed: int, proxies=PROXIES) -> list[dict]:
+    """Per proxy and run: start and registered errors (% of head height), convergence, seconds."""
+    height = head_height(face.vertices)
+    rows = []
+    for name in proxies:
+        asset = read_asset(MAKEHUMAN / "accessories" / name / f"{name}.mhclo")
+        truth = asset.fit.apply(positions)
+        rng = np.random.default_rng(seed)
+        for run in range(runs):
+            start = perturbation(rng, truth.mean(axis=0), height).apply(truth)
+            accessory = PolyMesh(start, asset.mesh.loop_starts, asset.mesh.loop_totals, asset.mesh.corner_verts)
+            t0 = time.perf_counter()
+            reg = register_accessory(face, accessory, name=name)
+            seconds = time.perf_counter() - t0
+            err = np.linalg.norm(reg.vertices - truth, axis=1) / height * 100
+            sim_err = np.linalg.norm(reg.aligned - truth, axis=1) / height * 100
+            rows.append({"proxy": name, "run": run, "seconds": seconds,
+                         "start": float((np.linalg.norm(start - truth, axis=1) / height * 100).mean()),
+                         "mean": float(err.mean()), "worst": float(err.max()),
+                         "similarity_mean": float(sim_err.mean()), "converged": reg.report["converged"],
+                         "gap_mean": reg.report["gap_mean"] / height * 100,
+                         "gap_worst": reg.report["gap_worst"] / height * 100,
+                         "penetration": reg.report["penetration"] / height * 100})
+    return rows
+
+
+def summary(rows: list[dict]) -> dict:
+    """Per proxy: the averages over runs of the mean and worst errors (the issue's figures)."""
+    out = {}
+    for name in dict.fromkeys(r["proxy"] for r in rows):
+        own = [r for r in rows if r["proxy"] == name]
+        out[name] = {key: float(np.mean([r[key] for r in own]))
+                     for key in ("start", "similarity_mean", "mean", "worst", "gap_mean", "gap_worst",
+                                 "penetration", "seconds")}
+        out[name]["worst_of_worst"] = float(max(r["worst"] for r in own))
+        out[name]["converged"] = sum(r["converged"] for r in own)
+        out[name]["runs"] = len(own)
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--heads", default="default,foreign")
+    parser.add_argument("--proxies", default=",".join(PROXIES))
+    args = parser.parse_args()
+    made = heads()
+    for head in args.heads.split(","):
+        face, positions = made[head]
+        print(f"{head} head: {face.n_vertices} vertices, height {head_height(face.vertices):.3f}; "
+              f"% of head height, averaged over {args.runs} perturbations")
+        table = summary(registration_rows(face, positions, args.runs, args.seed, args.proxies.split(",")))
+        for name, s in table.items():
+            print(f"  {name:11s} start {s['start']:.2f}  similarity {s['similarity_mean']:.2f}  registered mean "
+                  f"{s['mean']:.2f} worst {s['worst']:.2f} (worst run {s['worst_of_worst']:.2f})  converged "
+                  f"{s['converged']}/{s['runs']}  gap {s['gap_mean']:.3f}/{s['gap_worst']:.3f}  penetration "
+                  f"{s['penetration']:.3f}  {s['seconds']:.1f} s", flush=True)
+
+
+if __name__ == "__main__":
+    main()

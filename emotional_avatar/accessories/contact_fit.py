@@ -1,0 +1,129 @@
+"""A similarity (scale included) that sets an accessory down on the skin from a rough placement, without ST points.
+
+The accessory's surfaces that touch or nearly touch the skin decide the fit; the parts that stand off
+(hair volume, a brim, a beard's length) must not. Each step is a point-to-plane Gauss-Newton step of
+the linearised similarity (rotation, translation, scale) over robust (Tukey) weights of the heights
+above the skin; the robust window shrinks from 1.5% of the head's height to a quarter percent,
+so what stands off drops out while the contact layer is found. Points below the skin get a window
+four times as wide as points above it: an accessory rests on the skin, so sinking in costs more than
+standing off. Closest points on the face's open boundary (the neck cut) are ignored: what lies there
+belongs to a body the face mesh does not have; for hair, so is the neck near the cut (``boundary_margin``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
+
+from ..geometry.similarity import Similarity
+from .closest import Surface
+
+# Robust windows, as fractions of the head's height (measured on the MakeHuman proxies, bench/accessory_registration.py)
+WINDOWS = (0.015, 0.01, 0.006, 0.004, 0.0025)
+BELOW_WIDER = 4.0               # window below the skin, relative to the one above it
+STEPS_PER_WINDOW = 8
+FINAL_STEPS = 40                # the last window settles the fit: more steps, halved when they flip back and forth
+MIN_CONTACT = 10                # fewer contact points than this: the fit is not determined
+STEP_TOLERANCE = 1e-5           # a window is done when a step moves no vertex more than this (x head height)
+CONVERGED = 1e-3                # converged: the last SETTLE steps moved no vertex more than this (x head height)
+SETTLE = 5
+
+
+@dataclass
+class ContactFit:
+    """The result of :func:`fit_on_skin`."""
+
+    similarity: Similarity
+    converged: bool
+    contact: np.ndarray          # (c,) int64 accessory vertices the final window counted as touching
+    steps: int
+    last_step: float             # largest vertex motion of the last step, in head heights
+
+
+def open_boundary_triangles(F: np.ndarray) -> np.ndarray:
+    """``(m,) bool``: triangles with an edge used by one triangle only (an open cut of the mesh)."""
+    edges = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+    _, inverse, counts = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
+    single = (counts[inverse.ravel()] == 1).reshape(3, -1)
+    return single.any(axis=0)
+
+
+def _heights(surface: Surface, X: np.ndarray):
+    hit = surface.closest(X)
+    normal = np.einsum("ij,ijd->id", hit.weights, surface.normals[surface.F[hit.triangle]])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+    return hit, normal, np.einsum("ij,ij->i", X - hit.point, normal)
+
+
+def tukey(r: np.ndarray, above: float, below: float) -> np.ndarray:
+    """Tukey's biweight of residuals ``r``, with different windows on the two sides of zero."""
+    width = np.where(r < 0, below, above)
+    return np.where(np.abs(r) < width, (1 - (r / width) ** 2) ** 2, 0.0)
+
+
+def _step(X: np.ndarray, normal: np.ndarray, r: np.ndarray, w: np.ndarray, with_scale: bool,
+          fraction: float = 1.0) -> Similarity:
+    """The weighted point-to-plane least-squares similarity step (about the weighted centroid)."""
+    centre = w @ X / w.sum()
+    Xc = X - centre
+    J = np.hstack([np.cross(Xc, normal), normal, np.einsum("ij,ij->i", Xc, normal)[:, None]])
+    if not with_scale:
+        J = J[:, :6]
+    A = (J * w[:, None]).T @ J
+    A += 1e-12 * np.trace(A) * np.eye(len(A))
+    x = fraction * np.linalg.solve(A, -(J * w[:, None]).T @ r)
+    rot = Rotation.from_rotvec(x[:3]).as_matrix()
+    scale = 1.0 + (x[6] if with_scale else 0.0)
+    return Similarity(scale, rot, centre - scale * rot @ centre + x[3:6])
+
+
+def near_boundary_triangles(F: np.ndarray, V: np.ndarray, distance: float) -> np.ndarray:
+    """``(m,) bool``: triangles with a corner within ``distance`` of a vertex of the open boundary."""
+    open_tris = open_boundary_triangles(F)
+    if distance <= 0 or not np.any(open_tris):
+        return open_tris
+    ring = cKDTree(V[np.unique(F[open_tris])])
+    near_vertex = ring.query(V, distance_upper_bound=distance)[0] <= distance
+    return near_vertex[F].any(axis=1)
+
+
+def fit_on_skin(surface: Surface, points: np.ndarray, head_height: float, initial: Similarity | None = None,
+                ignore_triangles: np.ndarray | None = None, with_scale: bool = True,
+                windows=WINDOWS, below_wider: float = BELOW_WIDER, boundary_margin: float = 0.0) -> ContactFit:
+    """Similarity putting the touching part of ``points (n, 3)`` onto ``surface``, from ``initial``.
+
+    ``head_height`` sets the robust windows' size (mesh units). ``ignore_triangles (m,) bool`` marks
+    face triangles whose closest points do not count (default: the open boundary's, widened by
+    ``boundary_margin`` head heights). ``windows`` (fractions of ``head_height``) and ``below_wider``
+    set the robust windows above and below the skin.
+    ``converged`` is False when the last steps did not settle or too few points touch at the end.
+    """
+    P = np.asarray(points, dtype=np.float64)
+    sim = initial or Similarity()
+    if ignore_triangles is None:
+        ignore_triangles = near_boundary_triangles(surface.F, surface.V, boundary_margin * head_height)
+    steps, moved, w, recent = 0, np.inf, np.zeros(len(P)), []
+    for number, window in enumerate(windows):
+        above = window * head_height
+        final = number == len(windows) - 1
+        for count in range(FINAL_STEPS if final else STEPS_PER_WINDOW):
+            X = sim.apply(P)
+            hit, normal, h = _heights(surface, X)
+            w = tukey(h, above, below_wider * above)
+            w[ignore_triangles[hit.triangle]] = 0.0
+            if np.count_nonzero(w) < MIN_CONTACT:
+                return ContactFit(sim, False, np.flatnonzero(w), steps, float(moved))
+            # late in the last window, half steps: robust weights that switch on and off make full ones cycle
+            step = _step(X, normal, h, w, with_scale, 0.5 if final else 1.0)
+            sim = sim.then(step)
+            steps += 1
+            moved = np.abs(step.apply(X) - X).max() / head_height
+            recent = (recent + [moved])[-SETTLE:]
+            if moved < STEP_TOLERANCE:
+                break
+    settled = moved < STEP_TOLERANCE or (len(recent) == SETTLE and max(recent) < CONVERGED)
+    converged = settled and np.count_nonzero(w) >= MIN_CONTACT
+    return ContactFit(sim, bool(converged), np.flatnonzero(w > 0), steps, float(moved))
