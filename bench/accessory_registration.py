@@ -152,6 +152,14 @@ def glasses(face: PolyMesh, eye_centres: np.ndarray) -> PolyMesh:
     return PolyMesh(vertices, np.arange(len(quads)) * 4, np.full(len(quads), 4), quads.ravel())
 
 
+def rough_start(asset, face: PolyMesh, base_rest: np.ndarray) -> np.ndarray:
+    """Where the import's fallback starts an asset on a foreign face: its .mhclo fit to base.obj, moved by
+    the landmark similarity (base head -> face)."""
+    from emotional_avatar.accessories.makehuman import rough_placement
+
+    return rough_placement(asset, face, base_rest).apply(asset.fit.apply(base_rest))
+
+
 def registration_rows(face: PolyMesh, positions: np.ndarray, runs: int, seed: int, proxies=PROXIES) -> list[dict]:
     """Per proxy and run: start and registered errors (% of head height), convergence, seconds."""
     height = head_height(face.vertices)

@@ -191,15 +191,16 @@ def fit_asset(face: PolyMesh, asset: MakeHumanAsset, base_rest: np.ndarray, base
         raise InvalidInputError(f"{asset.name} refers to base vertex {int(asset.fit.refs.max())}, but the base "
                                 f"mesh has {len(base_rest)}: not a MakeHuman hm08 asset")
     mesh = asset.mesh
+    label = f"{asset.kind} {asset.name}"          # the kind picks the contact fit and the motion
     if base_index is not None:
         placed = PolyMesh(place_exactly(asset, face.vertices, base_index, base_rest), mesh.loop_starts,
                           mesh.loop_totals, mesh.corner_verts, mesh.corner_uvs)
-        reg = register_accessory(face, placed, rule=rule, refine=False, name=asset.name, motion=motion)
+        reg = register_accessory(face, placed, rule=rule, refine=False, name=label, motion=motion)
         reg.report["placement"] = "mhclo"
         return reg
     on_base = PolyMesh(asset.fit.apply(base_rest), mesh.loop_starts, mesh.loop_totals, mesh.corner_verts,
                        mesh.corner_uvs)
-    reg = register_accessory(face, on_base, rule=rule, name=asset.name, motion=motion,
+    reg = register_accessory(face, on_base, rule=rule, name=label, motion=motion,
                              initial=rough_placement(asset, face, base_rest))
     reg.report["placement"] = "registration"
     return reg

@@ -172,8 +172,7 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
         sim = initial
     aligned = sim.apply(accessory.vertices)
     if motion == "auto":
-        near = ld_distance if ld_distance is not None else LD_DISTANCE_EDGES * mean_edge_length(surface.V, surface.F)
-        touching = float(np.mean(np.abs(surface.closest(aligned).signed_distance) <= near))
+        touching = float(np.mean(np.abs(surface.closest(aligned).signed_distance) <= RIGID_CONTACT * head_height))
         motion = default_motion(name, touching)
     if motion == "rigid":
         return _register_rigid(face, surface, accessory, sim, aligned, ld, rule, ld_distance, head_height, fit)

@@ -20,7 +20,7 @@ RIGID_WORDS = ("glasses", "spectacle", "sunglass", "hat", "cap", "helmet", "earr
 DEFORM_WORDS = ("hair", "brow", "lash", "beard", "moustache", "mustache", "topknot", "ponytail")
 MIN_CONTACTS = 3
 # A mesh touching the skin with less than this fraction of its vertices, standing off elsewhere, is a prop
-RIGID_CONTACT_FRACTION = 0.05
+RIGID_CONTACT_FRACTION = 0.08
 
 
 def default_motion(name: str, contact_fraction: float) -> str:
