@@ -49,12 +49,15 @@ class MakeHumanAsset:
         return next((kind for word, kind in KIND_WORDS if word in lowered), "hair")
 
     def colour(self, default=(0.08, 0.05, 0.03)) -> tuple[float, float, float]:
-        """The .mhmat's diffuse colour (linear RGB in [0, 1]) or ``default``."""
+        """The .mhmat's diffuse colour (linear RGB in [0, 1]), or ``default`` when it has none or only
+        tints a texture (MakeHuman hair: white times the texture, which is not read here)."""
         try:
             rgb = tuple(float(v) for v in self.material.get("diffuseColor", "").split()[:3])
         except ValueError:
             return default
-        return rgb if len(rgb) == 3 and all(0.0 <= v <= 1.0 for v in rgb) else default
+        if len(rgb) != 3 or not all(0.0 <= v <= 1.0 for v in rgb):
+            return default
+        return default if "diffuseTexture" in self.material and min(rgb) > 0.9 else rgb
 
 
 def read_mhmat(path: str | os.PathLike) -> dict:

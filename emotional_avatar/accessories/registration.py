@@ -160,9 +160,15 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
             raise InvalidInputError("LD point indices must be vertices of the accessory")
     if refine is None:
         refine = st is None
+    if motion == "auto":         # from the placement as given: a prop is told by its few touching points
+        start = initial.apply(accessory.vertices)
+        touching = float(np.mean(np.abs(surface.closest(start).signed_distance) <= RIGID_CONTACT * head_height))
+        motion = default_motion(name, touching)
     fit = None
     if refine and st is None:
-        fit = fit_on_skin(surface, accessory.vertices, head_height, initial, **contact_profile(name))
+        # a prop keeps its own size (glasses are not stretched to a head); the rest are fitted with scale
+        fit = fit_on_skin(surface, accessory.vertices, head_height, initial, with_scale=motion != "rigid",
+                          **contact_profile(name))
         sim = fit.similarity
         if conform is None:
             conform = "contact"
@@ -171,9 +177,6 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
     else:
         sim = initial
     aligned = sim.apply(accessory.vertices)
-    if motion == "auto":
-        touching = float(np.mean(np.abs(surface.closest(aligned).signed_distance) <= RIGID_CONTACT * head_height))
-        motion = default_motion(name, touching)
     if motion == "rigid":
         return _register_rigid(face, surface, accessory, sim, aligned, ld, rule, ld_distance, head_height, fit)
     if motion != "deform":
