@@ -107,6 +107,17 @@ def check_converged(report: dict, accept_unconverged: bool) -> None:
                           "accessory closer to its place, or tick 'Accept Unconverged'")
 
 
+def face_landmarks(face: bpy.types.Object, face_mesh: PolyMesh) -> dict:
+    """The face's FaceMesh landmarks ``{id: (3,)}`` from its known handles (set-up rig or default avatar), or {}."""
+    from ..emotional_avatar.handles.layout import HANDLE_LANDMARKS
+    from .rig import known_handle_vertices
+
+    handles = known_handle_vertices(face)
+    if handles is None or len(handles) != len(HANDLE_LANDMARKS):
+        return {}
+    return {int(i): face_mesh.vertices[v] for i, v in zip(HANDLE_LANDMARKS, handles)}
+
+
 def register_existing(face: bpy.types.Object, obj: bpy.types.Object, rule: str = "triangle", motion: str = "auto",
                       accept_unconverged: bool = False) -> dict:
     """Register a user's accessory object on ``face`` from its current placement (contact fit + LD points).
@@ -115,8 +126,9 @@ def register_existing(face: bpy.types.Object, obj: bpy.types.Object, rule: str =
     """
     if obj.type != 'MESH' or obj is face:
         raise AvatarError("pick a mesh object other than the face as the accessory")
-    reg = register_accessory(polymesh_from_mesh(face.data), _in_face_frame(face, obj), rule=rule, name=obj.name,
-                             motion=motion)
+    face_mesh = polymesh_from_mesh(face.data)
+    reg = register_accessory(face_mesh, _in_face_frame(face, obj), rule=rule, name=obj.name, motion=motion,
+                             landmarks=face_landmarks(face, face_mesh))
     check_converged(reg.report, accept_unconverged)
     write_registration(face, obj, reg)
     return reg.report

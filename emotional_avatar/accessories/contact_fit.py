@@ -30,6 +30,7 @@ MIN_CONTACT = 10                # fewer contact points than this: the fit is not
 STEP_TOLERANCE = 1e-5           # a window is done when a step moves no vertex more than this (x head height)
 CONVERGED = 1e-3                # converged: the last SETTLE steps moved no vertex more than this (x head height)
 SETTLE = 5
+ANCHOR_WEIGHT = 0.5             # all anchors together weigh half as much as the contact layer
 
 
 @dataclass
@@ -90,15 +91,29 @@ def near_boundary_triangles(F: np.ndarray, V: np.ndarray, distance: float) -> np
     return near_vertex[F].any(axis=1)
 
 
+def _with_anchors(X, normal, h, w, anchors, weight, sim, P):
+    """The fit's rows (points, directions, residuals, weights) with one row per anchor appended."""
+    if not anchors:
+        return X, normal, h, w
+    share = weight * w.sum() / len(anchors)
+    ax = np.array([sim.apply(P[a.vertices]).mean(axis=0) for a in anchors])
+    axis = np.array([a.axis for a in anchors])
+    r = np.einsum("ij,ij->i", ax - np.array([a.target for a in anchors]), axis)
+    return (np.concatenate([X, ax]), np.concatenate([normal, axis]), np.concatenate([h, r]),
+            np.concatenate([w, np.full(len(anchors), share)]))
+
+
 def fit_on_skin(surface: Surface, points: np.ndarray, head_height: float, initial: Similarity | None = None,
                 ignore_triangles: np.ndarray | None = None, with_scale: bool = True,
-                windows=WINDOWS, below_wider: float = BELOW_WIDER, boundary_margin: float = 0.0) -> ContactFit:
+                windows=WINDOWS, below_wider: float = BELOW_WIDER, boundary_margin: float = 0.0,
+                anchors=(), anchor_weight: float = ANCHOR_WEIGHT) -> ContactFit:
     """Similarity putting the touching part of ``points (n, 3)`` onto ``surface``, from ``initial``.
 
     ``head_height`` sets the robust windows' size (mesh units). ``ignore_triangles (m,) bool`` marks
     face triangles whose closest points do not count (default: the open boundary's, widened by
     ``boundary_margin`` head heights). ``windows`` (fractions of ``head_height``) and ``below_wider``
-    set the robust windows above and below the skin.
+    set the robust windows above and below the skin. ``anchors`` (:class:`anchors.Anchor`) pin parts of
+    the accessory to face landmarks along one axis, each with ``anchor_weight`` times the contact weight.
     ``converged`` is False when the last steps did not settle or too few points touch at the end.
     """
     P = np.asarray(points, dtype=np.float64)
@@ -117,7 +132,8 @@ def fit_on_skin(surface: Surface, points: np.ndarray, head_height: float, initia
             if np.count_nonzero(w) < MIN_CONTACT:
                 return ContactFit(sim, False, np.flatnonzero(w), steps, float(moved))
             # late in the last window, half steps: robust weights that switch on and off make full ones cycle
-            step = _step(X, normal, h, w, with_scale, 0.5 if final else 1.0)
+            rows = _with_anchors(X, normal, h, w, anchors, anchor_weight, sim, P)
+            step = _step(*rows, with_scale, 0.5 if final else 1.0)
             sim = sim.then(step)
             steps += 1
             moved = np.abs(step.apply(X) - X).max() / head_height

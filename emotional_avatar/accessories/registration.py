@@ -12,6 +12,7 @@ from ..errors import AvatarError, InvalidInputError
 from ..mesh import PolyMesh
 from .binding import Binding, bind
 from .closest import Surface
+from .anchors import face_anchors
 from .contact_fit import fit_on_skin
 from .rigid import contact_points, default_motion
 from .feature_points import LD_DISTANCE_EDGES, choose_ld_points, mean_edge_length
@@ -108,7 +109,8 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
                        ld: np.ndarray | None = None, rule: str = "triangle", refine: bool | None = None,
                        ld_distance: float | None = None, clearance: float | None = None,
                        conform: float | str | None = None, ks: float = 0.1, kb: float = 1.0,
-                       name: str = "", initial: Similarity | None = None, motion: str = "deform") -> Registration:
+                       name: str = "", initial: Similarity | None = None, motion: str = "deform",
+                       landmarks: dict | None = None) -> Registration:
     """Fit ``accessory`` onto ``face`` and bind it so that it can follow the face.
 
     Parameters
@@ -141,6 +143,8 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
     motion : "deform" (the thin-shell deformation over the LD points), "rigid" (a prop: only the
         similarity; its contact points, the vertices touching the skin, are bound and it never bends)
         or "auto" (:func:`rigid.default_motion`: by the name, else by how much of it touches the skin).
+    landmarks : the face's FaceMesh landmarks ``{id: (3,)}`` (its handles), when known: a named accessory
+        (brows, moustache, beard) is anchored to them in the fit without ST points (:mod:`anchors`).
 
     The report holds the contact layer's gap (mean and worst height of the LD points above the skin
     after the deformation), the penetration (deepest accessory vertex under the skin), and, without
@@ -167,8 +171,9 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
     fit = None
     if refine and st is None:
         # a prop keeps its own size (glasses are not stretched to a head); the rest are fitted with scale
+        anchors = face_anchors(name, initial.apply(accessory.vertices), landmarks or {})
         fit = fit_on_skin(surface, accessory.vertices, head_height, initial, with_scale=motion != "rigid",
-                          **contact_profile(name))
+                          anchors=anchors, **contact_profile(name))
         sim = fit.similarity
         if conform is None:
             conform = "contact"
@@ -192,7 +197,8 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
               "ld_pull_max": float(np.linalg.norm(pull, axis=1).max()), "scale": float(sim.scale),
               "head_height": head_height, "motion": "deform", **fit_quality(surface, vertices, ld, ld_distance)}
     if fit is not None:
-        report.update(converged=fit.converged, fit_steps=fit.steps, contact_points=int(len(fit.contact)))
+        report.update(converged=fit.converged, fit_steps=fit.steps, contact_points=int(len(fit.contact)),
+                      anchors=len(anchors))
     log.info("registered accessory: %s", report)
     return Registration(sim, aligned, vertices, binding, basis, report)
 
