@@ -195,7 +195,8 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
     vertices = aligned + basis.apply(pull)
     report = {"ld_points": int(len(ld)), "ld_pull_mean": float(np.linalg.norm(pull, axis=1).mean()),
               "ld_pull_max": float(np.linalg.norm(pull, axis=1).max()), "scale": float(sim.scale),
-              "head_height": head_height, "motion": "deform", **fit_quality(surface, vertices, ld, ld_distance)}
+              "head_height": head_height, "motion": "deform",
+              **fit_quality(surface, vertices, ld, ld_distance, None if fit is None else fit.contact)}
     if fit is not None:
         report.update(converged=fit.converged, fit_steps=fit.steps, contact_points=int(len(fit.contact)),
                       anchors=len(anchors))
@@ -212,7 +213,7 @@ def _register_rigid(face, surface, accessory, sim, aligned, ld, rule, ld_distanc
     binding = bind(face, surface, aligned[ld], ld, accessory.n_vertices, rule, None)
     binding.motion = "rigid"
     report = {"ld_points": int(len(ld)), "ld_pull_mean": 0.0, "ld_pull_max": 0.0, "scale": float(sim.scale),
-              "head_height": head_height, "motion": "rigid", **fit_quality(surface, aligned, ld, ld_distance)}
+              "head_height": head_height, "motion": "rigid", **fit_quality(surface, aligned, ld, ld_distance, ld)}
     if fit is not None:
         report.update(converged=fit.converged, fit_steps=fit.steps, contact_points=int(len(fit.contact)))
     return Registration(sim, aligned, aligned.copy(), binding, None, report)
@@ -242,12 +243,14 @@ def _bind_ld(face: PolyMesh, surface: Surface, accessory: PolyMesh, points: np.n
     return bind(face, surface, points, ld, accessory.n_vertices, rule, None)
 
 
-def fit_quality(surface: Surface, vertices: np.ndarray, ld: np.ndarray, ld_distance: float | None = None) -> dict:
+def fit_quality(surface: Surface, vertices: np.ndarray, ld: np.ndarray, ld_distance: float | None = None,
+                contact: np.ndarray | None = None) -> dict:
     """What a user checks after registering: the contact layer's gap and the accessory's penetration.
 
-    ``gap_mean`` / ``gap_worst``: the height above the skin of the LD points within the contact
-    distance (the touching layer); ``penetration``: the depth of the deepest accessory vertex under
-    the skin (0 if none), ignoring vertices whose closest skin point is on the face's open boundary.
+    ``gap_mean`` / ``gap_worst``: the distance from the skin of the contact layer (``contact``: the
+    vertices the contact fit found touching; else the LD points within the LD distance);
+    ``penetration``: the depth of the deepest accessory vertex under the skin (0 if none), ignoring
+    vertices whose closest skin point is on the face's open boundary.
     """
     from .contact_fit import open_boundary_triangles
 
@@ -255,8 +258,11 @@ def fit_quality(surface: Surface, vertices: np.ndarray, ld: np.ndarray, ld_dista
     hit = surface.closest(vertices)
     h = hit.signed_distance
     inside = ~open_boundary_triangles(surface.F)[hit.triangle]
-    layer = np.abs(h[ld]) <= near
-    gaps = np.abs(h[ld][layer]) if np.any(layer) else np.zeros(1)
+    if contact is not None and len(contact):
+        gaps = np.abs(h[contact])
+    else:
+        layer = np.abs(h[ld]) <= near
+        gaps = np.abs(h[ld][layer]) if np.any(layer) else np.zeros(1)
     below = inside & (h < 0)
     return {"gap_mean": float(gaps.mean()), "gap_worst": float(gaps.max()),
             "penetration": float(-h[below].min()) if np.any(below) else 0.0,

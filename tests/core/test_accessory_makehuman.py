@@ -88,3 +88,29 @@ def test_on_a_foreign_head_the_import_falls_back_to_registration(makehuman_dir, 
     start = np.linalg.norm(bench().rough_start(asset, face, base_mesh.vertices) - truth, axis=1) / height
     assert reg.report["placement"] == "registration" and reg.report["converged"]
     assert error.mean() < 0.5 * start.mean() and error.mean() < 0.01
+
+
+def test_import_cli_on_the_default_head_and_on_a_foreign_one(makehuman_dir, heads, tmp_path):
+    import subprocess
+    import sys
+
+    from emotional_avatar.mesh import read_obj, write_obj
+    from testdata import ROOT
+
+    asset_path = makehuman_dir / "accessories" / "eyebrow001" / "eyebrow001.mhclo"
+    base = makehuman_dir / "base" / "base.obj"
+    for head in ("default", "foreign"):
+        face, positions = heads[head]
+        write_obj(tmp_path / f"{head}.obj", face)
+        out = tmp_path / f"{head}_brows.obj"
+        cmd = [sys.executable, "-m", "emotional_avatar", "import_asset", "--face", str(tmp_path / f"{head}.obj"),
+               "--asset", str(asset_path), "--out", str(out), "--base", str(base),
+               "--binding", str(tmp_path / f"{head}.json")]
+        done = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+        truth = _asset(makehuman_dir, "eyebrow001").fit.apply(positions)
+        error = np.linalg.norm(read_obj(out).vertices - truth, axis=1).mean() / np.ptp(face.vertices[:, 1])
+        if head == "default":
+            assert "placed exactly by its .mhclo" in done.stdout and error < 0.0005
+        else:
+            assert "registered (not MakeHuman topology)" in done.stdout and error < 0.01

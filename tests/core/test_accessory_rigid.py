@@ -100,3 +100,21 @@ def test_default_motion_by_name_then_by_shape(default_case):
     face, eyes, _ = default_case
     auto = register_accessory(face, bench().glasses(face, eyes), refine=False, motion="auto", name="prop")
     assert auto.binding.motion == "rigid"                 # a few pads and tips touch: a prop
+
+
+def test_the_per_frame_path_poses_the_glasses_rigidly(default_case):
+    """Live mode: face handles -> contact points (S · B_face) -> one rigid fit per frame."""
+    from emotional_avatar.deform import DeformationBasis
+    from emotional_avatar.templates.avatar import default_handle_vertices
+
+    face, eyes, keys = default_case
+    reg = register_accessory(face, bench().glasses(face, eyes), refine=False, motion="rigid", name="glasses")
+    follower = reg.follower()
+    handles = default_handle_vertices(face.n_vertices)
+    basis = DeformationBasis().fit(face, handles)
+    contact_map = follower.contact_map(basis)
+    assert contact_map.shape == (len(reg.binding.accessory_vertices), len(handles))
+    u_h = np.random.default_rng(0).normal(scale=0.01, size=(len(handles), 3)).astype(np.float32)
+    live = reg.vertices + follower.pose(contact_map @ u_h)
+    np.testing.assert_allclose(live, reg.vertices + follower.follow(basis.apply(u_h).astype(np.float64)), atol=1e-5)
+    assert np.abs(pdist(live) - pdist(reg.vertices)).max() < 1e-5          # float32 on this path
