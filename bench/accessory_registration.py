@@ -117,7 +117,7 @@ def glasses(face: PolyMesh, eye_centres: np.ndarray) -> PolyMesh:
 
     surface = Surface(face.vertices, mesh_triangles(face))
     size = float(np.linalg.norm(eye_centres[0] - eye_centres[1]))      # between the eyes
-    front = eye_centres[:, 2].max() + 0.55 * size
+    front = eye_centres[:, 2].max() + 0.4 * size
     parts, pieces = [], []
     angle = np.linspace(0, 2 * np.pi, 24, endpoint=False)
     for centre in eye_centres:
