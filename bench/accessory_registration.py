@@ -117,7 +117,7 @@ def glasses(face: PolyMesh, eye_centres: np.ndarray) -> PolyMesh:
 
     surface = Surface(face.vertices, mesh_triangles(face))
     size = float(np.linalg.norm(eye_centres[0] - eye_centres[1]))      # between the eyes
-    front = eye_centres[:, 2].max() + 0.4 * size
+    front = eye_centres[:, 2].max() + 0.55 * size
     parts, pieces = [], []
     angle = np.linspace(0, 2 * np.pi, 24, endpoint=False)
     for centre in eye_centres:
@@ -200,6 +200,61 @@ def summary(rows: list[dict]) -> dict:
     return out
 
 
+def import_rows(face: PolyMesh, positions: np.ndarray, base: PolyMesh) -> list[dict]:
+    """Each proxy through the .mhclo import on ``face``: worst distance to its .mhclo placement (% of height)."""
+    from emotional_avatar.accessories.makehuman import fit_asset, makehuman_index
+    from emotional_avatar.assets.paths import data_dir
+
+    index = makehuman_index(face, MAKEHUMAN / "base" / "base.obj", data_dir() / "avatar" / "default_head.npz")
+    rows = []
+    for name in (*PROXIES, "eyelashes01"):
+        asset = read_asset(MAKEHUMAN / "accessories" / name / f"{name}.mhclo")
+        reg = fit_asset(face, asset, base, index)
+        err = np.linalg.norm(reg.vertices - asset.fit.apply(positions), axis=1) / head_height(face.vertices) * 100
+        rows.append({"proxy": name, "placement": reg.report["placement"], "mean": float(err.mean()),
+                     "worst": float(err.max())})
+    return rows
+
+
+def rigid_rows(face: PolyMesh, eyes: np.ndarray, keys: dict) -> dict:
+    """The glasses bound rigidly, posed by every key: worst change of any vertex-to-vertex distance and worst
+    distance of a contact point (pads, tips) from the posed skin, both in mesh units."""
+    from scipy.spatial.distance import pdist
+
+    from emotional_avatar.accessories import Surface
+    from emotional_avatar.deform import mesh_triangles
+
+    reg = register_accessory(face, glasses(face, eyes), refine=False, motion="rigid", name="glasses")
+    follower, rest, tris = reg.follower(), pdist(reg.vertices), mesh_triangles(face)
+    contacts = reg.binding.accessory_vertices
+    shape = pad = 0.0
+    for u in keys.values():
+        posed = reg.vertices + follower.shape_key(u).astype(np.float64)
+        shape = max(shape, float(np.abs(pdist(posed) - rest).max()))
+        pad = max(pad, float(np.abs(Surface(face.vertices + u, tris).closest(posed[contacts]).signed_distance).max()))
+    return {"keys": len(keys), "contacts": len(contacts), "shape": shape, "pad": pad}
+
+
+def default_keys() -> dict:
+    """The default avatar's 52 face units and its EA expression keys (made as set-up makes them)."""
+    from emotional_avatar.animation.defaults import expression_library
+    from emotional_avatar.animation.patterns import avatar_patterns, shape_key_offsets
+    from emotional_avatar.animation.rig import AvatarRig
+    from emotional_avatar.avatar.default import load_default_avatar
+    from emotional_avatar.deform import fixed_by_distance, mesh_triangles
+    from emotional_avatar.templates.avatar import default_handle_vertices
+
+    avatar = load_default_avatar()
+    head = avatar.head
+    keys = {name: avatar.face_unit_dense(name) for name in avatar.face_units}
+    handles = default_handle_vertices(head.n_vertices)
+    fixed = fixed_by_distance(head.vertices, mesh_triangles(head), handles, 0.9 * np.ptp(head.vertices[handles, 1]))
+    rig = AvatarRig.create(head, handles, np.setdiff1d(fixed, handles))
+    offsets = shape_key_offsets(rig.fit_basis(head), avatar_patterns(expression_library(), rig.handle_positions(head)))
+    keys.update({name: np.asarray(u, dtype=np.float64) for name, u in offsets.items()})
+    return keys
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=10)
@@ -208,6 +263,21 @@ def main() -> None:
     parser.add_argument("--proxies", default=",".join(PROXIES))
     args = parser.parse_args()
     made = heads()
+    from emotional_avatar.avatar.default import load_default_avatar
+
+    base = read_obj(MAKEHUMAN / "base" / "base.obj")
+    for head in args.heads.split(","):
+        for row in import_rows(*made[head], base):
+            print(f"import on the {head} head: {row['proxy']:11s} {row['placement']:12s} mean {row['mean']:.5f}% "
+                  f"worst {row['worst']:.5f}% of head height", flush=True)
+    avatar = load_default_avatar()
+    face = avatar.head
+    rigid = rigid_rows(face, avatar.eye_centres, default_keys())
+    print(f"rigid glasses on the default head through {rigid['keys']} keys: {rigid['contacts']} contact points, "
+          f"worst distance change {rigid['shape']:.2e}, worst contact-to-skin {rigid['pad']:.5f} "
+          f"({100 * rigid['pad'] / head_height(face.vertices):.3f}% of head height)", flush=True)
+    if args.runs == 0:
+        return
     for head in args.heads.split(","):
         face, positions = made[head]
         print(f"{head} head: {face.n_vertices} vertices, height {head_height(face.vertices):.3f}; "

@@ -276,7 +276,7 @@ def import_makehuman_asset(face: bpy.types.Object, path: str, motion: str = "aut
     base_path = require_file(data_dir() / "makehuman" / "base.obj", "MakeHuman base mesh")
     face_mesh = polymesh_from_mesh(face.data)
     index = makehuman_index(face_mesh, base_path, data_dir() / "avatar" / "default_head.npz")
-    reg = fit_asset(face_mesh, asset, read_obj(base_path).vertices, index, motion=motion)
+    reg = fit_asset(face_mesh, asset, read_obj(base_path), index, motion=motion)
     check_converged(reg.report, accept_unconverged)
     obj = _store(face, f"{face.name} {asset.name}", reg.vertices, asset.mesh, reg.binding, asset.colour())
     obj[FIT_PROP] = json.dumps({k: v for k, v in reg.report.items() if isinstance(v, (bool, int, float, str))})

@@ -173,6 +173,15 @@ def rough_placement(asset: MakeHumanAsset, face: PolyMesh, base_rest: np.ndarray
     return umeyama(_landmark_points(find_landmarks(base_head)), _landmark_points(find_landmarks(face.vertices)))
 
 
+def _heights_on_base(points: np.ndarray, base: PolyMesh) -> np.ndarray:
+    """Signed heights ``(k,)`` of ``points`` above the MakeHuman body's skin (base.obj without its helpers)."""
+    from ..deform import mesh_triangles
+    from .closest import Surface
+
+    body, _ = base.submesh(np.logical_and.reduceat(base.corner_verts < BODY_VERTEX_COUNT, base.loop_starts))
+    return Surface(body.vertices, mesh_triangles(body)).closest(points).signed_distance
+
+
 def _landmark_points(marks) -> np.ndarray:
     centre = marks.centre
     side = np.array([marks.half_width, 0.0, 0.0])
@@ -180,16 +189,17 @@ def _landmark_points(marks) -> np.ndarray:
     return np.array([marks.nose_tip, marks.top, chin, centre - side, centre + side])
 
 
-def fit_asset(face: PolyMesh, asset: MakeHumanAsset, base_rest: np.ndarray, base_index: np.ndarray | None,
+def fit_asset(face: PolyMesh, asset: MakeHumanAsset, base: PolyMesh, base_index: np.ndarray | None,
               motion: str = "deform", rule: str = "triangle"):
     """Place ``asset`` on ``face`` and bind it: exactly by its .mhclo when ``base_index`` is known (a
     MakeHuman-topology face, :func:`makehuman_index`), else by registration from :func:`rough_placement`.
 
-    Returns the :class:`Registration`; its report says ``"placement": "mhclo"`` or ``"registration"``.
+    ``base`` is MakeHuman's base mesh (base.obj). Returns the :class:`Registration`; its report says
+    ``"placement": "mhclo"`` or ``"registration"``.
     """
     from .registration import register_accessory
 
-    base_rest = np.asarray(base_rest, dtype=np.float64)
+    base_rest = np.asarray(base.vertices, dtype=np.float64)
     if asset.fit.refs.max() >= len(base_rest):
         raise InvalidInputError(f"{asset.name} refers to base vertex {int(asset.fit.refs.max())}, but the base "
                                 f"mesh has {len(base_rest)}: not a MakeHuman hm08 asset")
@@ -203,7 +213,10 @@ def fit_asset(face: PolyMesh, asset: MakeHumanAsset, base_rest: np.ndarray, base
         return reg
     on_base = PolyMesh(asset.fit.apply(base_rest), mesh.loop_starts, mesh.loop_totals, mesh.corner_verts,
                        mesh.corner_uvs)
-    reg = register_accessory(face, on_base, rule=rule, name=label, motion=motion,
-                             initial=rough_placement(asset, face, base_rest))
+    initial = rough_placement(asset, face, base_rest)
+    # how high each vertex sits above MakeHuman's skin, kept on this face (scaled like the asset): the LD
+    # deformation then reshapes the asset to a head of other proportions, as MakeHuman's own offsets would
+    heights = initial.scale * _heights_on_base(on_base.vertices, base)
+    reg = register_accessory(face, on_base, rule=rule, name=label, motion=motion, initial=initial, conform=heights)
     reg.report["placement"] = "registration"
     return reg

@@ -134,8 +134,9 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
     conform : ``None`` keeps the LD points' heights above the skin after the similarity (right for
         an accessory already shaped for this face); a height pulls every LD point to that height
         above the skin, so that an accessory made for another face takes this one's shape;
-        ``"contact"`` (the default without ST pairs) pulls the contact layer onto the skin: LD points
-        below it come up to it, those above the layer's median height come down to that height.
+        ``"contact"`` (the default without ST pairs) pulls the contact layer out of the skin (LD points
+        below it come up to it); an ``(n,)`` array gives each accessory vertex its own height (an asset
+        moved from the head it was made for keeps its clearances on this one).
     ks, kb : the accessory's thin-shell weights.
     name : the accessory's name; "eyebrow", "eyelash", "moustache" (thin layers on the skin) pick the
         contact fit's narrower profile.
@@ -164,6 +165,8 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
             raise InvalidInputError("LD point indices must be vertices of the accessory")
     if refine is None:
         refine = st is None
+    if isinstance(conform, np.ndarray) and conform.shape != (accessory.n_vertices,):
+        raise InvalidInputError("per-vertex heights (conform) must give one height per accessory vertex")
     if motion == "auto":         # from the placement as given: a prop is told by its few touching points
         start = initial.apply(accessory.vertices)
         touching = float(np.mean(np.abs(surface.closest(start).signed_distance) <= RIGID_CONTACT * head_height))
@@ -228,6 +231,11 @@ def contact_profile(name: str) -> dict:
 def _bind_ld(face: PolyMesh, surface: Surface, accessory: PolyMesh, points: np.ndarray, ld: np.ndarray, rule: str,
              conform, ld_distance: float | None) -> Binding:
     """The binding of the LD points; ``conform="contact"`` moves the touching ones onto the skin first."""
+    if isinstance(conform, np.ndarray):          # a height above the skin per accessory vertex
+        hit = surface.closest(points)
+        normal = np.einsum("ij,ijd->id", hit.weights, surface.normals[surface.F[hit.triangle]])
+        normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+        return bind(face, surface, hit.point + conform[ld][:, None] * normal, ld, accessory.n_vertices, rule, None)
     if conform != "contact":
         return bind(face, surface, points, ld, accessory.n_vertices, rule, conform)
     hit = surface.closest(points)

@@ -34,9 +34,9 @@ def run(args) -> int:
     check_outputs({"--out": args.out, "--binding": args.binding}, inputs)
     face = read_obj(args.face)
     asset = read_asset(args.asset)
-    base_rest = read_obj(base_path).vertices
+    base = read_obj(base_path)
     index = makehuman_index(face, base_path, data_dir() / "avatar" / "default_head.npz")
-    reg = fit_asset(face, asset, base_rest, index, motion=args.motion)
+    reg = fit_asset(face, asset, base, index, motion=args.motion)
     if reg.report.get("converged") is False and not args.accept_unconverged:
         raise RegistrationError("the registration on this face did not converge: nothing written "
                                 "(pass --accept-unconverged to write it anyway)")

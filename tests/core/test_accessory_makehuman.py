@@ -58,7 +58,7 @@ def test_import_on_the_default_avatar_lands_on_the_mhclo_placement(makehuman_dir
     face, positions = heads["default"]
     index = makehuman_index(face, makehuman_dir / "base" / "base.obj", data_dir() / "avatar" / "default_head.npz")
     asset = _asset(makehuman_dir, name)
-    reg = fit_asset(face, asset, base_mesh.vertices, index)
+    reg = fit_asset(face, asset, base_mesh, index)
     height = np.ptp(face.vertices[:, 1])
     error = np.linalg.norm(reg.vertices - asset.fit.apply(positions), axis=1).max() / height
     assert reg.report["placement"] == "mhclo"
@@ -72,7 +72,7 @@ def test_import_on_a_moved_and_rescaled_default_head_is_still_exact(makehuman_di
     moved = PolyMesh(face.vertices * 10 + [5.0, -40.0, 3.0], face.loop_starts, face.loop_totals, face.corner_verts)
     index = makehuman_index(moved, makehuman_dir / "base" / "base.obj", data_dir() / "avatar" / "default_head.npz")
     asset = _asset(makehuman_dir, "ponytail01")               # 2219 of its vertices hang from the body's back
-    reg = fit_asset(moved, asset, base_mesh.vertices, index)
+    reg = fit_asset(moved, asset, base_mesh, index)
     # the .mhclo on the moved base mesh (its weights sum to 1 only to 1e-5, so not the moved fit itself)
     truth = asset.fit.apply(positions * 10 + [5.0, -40.0, 3.0])
     assert np.abs(reg.vertices - truth).max() < 1e-6 * np.ptp(moved.vertices[:, 1])
@@ -81,7 +81,7 @@ def test_import_on_a_moved_and_rescaled_default_head_is_still_exact(makehuman_di
 def test_on_a_foreign_head_the_import_falls_back_to_registration(makehuman_dir, heads, base_mesh):
     face, positions = heads["foreign"]
     asset = _asset(makehuman_dir, "eyebrow001")
-    reg = fit_asset(face, asset, base_mesh.vertices, None)
+    reg = fit_asset(face, asset, base_mesh, None)
     height = np.ptp(face.vertices[:, 1])
     truth = asset.fit.apply(positions)
     error = np.linalg.norm(reg.vertices - truth, axis=1) / height
