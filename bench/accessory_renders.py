@@ -26,7 +26,8 @@ ACCESSORIES = ROOT.parent / "shared" / "data" / "meshes" / "makehuman" / "access
 
 
 def _bench():
-    spec = importlib.util.spec_from_file_location("accessory_registration", ROOT / "bench" / "accessory_registration.py")
+    path = ROOT / "bench" / "accessory_registration.py"
+    spec = importlib.util.spec_from_file_location("accessory_registration", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

@@ -28,7 +28,8 @@ def add_arguments(parser):
                         help="pull every LD point to this height above the skin (an accessory made for another "
                              "face); default: keep their heights")
     parser.add_argument("--no-refine", action="store_true",
-                        help="skip the ICP refinement of the similarity (by default it runs when no ST points are given)")
+                        help="skip fitting the similarity further (by default the contact fit runs when no ST "
+                             "points are given)")
     parser.add_argument("--name", help="what the accessory is (eyebrows, moustache, beard, hair, glasses...): picks "
                                        "the contact fit and the motion; default: the accessory file's name")
     parser.add_argument("--motion", choices=("auto", "deform", "rigid"), default="auto",
