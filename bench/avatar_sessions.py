@@ -30,6 +30,7 @@ import time
 import numpy as np
 
 from avatar_renders import CACHE, SKIN, Renderer, add_render_arguments, studio_module
+import figures
 from common import one_thread, report
 
 
@@ -134,7 +135,11 @@ def main():
             per_session.append(f"session {s} ({specs[np.argmax(session == s)][1]}, C={C:g}): "
                                f"{np.mean(out == labels[test]):.3f}")
         truth, predicted = np.concatenate(truth), np.concatenate(predicted)
-        report(f"per-user, within each session, {split} (all sessions pooled)", truth, predicted, classes)
+        balanced = report(f"per-user, within each session, {split} (all sessions pooled)", truth, predicted, classes)
+        figures.value(f"seed{args.seed}_{'alternate' if split.startswith('alt') else 'small_to_large_turns'}"
+                      f"{'_with_network' if args.with_network else ''}", balanced, "balanced accuracy",
+                      f"per-user calibration on avatar renders, {args.sessions} sessions (one light each, pose +-20 deg, "
+                      f"intensity 60-100%), seed {args.seed}, {split}, sessions pooled")
         print("  " + "; ".join(per_session))
         weak = np.concatenate([intensity[(session == s) & second] for s in range(args.sessions)])
         expr = truth != "neutral"
@@ -147,8 +152,11 @@ def main():
             if a != b:
                 out, _ = calibrate_and_test(marks, net, labels, (session == a) & found, session == b, args.with_network)
                 truth.append(labels[session == b]), predicted.append(out)
-    report("per-user, calibrated in one session, tested in each other one (all pairs pooled)",
-           np.concatenate(truth), np.concatenate(predicted), classes)
+    balanced = report("per-user, calibrated in one session, tested in each other one (all pairs pooled)",
+                      np.concatenate(truth), np.concatenate(predicted), classes)
+    figures.value(f"seed{args.seed}_across_sessions{'_with_network' if args.with_network else ''}", balanced,
+                  "balanced accuracy", f"as seed{args.seed}_alternate, calibrated in one session and tested in "
+                  "another (another light)")
 
 
 if __name__ == "__main__":

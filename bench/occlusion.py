@@ -24,6 +24,7 @@ import time
 
 import numpy as np
 
+import figures
 from common import ROOT, SHARED, VIDEOS, one_thread, segment_labels
 
 PHOTO_LABELS = ROOT / "bench" / "labels" / "photo_occlusion.csv"
@@ -80,12 +81,20 @@ def videos(tracker, estimator, low):
                   f"{np.mean(seg < low):7.3f}")
         free = (labels != "transition") & ~occluded
         if occluded.any():
+            figures.value("hand_frames_flagged", np.mean(conf[occluded] < low), "share", f"frames of {video} with a "
+                          "hand over the face (bench/labels/video_segments.csv) flagged low-visibility")
+            figures.value("free_frames_flagged_sad", np.mean(conf[free] < low), "share", f"frames of {video} "
+                          "without a hand flagged (transitions left out)")
             print(f"  occluded frames flagged {np.mean(conf[occluded] < low):.3f} ({occluded.sum()}), "
                   f"unoccluded flagged {np.mean(conf[free] < low):.3f} ({free.sum()}; transitions left out), "
                   f"ROC AUC {auc(conf[free], conf[occluded]):.3f}")
         else:
+            figures.value("free_frames_flagged_smile", np.mean(conf[free] < low), "share",
+                          f"frames of {video} (no occlusion) flagged")
             print(f"  false flags {np.mean(conf[free] < low):.3f} of {free.sum()} frames (no occlusion in this video)")
     ms = np.concatenate(costs)
+    figures.samples("update_ms", ms, "ms", "VisibilityEstimator.update per frame at 640x360 (warp to the template, "
+                    "band-pass, mirror correlation), both videos")
     print(f"\nper-frame cost of VisibilityEstimator.update at 640x360, one core: median {np.median(ms):.2f} ms, "
           f"p95 {np.percentile(ms, 95):.2f} ms ({len(ms)} frames)")
     return results

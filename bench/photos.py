@@ -22,6 +22,7 @@ import csv
 
 import numpy as np
 
+import figures
 from common import SHARED, one_thread, report
 
 MUX_LABELS = {"neutral": "neutral", "happiness": "happy", "surprise": "surprised", "anger": "angry",
@@ -82,12 +83,18 @@ def main():
     by_net[found] = np.array(CLASSES)[NetworkClassifier().predict_proba(None, net[found]).argmax(axis=1)]
     for name in ("muxspace", "faceapi", "pyfeat"):
         keep = sets == name
-        report(f"expression network (shipped default): {name}", labels[keep], by_net[keep], list(CLASSES))
+        balanced = report(f"expression network (shipped default): {name}", labels[keep], by_net[keep], list(CLASSES))
+        if name == "muxspace":
+            figures.value("network_muxspace", balanced, "balanced accuracy", "person-independent expression "
+                          f"network (the uncalibrated default), {keep.sum()} muxspace photos of ~190 people; a missed "
+                          "face counts as wrong")
     mux_people = sorted(set(subjects[sets == "muxspace"]))
     dev_half = np.isin(subjects, mux_people[0::2]) & (sets == "muxspace")
     test_half = np.isin(subjects, mux_people[1::2]) & (sets == "muxspace")
     for name, keep in (("dev half (crop size chosen here)", dev_half), ("test half", test_half)):
-        report(f"expression network: muxspace {name}", labels[keep], by_net[keep], list(CLASSES))
+        balanced = report(f"expression network: muxspace {name}", labels[keep], by_net[keep], list(CLASSES))
+        figures.value(f"network_muxspace_{name.split()[0]}_half", balanced, "balanced accuracy",
+                      f"as network_muxspace, the {name} of the people")
 
     # 2. the FACS rules on the geometry, from a generic neutral
     rules = PrototypeClassifier()
@@ -98,7 +105,11 @@ def main():
     predicted[found] = rules.predict(X[found])
     for name in ("muxspace", "faceapi", "pyfeat"):
         keep = sets == name
-        report(f"rules, generic neutral (leave-subject-out): {name}", labels[keep], predicted[keep], list(CLASSES))
+        balanced = report(f"rules, generic neutral (leave-subject-out): {name}", labels[keep], predicted[keep],
+                          list(CLASSES))
+        if name == "muxspace":
+            figures.value("rules_muxspace", balanced, "balanced accuracy", "FACS rules on the geometry from a "
+                          "generic neutral (the other people's mean), muxspace photos")
     report("rules: all photos (a missed face counts as wrong)", labels, predicted, list(CLASSES))
 
     # the product's own case: the person's own neutral photo as the reference (muxspace has 5 such people)

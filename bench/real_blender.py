@@ -19,12 +19,14 @@ What each figure includes:
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
 import subprocess
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "bench"))
 OUT = ROOT / "build" / "real_blender"
 
 
@@ -61,6 +63,35 @@ def figures(report: dict) -> list[tuple[str, str]]:
     return rows
 
 
+def record(report: dict, path: Path) -> None:
+    """Hand the figures to run_all (bench/figures.py), each saying it comes from the real Blender's scenario."""
+    import figures
+
+    when = datetime.datetime.fromtimestamp(path.stat().st_mtime, datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    source = f"real Blender {report['blender']} under Xvfb, software GL, the scenario's report.json of {when}"
+    steps = report["steps"]
+    for view in ("visible", "hidden"):
+        live = steps["live"][view]
+        figures.value(f"{view}_fps", live["fps"], "fps", f"live mode, 3D view {view}: avatar updates applied per "
+                      f"second of wall time; {source}")
+        for name, what in (("latency_ms", "capture of a frame -> its result applied to the mesh"),
+                           ("tick_ms", "one live timer tick's work on the main thread, without Blender's depsgraph "
+                                       "and redraw"),
+                           ("loop_gap_ms", "gap between two passes of Blender's event loop (tick, depsgraph, "
+                                           "redraws)")):
+            for q in ("median", "p95"):
+                figures.value(f"{view}_{name.replace('_ms', '')}_{q}", live[name][q], "ms",
+                              f"live mode, 3D view {view}: {what}, {q} over the run; {source}")
+        for area, rate in live["redraws_per_s"].items():
+            figures.value(f"{view}_redraws_{area}", rate, "per s", f"live mode, 3D view {view}: redraws per second "
+                          f"of the {area} area; {source}")
+    figures.value("bake_seconds", steps["bake"]["seconds"], "s", f"modal bake of the 472-frame sample, click to keys "
+                  f"(model load and basis fits included); {source}")
+    for name, t in steps["avatar"]["timings"].items():
+        figures.value(name.split(".")[-1] + "_seconds", t["seconds"], "s", f"the operator {name} as clicked; {source}")
+    figures.value("install_seconds", steps["install"]["seconds"], "s", f"package_install_files of the zip; {source}")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--run", action="store_true", help="run the real-Blender scenario first")
@@ -68,6 +99,7 @@ def main(argv=None) -> int:
     if args.run:
         run_scenario()
     report = json.loads((OUT / "report.json").read_text())
+    record(report, OUT / "report.json")
     print(f"Blender {report['blender']} (Python {report['python']}), window 1600x1000 under Xvfb, software GL")
     for name, value in figures(report):
         print(f"{name:75s} {value}")

@@ -6,11 +6,16 @@ over every frame several times; median and p95 of the per-frame wall time are pr
 
 from __future__ import annotations
 
+import argparse
 import time
 
 import numpy as np
 
+import figures
 from common import SHARED, VIDEOS, one_thread
+
+REPEATS = 4                                  # passes over the 72 frames per line (``--repeats``)
+FRAME = "per frame, 640x480 (the smile video padded), cv2 on 1 thread"
 
 
 def frames_640x480() -> list[np.ndarray]:
@@ -22,7 +27,9 @@ def frames_640x480() -> list[np.ndarray]:
     return [cv2.copyMakeBorder(f.rgb, 60, 60, 0, 0, cv2.BORDER_CONSTANT) for f in video]
 
 
-def timed(fn, frames, repeats=4) -> np.ndarray:
+def timed(fn, frames, repeats=None) -> np.ndarray:
+    """Per-frame wall time in ms of ``fn`` over ``frames``, ``repeats`` passes (default REPEATS)."""
+    repeats = repeats or REPEATS
     times = []
     for _ in range(repeats):
         for frame in frames:
@@ -32,35 +39,52 @@ def timed(fn, frames, repeats=4) -> np.ndarray:
     return np.array(times) * 1000
 
 
-def show(name, ms):
+def show(name, ms, key=None, what=None):
+    """Print a line; with ``key``, hand the samples to run_all (bench/figures.py)."""
+    if key:
+        figures.samples(key, ms, "ms", f"{what or name}; {FRAME}")
     med, p95 = np.median(ms), np.percentile(ms, 95)
     print(f"{name:<44} median {med:6.2f} ms  p95 {p95:6.2f} ms  ({1000 / med:6.0f} fps at the median)")
 
 
 def main():
+    global REPEATS
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=REPEATS, help="passes over the frames per line")
+    REPEATS = parser.parse_args().repeats
     one_thread()
     from emotional_avatar.expression.analyzer import ExpressionAnalyzer
     from emotional_avatar.landmarks import FaceTracker
+    from emotional_avatar.landmarks.tracker import ONE_CROP
     from emotional_avatar.landmarks.roi import roi_from_landmarks
     from emotional_avatar.landmarks.smoothing import OneEuroFilter
 
     frames = frames_640x480()
     print(f"{len(frames)} frames of {frames[0].shape[1]}x{frames[0].shape[0]}, cv2.setNumThreads(1)")
     tracker = FaceTracker()
-    show("detector only (BlazeFace + decode)", timed(tracker.detector.detect, frames))
+    show("detector only (BlazeFace + decode)", timed(tracker.detector.detect, frames), "detector_ms",
+         "BlazeFace alone: resize, forward pass, decode, NMS")
     roi = roi_from_landmarks(tracker.process_image(frames[0]).landmarks)
-    show("landmarks only (crop + FaceMesh)", timed(lambda f: tracker.mesh.run(f, roi), frames))
+    show("landmarks only (crop + FaceMesh)", timed(lambda f: tracker.mesh.run(f, roi), frames), "facemesh_ms",
+         "one FaceMesh pass: rotated crop + forward pass + output handling")
     show("re-detection frame (detector + FaceMesh, refined twice on 2 crops)", timed(tracker.process_image, frames, repeats=2))
     from emotional_avatar.appearance import AppearanceModel, face_crop
     from emotional_avatar.expression.prototypes import PrototypeClassifier
 
     model = AppearanceModel()
     landmarks = tracker.process_image(frames[0]).landmarks
-    show("expression network only (crop + network)", timed(lambda f: model.read(f, landmarks), frames))
+    show("expression network only (crop + network)", timed(lambda f: model.read(f, landmarks), frames), "network_ms",
+         "face-api.js expression network: upright 112x112 crop + forward pass")
     show("  of which the crop", timed(lambda f: face_crop(f, landmarks), frames))
     analyzer = ExpressionAnalyzer(tracker=tracker)
     analyzer.analyze(frames[0])
-    show("uncalibrated (default): tracking + features + network + filter", timed(analyzer.analyze, frames))
+    show("uncalibrated (default): tracking + features + network + filter", timed(analyzer.analyze, frames),
+         "uncalibrated_ms", "uncalibrated analysis while tracking: two FaceMesh crops, features, visibility, "
+         "expression network, filter")
+    one = ExpressionAnalyzer(tracker=FaceTracker(crop_shifts=ONE_CROP))
+    one.analyze(frames[0])
+    show("uncalibrated, one crop (--one-crop)", timed(one.analyze, frames), "uncalibrated_one_crop_ms",
+         "as uncalibrated_ms with one FaceMesh crop a frame (Precise Landmarks off, --one-crop)")
     rules = ExpressionAnalyzer(tracker=FaceTracker(), classifier=PrototypeClassifier())
     show("tracking + features + rules + filter (no network)", timed(rules.analyze, frames))
     smooth = ExpressionAnalyzer(tracker=FaceTracker(), smoothing=OneEuroFilter())
@@ -78,10 +102,16 @@ def main():
     keep = y != "transition"
     geometric = ExpressionAnalyzer(tracker=FaceTracker(), classifier=UserClassifier(
         neutral, X[keep], y[keep], head_pose=head_pose[keep]))
-    show("calibrated (default): tracking + features + pose-compensated SVC + filter", timed(geometric.analyze, frames))
+    show("calibrated (default): tracking + features + pose-compensated SVC + filter", timed(geometric.analyze, frames),
+         "calibrated_ms", "calibrated analysis while tracking: two FaceMesh crops, features, visibility, "
+         "pose-compensated per-user SVC, filter")
+    one_cal = ExpressionAnalyzer(tracker=FaceTracker(crop_shifts=ONE_CROP), classifier=geometric.classifier)
+    show("calibrated, one crop", timed(one_cal.analyze, frames), "calibrated_one_crop_ms",
+         "as calibrated_ms with one FaceMesh crop a frame (timing only: the calibration is the two-crop one)")
     user = ExpressionAnalyzer(tracker=FaceTracker(), classifier=UserClassifier(
         neutral, X[keep], y[keep], appearance=net[keep], head_pose=head_pose[keep]))
-    show("calibrated --with-network: ... + network + SVC + filter", timed(user.analyze, frames))
+    show("calibrated --with-network: ... + network + SVC + filter", timed(user.analyze, frames),
+         "calibrated_with_network_ms", "as calibrated_ms, the SVC also reading the network (--with-network)")
 
 
 if __name__ == "__main__":

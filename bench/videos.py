@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+import figures
 from common import VIDEOS, one_thread, report, segment_labels, track_video
 
 NEUTRAL_FRAMES = {VIDEOS[0]: slice(0, 1), VIDEOS[1]: slice(228, 248)}
@@ -91,8 +92,11 @@ def main():
                                      head_pose=head[train])
                 predicted = np.array(classes)[clf.predict_proba(X[test], None if A is None else A[test], head[test])
                                               .argmax(axis=1)]
-                report(f"per-user SVC ({kind}, C={clf.C:g}), split '{name}': train {len(train)} / test "
-                       f"{len(test)} [{video}]", labels[test], predicted, classes)
+                balanced = report(f"per-user SVC ({kind}, C={clf.C:g}), split '{name}': train {len(train)} / test "
+                                  f"{len(test)} [{video}]", labels[test], predicted, classes)
+                figures.value(f"{video.split('_640')[0]}_{name.split()[0]}_{kind.split()[0]}", balanced,
+                              "balanced accuracy", f"per-user SVC ({kind}) calibrated on this person's own frames, "
+                              f"split '{name}' of {video}, raw per frame")
                 every = np.arange(len(labels))     # the filter runs over the whole clip, scored on the test frames
                 smoothed = filtered_labels(clf.predict_proba(X[every], None if A is None else A[every], head[every]),
                                            seen)

@@ -1,0 +1,55 @@
+"""Run one benchmark script as run_all.py asks: pinned to one CPU, BLAS and OpenMP on one thread.
+
+    python bench/pinned.py SCRIPT [ARGS...]        # normally started by bench/run_all.py
+
+The thread-count variables (OMP/OPENBLAS/MKL/NUMEXPR_NUM_THREADS) are set by run_all in this process's
+environment, so they hold before numpy loads. Here, before the script runs: ``os.sched_setaffinity`` to
+``$EA_BENCH_CPU`` (when set), numpy and scipy imported and ``threadpoolctl`` limited to one thread (when
+``$EA_BENCH_ONE_THREAD`` is 1); what was obtained (the affinity, each thread pool's size) is recorded as
+the run's meta data, so RESULTS.md shows the pinning that held, not the one asked for.
+"""
+
+from __future__ import annotations
+
+import os
+import runpy
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+
+def pin() -> dict:
+    """Apply the affinity and thread limits; return what holds afterwards."""
+    cpu = os.environ.get("EA_BENCH_CPU")
+    if cpu is not None:
+        os.sched_setaffinity(0, {int(cpu)})
+    info = {"affinity": sorted(os.sched_getaffinity(0))}
+    import numpy  # noqa: F401  (load the BLAS numpy and scipy carry, so threadpoolctl sees them)
+    import scipy.linalg  # noqa: F401
+
+    try:
+        from threadpoolctl import threadpool_info, threadpool_limits
+    except ImportError:
+        info["thread_pools"] = "threadpoolctl missing"
+        return info
+    if os.environ.get("EA_BENCH_ONE_THREAD") == "1":
+        pin.limiter = threadpool_limits(limits=1)        # kept for the process's life
+    info["thread_pools"] = [f"{p['internal_api']} {p.get('version')}: {p['num_threads']} thread(s)"
+                            for p in threadpool_info()]
+    return info
+
+
+def main() -> None:
+    script = Path(sys.argv[1]).resolve()
+    sys.path.insert(0, str(HERE))
+    import figures
+
+    figures.meta(**pin())
+    sys.argv = [str(script), *sys.argv[2:]]
+    sys.path.insert(0, str(script.parent))
+    runpy.run_path(str(script), run_name="__main__")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,391 @@
+"""Run every benchmark (or some), each in its own process, and write bench/RESULTS.md and bench/results.json.
+
+    .venv/blender45/bin/python bench/run_all.py                  # every benchmark in BENCHMARKS
+    .venv/blender45/bin/python bench/run_all.py --only speed deform
+    .venv/blender45/bin/python bench/run_all.py --quick          # fewer repeats and shorter runs (development)
+    .venv/blender45/bin/python bench/run_all.py --list
+    .venv/blender45/bin/python bench/run_all.py --compare A.json B.json   # is B within A's stated spread?
+
+Each benchmark runs as a child process (``bench/pinned.py SCRIPT ARGS``) ``repeats`` times. Where its
+claims say one core, the child gets OMP/OPENBLAS/MKL/NUMEXPR_NUM_THREADS=1 in its environment (set before
+numpy loads), ``os.sched_setaffinity`` to one CPU and a threadpoolctl limit of one thread. Benchmarks hand
+their figures over through ``bench/figures.py`` (one JSON line each); per-frame samples become a median and
+a p95 per run, and over the runs the median of those, with the lowest and highest run as the spread.
+Then bench/readme_table.py rewrites the README's table from results.json.
+
+A benchmark whose script is not in the tree (yet) is skipped with a note; add a row to BENCHMARKS to
+register a new one (``python`` names the environment: ``blender45`` or ``blender53`` under .venv).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+BENCH = ROOT / "bench"
+RESULTS_MD = BENCH / "RESULTS.md"
+RESULTS_JSON = BENCH / "results.json"
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS",
+                    "VECLIB_MAXIMUM_THREADS")
+
+
+@dataclass(frozen=True)
+class Benchmark:
+    """One registered benchmark: how run_all starts it and how often."""
+
+    name: str
+    script: str                         # under bench/
+    args: tuple = ()
+    quick_args: tuple | None = None     # replaces ``args`` with --quick
+    repeats: int = 3                    # separate processes; deterministic figures need 1
+    one_core: bool = True               # its claims say one core: pin it
+    python: str = "blender45"
+    timeout: int = 900                  # seconds per process
+    note: str = ""
+    env: dict = field(default_factory=dict)
+
+
+# The registry. Order is run order. Deterministic benchmarks (accuracies) run once; timings three times.
+BENCHMARKS = (
+    Benchmark("speed", "speed.py", ("--repeats", "4"), ("--repeats", "1"),
+              note="per-frame analysis at 640x480 (smile video padded), every stage"),
+    Benchmark("deform", "deform_speed.py", ("--no-follow",), ("--no-follow", "--sizes", "4k", "17k"), repeats=2,
+              note="thin-shell basis at 4k-70k vertices against libigl and Blender's modifiers"),
+    Benchmark("follow", "deform_speed.py", ("--follow-only",), repeats=2,
+              note="accessories following the face: ours against Surface Deform, with the mhclo ground truth"),
+    Benchmark("animation", "animation_speed.py", (), ("--repeats", "1", "--no-bake"),
+              note="per-frame step + apply + depsgraph in the bpy module; bake of the 472-frame sample"),
+    Benchmark("setup", "setup_speed.py", (), ("--heads", "default"),
+              note="Avatar Set-up on the default avatar and on heads made from it by code"),
+    Benchmark("occlusion", "occlusion.py", ("--videos",), repeats=2,
+              note="face-visibility confidence on the two videos, and its per-frame cost"),
+    Benchmark("photos", "photos.py", repeats=1, one_core=False, note="person-independent expression on photos"),
+    Benchmark("videos", "videos.py", repeats=1, one_core=False, note="per-user expression on the two videos"),
+    Benchmark("avatar_sessions", "avatar_sessions.py", ("--seed", "0"), repeats=1, one_core=False, timeout=3600,
+              note="per-user expression on avatar renders (seed 0; renders cached in build/avatar_renders)"),
+    Benchmark("jitter", "jitter.py", repeats=1, one_core=False, note="landmark jitter and One Euro lag"),
+    Benchmark("robustness", "robustness.py", repeats=1, one_core=False, note="faces found under stress"),
+    Benchmark("templates", "templates.py", repeats=1, one_core=False, note="emotional-template alignment"),
+    Benchmark("accessory_truth", "accessory_truth.py", repeats=1, one_core=False,
+              note="accessory registration against MakeHuman's own fit"),
+    Benchmark("accessories", "accessories_speed.py", ("--reps", "2"), ("--reps", "1"), repeats=1,
+              note="Add Default Accessories, one BLAS thread against default threads"),
+    Benchmark("live_latency", "live_latency.py", ("--seconds", "30"), ("--seconds", "10"), repeats=1,
+              note="live mode end to end in the bpy module (30 s)"),
+    Benchmark("real_blender", "real_blender.py", repeats=1, one_core=False,
+              note="figures of the last real-Blender scenario run (build/real_blender/report.json)"),
+    # being written by other engineers: picked up once their scripts exist
+    Benchmark("accessory_registration", "accessory_registration.py", repeats=1, one_core=False,
+              note="accessory registration (another engineer's)"),
+    Benchmark("recognition_photos", "recognition_photos.py", repeats=1, one_core=False,
+              note="recognition (another engineer's)"),
+)
+# Registered but left out of a run without --only (too long for every run; listed in RESULTS.md as such).
+NOT_BY_DEFAULT = {"avatar_renders": "avatar_renders.py", "live_memory": "live_memory.py"}
+
+
+def discovered_extra() -> list[Benchmark]:
+    """bench/recognition_*.py scripts not in the registry yet: run once, unpinned, with a note."""
+    known = {b.script for b in BENCHMARKS} | set(NOT_BY_DEFAULT.values())
+    return [Benchmark(p.stem, p.name, repeats=1, one_core=False, note="discovered (not in the registry)")
+            for p in sorted(BENCH.glob("recognition_*.py")) if p.name not in known]
+
+
+# -- the machine ----------------------------------------------------------------------------------------
+def cpu_model() -> str:
+    for line in Path("/proc/cpuinfo").read_text().splitlines():
+        if line.startswith("model name"):
+            return line.split(":", 1)[1].strip()
+    return platform.processor() or "unknown"
+
+
+def loadavg() -> list[float]:
+    return [round(x, 2) for x in os.getloadavg()]
+
+
+def git_commit() -> str:
+    def git(*args):
+        return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+
+    dirty = git("status", "--porcelain", "--untracked-files=no")
+    return git("rev-parse", "--short=10", "HEAD") + (" (with uncommitted changes)" if dirty else "")
+
+
+def versions(python: Path) -> dict:
+    """Versions of python, numpy, scipy, OpenCV, bpy in one environment (asked of that interpreter)."""
+    code = ("import json, sys, numpy, scipy\n"
+            "v = {'python': sys.version.split()[0], 'numpy': numpy.__version__, 'scipy': scipy.__version__}\n"
+            "try:\n import cv2; v['opencv'] = cv2.__version__\nexcept Exception: pass\n"
+            "try:\n import bpy; v['bpy'] = bpy.app.version_string\nexcept Exception: pass\n"
+            "print(json.dumps(v)); sys.stdout.flush()\nimport os; os._exit(0)\n")
+    out = subprocess.run([str(python), "-c", code], capture_output=True, text=True, timeout=120)
+    lines = [line for line in out.stdout.splitlines() if line.startswith("{")]
+    return json.loads(lines[-1]) if lines else {"error": out.stderr[-300:]}
+
+
+def machine(pythons: set[Path], cpu: int) -> dict:
+    return {"host": platform.node(), "cpu_model": cpu_model(), "cpus": os.cpu_count(),
+            "pinned_cpu": cpu, "os": platform.platform(),
+            "date_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+            "git_commit": git_commit(), "loadavg_start": loadavg(),
+            "versions": {str(p.relative_to(ROOT)) if p.is_relative_to(ROOT) else str(p): versions(p)
+                         for p in sorted(pythons)}}
+
+
+# -- running ------------------------------------------------------------------------------------------
+def interpreter(bench: Benchmark) -> Path:
+    return ROOT / ".venv" / bench.python / "bin" / "python"
+
+
+def child_env(bench: Benchmark, figures_path: Path, cpu: int) -> dict:
+    env = dict(os.environ, EA_BENCH_FIGURES=str(figures_path), PYTHONUNBUFFERED="1", **bench.env)
+    env.setdefault("EMOTIONAL_AVATAR_SHARED", str(ROOT.parent / "shared"))
+    if bench.one_core:
+        env.update({v: "1" for v in THREAD_VARIABLES}, EA_BENCH_CPU=str(cpu), EA_BENCH_ONE_THREAD="1")
+    return env
+
+
+def run_once(bench: Benchmark, args: tuple, cpu: int, log) -> tuple[list[dict], float, int]:
+    """One process: (figure rows, seconds, exit code); its output goes to ``log``."""
+    with tempfile.NamedTemporaryFile("r", suffix=".jsonl", delete=False) as handle:
+        path = Path(handle.name)
+    command = [str(interpreter(bench)), str(BENCH / "pinned.py"), str(BENCH / bench.script), *args]
+    start = time.perf_counter()
+    try:
+        code = subprocess.run(command, cwd=ROOT, env=child_env(bench, path, cpu), stdout=log,
+                              stderr=subprocess.STDOUT, timeout=bench.timeout).returncode
+    except subprocess.TimeoutExpired:
+        code = -9
+    seconds = time.perf_counter() - start
+    rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    path.unlink()
+    return rows, seconds, code
+
+
+def command_line(bench: Benchmark) -> str:
+    """How a reader re-runs this one benchmark (the README's command column)."""
+    return f"bench/run_all.py --only {bench.name}"
+
+
+def run_benchmark(bench: Benchmark, quick: bool, cpu: int, logs: Path) -> dict:
+    """Every repeat of one benchmark, aggregated."""
+    args = bench.quick_args if quick and bench.quick_args is not None else bench.args
+    repeats = 1 if quick else bench.repeats
+    entry = {"script": f"bench/{bench.script}", "args": list(args), "repeats": repeats, "one_core": bench.one_core,
+             "python": bench.python, "note": bench.note, "command": command_line(bench)}
+    if not (BENCH / bench.script).exists():
+        print(f"[{bench.name}] skipped: bench/{bench.script} is not in the tree", flush=True)
+        return {**entry, "status": "missing"}
+    if not interpreter(bench).exists():
+        print(f"[{bench.name}] skipped: no .venv/{bench.python}", flush=True)
+        return {**entry, "status": "no environment"}
+    runs, metas, seconds, codes = [], [], [], []
+    with (logs / f"{bench.name}.log").open("w") as log:
+        for r in range(repeats):
+            print(f"[{bench.name}] run {r + 1}/{repeats} ...", end=" ", flush=True)
+            rows, s, code = run_once(bench, args, cpu, log)
+            print(f"{s:.0f} s, exit {code}, {sum('key' in x for x in rows)} figures", flush=True)
+            runs.append([x for x in rows if "key" in x])
+            metas += [x["meta"] for x in rows if "meta" in x]
+            seconds.append(round(s, 1))
+            codes.append(code)
+    status = "ok" if all(c == 0 for c in codes) else f"exit codes {codes}"
+    return {**entry, "status": status, "seconds": seconds, "pinning": metas[0] if metas else None,
+            "log": str((logs / f"{bench.name}.log").relative_to(ROOT)) if logs.is_relative_to(ROOT) else None,
+            "figures": aggregate(runs)}
+
+
+# -- aggregation --------------------------------------------------------------------------------------
+def aggregate(runs: list[list[dict]]) -> dict:
+    """Per figure key: the median over runs of each run's median (and p95), with the lowest and highest run."""
+    keys = list(dict.fromkeys(row["key"] for rows in runs for row in rows))
+    out = {}
+    for key in keys:
+        rows = [row for rows in runs for row in rows if row["key"] == key]
+        first = rows[0]
+        figure = {"unit": first["unit"], "what": first["what"], "runs": len(rows)}
+        if "samples" in first:
+            medians = [float(np.median(r["samples"])) for r in rows]
+            p95s = [float(np.percentile(r["samples"], 95)) for r in rows]
+            figure.update(kind="samples", n_per_run=len(first["samples"]), **spread("median", medians),
+                          **spread("p95", p95s))
+        else:
+            figure.update(kind="value", **spread("median", [float(r["value"]) for r in rows]))
+        out[key] = figure
+    return out
+
+
+def spread(name: str, values: list[float]) -> dict:
+    return {name: statistics.median(values), f"{name}_low": min(values), f"{name}_high": max(values),
+            f"{name}_runs": values}
+
+
+# -- RESULTS.md -----------------------------------------------------------------------------------------
+def number(x: float) -> str:
+    """Three significant digits, no exponent for everyday sizes."""
+    if x == 0:
+        return "0"
+    digits = max(0, 2 - int(np.floor(np.log10(abs(x)))))
+    return f"{x:.{min(digits, 6)}f}"
+
+
+def figure_text(f: dict) -> str:
+    def part(name):
+        text = f"{number(f[name])} {f['unit']}"
+        if f["runs"] > 1:
+            text += f" (runs {number(f[name + '_low'])}-{number(f[name + '_high'])})"
+        return text
+
+    if f["kind"] == "samples":
+        return f"median {part('median')}; p95 {part('p95')}; {f['n_per_run']} samples a run"
+    return part("median")
+
+
+def results_markdown(results: dict) -> str:
+    m = results["machine"]
+    lines = ["# Benchmark results", "",
+             "Written by `bench/run_all.py` (do not edit by hand); `bench/results.json` holds the same figures.",
+             "The README's performance table is generated from that file by `bench/readme_table.py`.", "",
+             f"- date: {m['date_utc']}; git commit: {m['git_commit']}; mode: {results['mode']}",
+             f"- machine: {m['host']}, {m['cpu_model']}, {m['cpus']} CPUs, {m['os']}",
+             f"- load average (1, 5, 15 min) at the start: {m['loadavg_start']}, at the end: {m['loadavg_end']} "
+             "(the machine is shared with other engineers' jobs: spreads are run-to-run on a busy machine)",
+             f"- pinned benchmarks: CPU {m['pinned_cpu']}, {', '.join(THREAD_VARIABLES)}=1, threadpoolctl 1 thread",
+             f"- whole run: {results['seconds'] / 60:.1f} min"]
+    for env, v in m["versions"].items():
+        lines.append(f"- `{env}`: " + ", ".join(f"{k} {x}" for k, x in v.items()))
+    lines += ["", "Spread: each run is a separate process; a figure is the median over runs of each run's median "
+              "(or p95), and \"runs a-b\" gives the lowest and highest run.", ""]
+    for name, b in results["benchmarks"].items():
+        lines += bench_markdown(name, b)
+    if results.get("not_run"):
+        lines += ["## Not run by default", ""]
+        lines += [f"- `{name}` (`bench/{script}`): `bench/run_all.py --only {name}`" for name, script in
+                  results["not_run"].items()]
+    return "\n".join(lines) + "\n"
+
+
+def bench_markdown(name: str, b: dict) -> list[str]:
+    lines = [f"## {name}: {b['note']}", "", f"`{b['command']}` (runs `{' '.join([b['script'], *b['args']])}`)"]
+    if b["status"] in ("missing", "no environment"):
+        return lines + ["", f"Skipped: {b['status']}.", ""]
+    pin = b.get("pinning") or {}
+    lines[-1] += (f"; {b['repeats']} run(s) of {', '.join(f'{s:.0f}' for s in b['seconds'])} s; status {b['status']}; "
+                  + (f"pinned to CPU {pin.get('affinity')}, thread pools: {'; '.join(pin.get('thread_pools', []))}"
+                     if b["one_core"] else f"not pinned (affinity {pin.get('affinity')})"))
+    lines += ["", "| figure | value | what it includes |", "|---|---|---|"]
+    for key, f in b.get("figures", {}).items():
+        lines.append(f"| `{key}` | {figure_text(f)} | {f['what']} |")
+    if not b.get("figures"):
+        lines.append("| (none recorded: the script prints only; see its log) | | |")
+    return lines + [""]
+
+
+# -- comparison of two runs -----------------------------------------------------------------------------
+def compare(a_path: Path, b_path: Path) -> int:
+    """Print each figure of run B against run A's stated spread; return how many fall outside it."""
+    a, b = (json.loads(Path(p).read_text()) for p in (a_path, b_path))
+    outside = 0
+    print(f"A: {a['machine']['date_utc']} load {a['machine']['loadavg_start']}; "
+          f"B: {b['machine']['date_utc']} load {b['machine']['loadavg_start']}")
+    for name, bench in a["benchmarks"].items():
+        other = b["benchmarks"].get(name, {}).get("figures", {})
+        for key, fa in bench.get("figures", {}).items():
+            fb = other.get(key)
+            if fb is None:
+                print(f"  {key:<44} only in A")
+                continue
+            inside = fa["median_low"] <= fb["median"] <= fa["median_high"]
+            near = abs(fb["median"] - fa["median"]) <= 0.05 * abs(fa["median"])
+            outside += not (inside or near)
+            verdict = "within A's runs" if inside else ("within 5%" if near else "OUTSIDE")
+            print(f"  {key:<44} A {number(fa['median'])} ({number(fa['median_low'])}-{number(fa['median_high'])}) "
+                  f"B {number(fb['median'])} {fa['unit']:<4} {verdict}")
+    print(f"{outside} figure(s) outside both A's spread and 5%")
+    return outside
+
+
+# -- main -----------------------------------------------------------------------------------------------
+def selected(only: list[str] | None) -> list[Benchmark]:
+    everything = list(BENCHMARKS) + discovered_extra()
+    extra = {name: Benchmark(name, script, repeats=1) for name, script in NOT_BY_DEFAULT.items()}
+    if not only:
+        return everything
+    by_name = {b.name: b for b in everything} | extra
+    unknown = [n for n in only if n not in by_name]
+    if unknown:
+        sys.exit(f"unknown benchmark(s) {unknown}; known: {sorted(by_name)}")
+    return [by_name[n] for n in only]
+
+
+def merge_previous(results: dict, path: Path) -> dict:
+    """With --only, keep the other benchmarks' entries of the previous results.json (marked as such)."""
+    if not path.exists():
+        return results
+    previous = json.loads(path.read_text())
+    for name, entry in previous.get("benchmarks", {}).items():
+        if name not in results["benchmarks"]:
+            results["benchmarks"][name] = {**entry, "note": entry.get("note", "")
+                                           + f" [from the run of {previous['machine']['date_utc']}]"}
+    return results
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", nargs="+", metavar="NAME", help="run these benchmarks only (see --list)")
+    parser.add_argument("--quick", action="store_true", help="one run each, shorter arguments (development)")
+    parser.add_argument("--cpu", type=int, default=max(os.sched_getaffinity(0)), help="the CPU pinned runs use")
+    parser.add_argument("--out", type=Path, default=RESULTS_JSON, help="results.json to write (RESULTS.md beside)")
+    parser.add_argument("--no-readme", action="store_true", help="do not rewrite the README's table")
+    parser.add_argument("--list", action="store_true")
+    parser.add_argument("--compare", nargs=2, type=Path, metavar=("A", "B"))
+    args = parser.parse_args(argv)
+    if args.compare:
+        return 1 if compare(*args.compare) else 0
+    benches = selected(args.only)
+    if args.list:
+        for b in benches:
+            print(f"{b.name:<24} bench/{b.script:<28} {'present' if (BENCH / b.script).exists() else 'missing'}  "
+                  f"{b.note}")
+        return 0
+    logs = args.out.parent / "logs"
+    logs.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    results = {"mode": "quick" if args.quick else "full",
+               "machine": machine({interpreter(b) for b in benches if interpreter(b).exists()}, args.cpu),
+               "benchmarks": {}}
+    for bench in benches:
+        results["benchmarks"][bench.name] = run_benchmark(bench, args.quick, args.cpu, logs)
+    results["machine"]["loadavg_end"] = loadavg()
+    results["seconds"] = round(time.perf_counter() - start, 1)
+    results["not_run"] = {} if args.only else NOT_BY_DEFAULT
+    if args.only:
+        results = merge_previous(results, args.out)
+    args.out.write_text(json.dumps(results, indent=1) + "\n")
+    markdown = args.out.with_name("RESULTS.md") if args.out.name == "results.json" else args.out.with_suffix(".md")
+    markdown.write_text(results_markdown(results))
+    print(f"wrote {args.out} ({results['seconds'] / 60:.1f} min)")
+    if not args.no_readme and args.out.resolve() == RESULTS_JSON:
+        import readme_table
+
+        readme_table.write(results)
+        print("README.md performance table rewritten from it")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(BENCH))
+    sys.exit(main())
