@@ -22,6 +22,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "bench"))
+
+import figures  # noqa: E402
 
 
 def _spin(stop) -> None:
@@ -68,6 +71,9 @@ def main(argv=None) -> int:
         for label, limit in (("one BLAS thread", one_thread), ("default threads", contextlib.nullcontext)):
             basis.one_blas_thread = limit
             seconds = time_accessories(args.reps)
+            figures.value("one_thread_s" if limit is one_thread else "default_threads_s", statistics.median(seconds),
+                          "s", f"Add Default Accessories on the set-up default avatar, the basis solve with {label}, "
+                          f"median of {len(seconds)}" + (f", {args.busy} BLAS processes meanwhile" if args.busy else ""))
             print(f"Add Default Accessories, {label}{f', {args.busy} BLAS processes meanwhile' if args.busy else ''}: "
                   f"median {statistics.median(seconds):.2f} s (runs: {', '.join(f'{s:.2f}' for s in seconds)})")
     finally:

@@ -146,6 +146,8 @@ def main():
         print(f"  expressions at 60-80%: {np.mean(predicted[expr & (weak < 0.8)] == truth[expr & (weak < 0.8)]):.3f}; "
               f"at 80-100%: {np.mean(predicted[weak >= 0.8] == truth[weak >= 0.8]):.3f}")
 
+    if args.sessions < 2:
+        return 0                       # no other session to test a calibration in
     truth, predicted = [], []
     for a in range(args.sessions):
         for b in range(args.sessions):

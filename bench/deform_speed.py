@@ -415,6 +415,8 @@ def print_following() -> None:
     for name, n, t, err, bt, berr, bound, motion, ct, ld in time_following():
         figures.value(f"{name}_ours_ms", 1e3 * t, "ms", f"ours: B_acc S u for the {name} accessory ({n} vertices) "
                       "on the 4.3k head cut, median of 200")
+        figures.value(f"{name}_composed_ms", 1e3 * ct, "ms", f"ours as live mode runs it: the composed map "
+                      f"B_acc S B from the 100 face handles to the {name} accessory, median of 200")
         figures.value(f"{name}_surface_ms", 1e3 * bt, "ms", f"Surface Deform after its bind, {name} on the head cut, "
                       "depsgraph evaluation, median of 20")
         figures.value(f"{name}_ours_error_mean", err.mean(), "dm", f"ours against the mhclo-driven {name}")

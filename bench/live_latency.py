@@ -176,9 +176,24 @@ def main() -> int:
                   memory[-1][1] - warm[0][1] <= 5.0}
     figures["checks"] = checks
     print(json.dumps(figures, indent=1))
+    hand_over(figures)
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=1))
     return 0 if all(checks.values()) else 1
+
+
+def hand_over(result: dict) -> None:
+    """The headline figures to bench/run_all.py (bench/figures.py)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import figures as bench_figures
+
+    what = (f"live mode in the bpy module over {result['seconds']:.0f} s, a {result['video_fps']:.0f} fps video as "
+            "the camera, modal() called every 1/60 s")
+    for name, label in (("latency_ms", "capture of a frame -> its result applied to the mesh"),
+                        ("tick_ms", "main-thread work per timer event"),
+                        ("depsgraph_update_ms", "view_layer.update() after an applied frame")):
+        for q in ("median", "p95"):
+            bench_figures.value(f"{name.replace('_ms', '')}_{q}", result[name][q], "ms", f"{label}, {q}; {what}")
 
 
 if __name__ == "__main__":

@@ -48,7 +48,14 @@ def main() -> None:
     figures.meta(**pin())
     sys.argv = [str(script), *sys.argv[2:]]
     sys.path.insert(0, str(script.parent))
-    runpy.run_path(str(script), run_name="__main__")
+    code = 0
+    try:
+        runpy.run_path(str(script), run_name="__main__")
+    except SystemExit as stop:
+        code = stop.code if isinstance(stop.code, int) else (0 if stop.code is None else 1)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)           # the bpy 4.5 module can hang in its static destructors at exit (README, developers)
 
 
 if __name__ == "__main__":

@@ -72,55 +72,80 @@ class Table:
         return figure(self.r, bench, key)
 
     def command(self, bench: str) -> str:
-        return f"`{self.r['benchmarks'][bench]['command']}`"
+        """The run_all command of ``bench`` as results.json states it (the formula, if the bench is absent)."""
+        return f"`{self.r['benchmarks'].get(bench, {}).get('command', f'bench/run_all.py --only {bench}')}`"
 
     def row(self, what: str, text: str, *benches: str) -> str:
         return f"| {what} | {text} | {', '.join(self.command(b) for b in benches)} |"
 
     def main_rows(self) -> list[str]:
-        f, row = self.f, self.row
-        cal, uncal = f("speed", "calibrated_ms"), f("speed", "uncalibrated_ms")
-        one_u, one_c = f("speed", "uncalibrated_one_crop_ms"), f("speed", "calibrated_one_crop_ms")
-        frame, deps = f("animation", "frame_ms"), f("animation", "depsgraph_ms")
-        setup = [(k, f("setup", f"{k}_seconds"), f("setup", f"{k}_vertices")) for k in
-                 ("default", "remeshed", "subdivided", "reshaped") if f"{k}_seconds" in
-                 self.r["benchmarks"]["setup"]["figures"]]
+        """The first table: one row per claim; a claim whose figures are missing says so."""
+        rows = []
+        for what, benches, make in self.claims():
+            try:
+                rows.append(self.row(what, make(), *benches))
+            except Missing as exc:
+                rows.append(self.row(what, f"not in this run ({exc.args[0]} missing)", *benches))
+        return rows
+
+    def setup_heads(self) -> list[str]:
+        figures = self.r["benchmarks"].get("setup", {}).get("figures", {})
+        return [k for k in ("default", "remeshed", "subdivided", "reshaped") if f"{k}_vertices" in figures]
+
+    def setup_text(self) -> str:
+        parts = []
+        for k in self.setup_heads():
+            n = self.f("setup", f"{k}_vertices")["median"]
+            t = self.r["benchmarks"]["setup"]["figures"].get(f"{k}_seconds")
+            parts.append(f"{k} ({n:.0f} vertices) {runs(t) + ' s' if t else 'failed'}")
+        if not parts:
+            raise Missing("setup.default_seconds")
+        return "; ".join(parts)
+
+    def claims(self) -> list[tuple]:
+        """(what the claim includes, its benchmarks, a function giving the figure's text)."""
+        f = self.f
         return [
-            row("analysis per frame while tracking, 640x480, one core pinned, calibrated (two FaceMesh crops, "
-                "features, visibility, pose-compensated SVC, filter)", f"{timing(cal)} ({fps(cal)})", "speed"),
-            row("... uncalibrated (the expression network classifies)", f"{timing(uncal)} ({fps(uncal)})", "speed"),
-            row("... one FaceMesh crop a frame (*Precise Landmarks* off, `--one-crop`): uncalibrated / calibrated",
-                f"{runs(one_u)} / {runs(one_c)} ms median", "speed"),
-            row("person-independent expression, 197 in-the-wild photos of ~190 people (the network; FACS rules)",
-                f"balanced accuracy {runs(f('photos', 'network_muxspace'), digits=3)} "
-                f"(rules: {runs(f('photos', 'rules_muxspace'), digits=3)})", "photos"),
-            row("per-user expression, held-out half of each video, raw per frame (geometry, the default): "
-                "smile / crying-laughing", f"{runs(f('videos', 'smile_neutral_halves_geometry'), digits=3)} / "
-                f"{runs(f('videos', 'sad_to_happy_halves_geometry'), digits=3)} balanced accuracy", "videos"),
-            row("per-user expression on avatar renders, calibrated and tested within one session (one light, pose "
-                "±20°, intensity 60–100%), draw 0; calibrated on small turns, tested on large",
-                f"{runs(f('avatar_sessions', 'seed0_alternate'), digits=3)}; "
-                f"{runs(f('avatar_sessions', 'seed0_small_to_large_turns'), digits=3)}", "avatar_sessions"),
-            row("per-frame in the bpy module, default avatar + 4 accessories, one core: driver step + apply + "
-                "depsgraph evaluation of the face and every accessory", f"{timing(frame)}, of which the depsgraph "
-                f"{runs(deps)} ms median", "animation"),
-            row("bake of the 640x360 sample (472 frames: decode, analysis, driver, keys), uncalibrated, one core",
-                f"{runs(f('animation', 'bake_fps_mirror0'), digits=0)} video frames/s", "animation"),
-            row("Avatar Set-up (face render, landmarks, 100 handles ray-cast, basis, keys), one core: "
-                + ", ".join(f"{k} head ({n['median']:.0f} vertices)" for k, _, n in setup),
-                " / ".join(f"{runs(s)} s" for _, s, _ in setup), "setup"),
-            row("face-visibility confidence (hand over the face), 640x360: hand frames flagged / free frames "
-                "flagged (2 videos); cost per frame, one core",
-                f"{100 * f('occlusion', 'hand_frames_flagged')['median']:.1f}% / "
-                f"{100 * f('occlusion', 'free_frames_flagged_sad')['median']:.1f}%; {timing(f('occlusion', 'update_ms'))}",
-                "occlusion"),
+            ("analysis per frame while tracking, 640x480, one core pinned, calibrated (two FaceMesh crops, "
+             "features, visibility, pose-compensated SVC, filter)", ("speed",),
+             lambda: f"{timing(f('speed', 'calibrated_ms'))} ({fps(f('speed', 'calibrated_ms'))})"),
+            ("... uncalibrated (the expression network classifies)", ("speed",),
+             lambda: f"{timing(f('speed', 'uncalibrated_ms'))} ({fps(f('speed', 'uncalibrated_ms'))})"),
+            ("... one FaceMesh crop a frame (*Precise Landmarks* off, `--one-crop`): uncalibrated / calibrated",
+             ("speed",), lambda: f"{runs(f('speed', 'uncalibrated_one_crop_ms'))} / "
+                                 f"{runs(f('speed', 'calibrated_one_crop_ms'))} ms median"),
+            ("person-independent expression, 197 in-the-wild photos of ~190 people (the network; FACS rules)",
+             ("photos",), lambda: f"balanced accuracy {runs(f('photos', 'network_muxspace'), digits=3)} "
+                                  f"(rules: {runs(f('photos', 'rules_muxspace'), digits=3)})"),
+            ("per-user expression, held-out half of each video, raw per frame (geometry, the default): "
+             "smile / crying-laughing", ("videos",),
+             lambda: f"{runs(f('videos', 'smile_neutral_halves_geometry'), digits=3)} / "
+                     f"{runs(f('videos', 'sad_to_happy_halves_geometry'), digits=3)} balanced accuracy"),
+            ("per-user expression on avatar renders, calibrated and tested within one session (one light, pose "
+             "±20°, intensity 60–100%), draw 0, its Workbench session (50 test renders); calibrated on small turns, "
+             "tested on large",
+             ("avatar_sessions",), lambda: f"{runs(f('avatar_sessions', 'seed0_alternate'), digits=3)}; "
+                                           f"{runs(f('avatar_sessions', 'seed0_small_to_large_turns'), digits=3)}"),
+            ("per frame in the bpy module, default avatar + 4 accessories, one core: driver step + apply + "
+             "depsgraph evaluation of the face and every accessory", ("animation",),
+             lambda: f"{timing(f('animation', 'frame_ms'))}, of which the depsgraph "
+                     f"{runs(f('animation', 'depsgraph_ms'))} ms median"),
+            ("bake of the 640x360 sample (472 frames: decode, analysis, driver, keys), uncalibrated, one core",
+             ("animation",), lambda: f"{runs(f('animation', 'bake_fps_mirror0'), digits=0)} video frames/s"),
+            ("Avatar Set-up (face render, landmarks, 100 handles ray-cast, basis, keys), one core, on the default "
+             "head and heads made from it by code (`bench/setup_speed.py`)", ("setup",), self.setup_text),
+            ("face-visibility confidence (hand over the face), 640x360: hand frames flagged / free frames "
+             "flagged (crying-laughing video); cost per frame, one core", ("occlusion",),
+             lambda: f"{100 * f('occlusion', 'hand_frames_flagged')['median']:.1f}% / "
+                     f"{100 * f('occlusion', 'free_frames_flagged_sad')['median']:.1f}%; "
+                     f"{timing(f('occlusion', 'update_ms'))}"),
         ]
 
     def deform_rows(self) -> list[str]:
         f = self.f
         rows = []
         for s in SIZES:
-            if f"{s}_frame_ms" not in self.r["benchmarks"]["deform"]["figures"]:
+            if f"{s}_frame_ms" not in self.r["benchmarks"].get("deform", {}).get("figures", {}):
                 continue
             ratio = lambda k: f"{runs(f('deform', f'{s}_ratio_{k}'))}x"   # noqa: E731
             rows.append(
@@ -137,8 +162,8 @@ class Table:
             "made by code from the MakeHuman head; ks = 0 so libigl solves the same problem). Ratios are the other "
             "method's time over ours in the same run (>1: ours is faster). The floor is the bytes of B over the "
             f"measured single-core read bandwidth ({runs(bw)} GB/s). libigl with `W` precomputed does the same "
-            "product as `B · u_H`, so its speed should match ours: float64 `W` reads twice the bytes, float32 "
-            "matches. Laplacian Deform solves another, soft-constrained problem; Surface Deform binds the mesh to "
+            "product as `B · u_H`, so in float32 its speed should match ours (a ratio near 1); libigl's own float64 "
+            "`W` reads twice the bytes. Laplacian Deform solves another, soft-constrained problem; Surface Deform binds the mesh to "
             "its own coarse cut (it follows a cage, it does not solve the handles' problem).", "",
             "| vertices | set-up (ours) | `B · u_H` (ours) | bandwidth floor | libigl `W · u`, float64 / float32 "
             "| re-solve from scratch (`igl.harmonic`) | ours in Blender: product + key write + depsgraph "
@@ -151,9 +176,11 @@ class Table:
             if f"{name}_ours_ms" not in self.r["benchmarks"].get("follow", {}).get("figures", {}):
                 continue
             rows.append(self.row(
-                f"accessory following the face (MakeHuman's {name} on the 4.3k head cut, face units applied): ours "
-                "`B_acc S u` / Surface Deform after bind (depsgraph); mean error against MakeHuman's own fit",
-                f"{runs(f('follow', f'{name}_ours_ms'), digits=3)} / {runs(f('follow', f'{name}_surface_ms'))} ms; "
+                f"accessory following the face (MakeHuman's {name} on the 4.3k head cut, face units applied), one "
+                "core: ours, the composed map `B_acc S B` from the handles (live mode) / ours `B_acc S u` / Surface "
+                "Deform after bind (depsgraph); mean error against MakeHuman's own fit, ours / Surface Deform",
+                f"{runs(f('follow', f'{name}_composed_ms'), digits=3)} / {runs(f('follow', f'{name}_ours_ms'), digits=3)}"
+                f" / {runs(f('follow', f'{name}_surface_ms'))} ms; "
                 f"{runs(f('follow', f'{name}_ours_error_mean'), digits=4)} / "
                 f"{runs(f('follow', f'{name}_surface_error_mean'), digits=4)} dm", "follow"))
         return rows
@@ -194,13 +221,21 @@ def block(results: dict) -> str:
     lines = [BEGIN,
              f"Made by `bench/run_all.py` on {m['date_utc']} (commit {m['git_commit'].split()[0]}, {m['cpu_model']}, "
              f"{m['cpus']} cores shared with other jobs: load average {m['loadavg_start'][0]:.1f} at the start, "
-             f"{m['loadavg_end'][0]:.1f} at the end). A figure is the median over separate runs, with the lowest "
+             f"{m['loadavg_end'][0]:.1f} at the end; the whole run took {results['seconds'] / 60:.0f} min). A figure is the median over separate runs, with the lowest "
              "and highest run where there were several; `bench/RESULTS.md` has every figure, the versions and "
              "what each includes. \"One core\": the benchmark ran pinned to one CPU (`sched_setaffinity`), "
              "with BLAS and OpenMP on one thread.", "",
              "| what | figure | command |", "|---|---|---|", *t.main_rows(), *t.follow_rows(), "",
-             *t.deform_table(), "", *t.real_blender_table(), END]
+             *section(t.deform_table, "deform"), "", *section(t.real_blender_table, "real_blender"), END]
     return "\n".join(lines)
+
+
+def section(make, bench: str) -> list[str]:
+    """``make()``'s lines, or one line saying the benchmark's figures are not in this run."""
+    try:
+        return make()
+    except Missing as exc:
+        return [f"(The `{bench}` table: not in this run, {exc.args[0]} missing; `bench/run_all.py --only {bench}`.)"]
 
 
 def replace_block(text: str, new_block: str) -> str:

@@ -60,7 +60,7 @@ class Benchmark:
 
 # The registry. Order is run order. Deterministic benchmarks (accuracies) run once; timings three times.
 BENCHMARKS = (
-    Benchmark("speed", "speed.py", ("--repeats", "4"), ("--repeats", "1"),
+    Benchmark("speed", "speed.py", ("--repeats", "2"), ("--repeats", "1"),
               note="per-frame analysis at 640x480 (smile video padded), every stage"),
     Benchmark("deform", "deform_speed.py", ("--no-follow",), ("--no-follow", "--sizes", "4k", "17k"), repeats=2,
               note="thin-shell basis at 4k-70k vertices against libigl and Blender's modifiers"),
@@ -74,17 +74,19 @@ BENCHMARKS = (
               note="face-visibility confidence on the two videos, and its per-frame cost"),
     Benchmark("photos", "photos.py", repeats=1, one_core=False, note="person-independent expression on photos"),
     Benchmark("videos", "videos.py", repeats=1, one_core=False, note="per-user expression on the two videos"),
-    Benchmark("avatar_sessions", "avatar_sessions.py", ("--seed", "0"), repeats=1, one_core=False, timeout=3600,
-              note="per-user expression on avatar renders (seed 0; renders cached in build/avatar_renders)"),
     Benchmark("jitter", "jitter.py", repeats=1, one_core=False, note="landmark jitter and One Euro lag"),
     Benchmark("robustness", "robustness.py", repeats=1, one_core=False, note="faces found under stress"),
     Benchmark("templates", "templates.py", repeats=1, one_core=False, note="emotional-template alignment"),
     Benchmark("accessory_truth", "accessory_truth.py", repeats=1, one_core=False,
               note="accessory registration against MakeHuman's own fit"),
-    Benchmark("accessories", "accessories_speed.py", ("--reps", "2"), ("--reps", "1"), repeats=1,
-              note="Add Default Accessories, one BLAS thread against default threads"),
-    Benchmark("live_latency", "live_latency.py", ("--seconds", "30"), ("--seconds", "10"), repeats=1,
-              note="live mode end to end in the bpy module (30 s)"),
+    Benchmark("accessories", "accessories_speed.py", ("--reps", "2"), ("--reps", "1"), repeats=1, one_core=False,
+              note="Add Default Accessories, one BLAS thread against default threads (not pinned: it compares them)"),
+    Benchmark("live_latency", "live_latency.py", ("--seconds", "30"), ("--seconds", "10"), repeats=1, one_core=False,
+              note="live mode end to end in the bpy module (30 s; not pinned: capture and analysis run on a worker)"),
+    Benchmark("avatar_sessions", "avatar_sessions.py", ("--seed", "0", "--sessions", "1"), repeats=1, one_core=False,
+              timeout=3600, note="per-user expression on avatar renders: draw 0, its first session (Workbench, "
+              "100 renders, cached in build/avatar_renders; the four sessions' Cycles renders take over an hour on "
+              "this shared machine: `bench/avatar_sessions.py --seed 0` by hand)"),
     Benchmark("real_blender", "real_blender.py", repeats=1, one_core=False,
               note="figures of the last real-Blender scenario run (build/real_blender/report.json)"),
     # being written by other engineers: picked up once their scripts exist
@@ -203,9 +205,19 @@ def run_benchmark(bench: Benchmark, quick: bool, cpu: int, logs: Path) -> dict:
             seconds.append(round(s, 1))
             codes.append(code)
     status = "ok" if all(c == 0 for c in codes) else f"exit codes {codes}"
+    printed = printed_lines(logs / f"{bench.name}.log")
     return {**entry, "status": status, "seconds": seconds, "pinning": metas[0] if metas else None,
             "log": str((logs / f"{bench.name}.log").relative_to(ROOT)) if logs.is_relative_to(ROOT) else None,
-            "figures": aggregate(runs)}
+            "figures": aggregate(runs), "printed": printed if not any(runs) or status != "ok" else []}
+
+
+NOISE = ("Read ", "Saved:", "Time:", "Fra:", "EGL Error", "Info:", "Blender quit", "Warning:", "Color management")
+
+
+def printed_lines(log: Path, keep: int = 80) -> list[str]:
+    """The benchmark's own printed lines (Blender's chatter left out), the last ``keep`` of them."""
+    lines = [line.rstrip() for line in log.read_text(errors="replace").splitlines()]
+    return [line for line in lines if line.strip() and not line.lstrip().startswith(NOISE)][-keep:]
 
 
 # -- aggregation --------------------------------------------------------------------------------------
@@ -290,7 +302,8 @@ def bench_markdown(name: str, b: dict) -> list[str]:
     for key, f in b.get("figures", {}).items():
         lines.append(f"| `{key}` | {figure_text(f)} | {f['what']} |")
     if not b.get("figures"):
-        lines.append("| (none recorded: the script prints only; see its log) | | |")
+        lines.append("| (none handed over: the script only prints; its output follows) | | |")
+        lines += ["", "```", *b.get("printed", []), "```"]
     return lines + [""]
 
 
