@@ -224,10 +224,16 @@ def block(results: dict) -> str:
              f"{m['loadavg_end'][0]:.1f} at the end; the whole run took {results['seconds'] / 60:.0f} min). A figure is the median over separate runs, with the lowest "
              "and highest run where there were several; `bench/RESULTS.md` has every figure, the versions and "
              "what each includes. \"One core\": the benchmark ran pinned to one CPU (`sched_setaffinity`), "
-             "with BLAS and OpenMP on one thread.", "",
+             "with BLAS and OpenMP on one thread." + reruns(results), "",
              "| what | figure | command |", "|---|---|---|", *t.main_rows(), *t.follow_rows(), "",
              *section(t.deform_table, "deform"), "", *section(t.real_blender_table, "real_blender"), END]
     return "\n".join(lines)
+
+
+def reruns(results: dict) -> str:
+    """A sentence naming benchmarks re-run alone after the full run, if any."""
+    done = [f"{', '.join(r['benchmarks'])} ({r['date_utc']})" for r in results.get("reruns", [])]
+    return f" Re-run alone afterwards: {'; '.join(done)}." if done else ""
 
 
 def section(make, bench: str) -> list[str]:

@@ -277,6 +277,9 @@ def results_markdown(results: dict) -> str:
              "(the machine is shared with other engineers' jobs: spreads are run-to-run on a busy machine)",
              f"- pinned benchmarks: CPU {m['pinned_cpu']}, {', '.join(THREAD_VARIABLES)}=1, threadpoolctl 1 thread",
              f"- whole run: {results['seconds'] / 60:.1f} min"]
+    for rerun in results.get("reruns", []):
+        lines.append(f"- re-run alone afterwards: {', '.join(rerun['benchmarks'])} on {rerun['date_utc']} (commit "
+                     f"{rerun['git_commit']}, load {rerun['loadavg_start']} -> {rerun['loadavg_end']})")
     for env, v in m["versions"].items():
         lines.append(f"- `{env}`: " + ", ".join(f"{k} {x}" for k, x in v.items()))
     lines += ["", "Spread: each run is a separate process; a figure is the median over runs of each run's median "
@@ -345,15 +348,19 @@ def selected(only: list[str] | None) -> list[Benchmark]:
 
 
 def merge_previous(results: dict, path: Path) -> dict:
-    """With --only, keep the other benchmarks' entries of the previous results.json (marked as such)."""
+    """With --only, re-run benchmarks replace theirs in the previous results.json, which keeps its machine and
+    mode; each re-run is listed (date, commit, load) and its benchmarks say so in their note."""
     if not path.exists():
         return results
     previous = json.loads(path.read_text())
-    for name, entry in previous.get("benchmarks", {}).items():
-        if name not in results["benchmarks"]:
-            results["benchmarks"][name] = {**entry, "note": entry.get("note", "")
-                                           + f" [from the run of {previous['machine']['date_utc']}]"}
-    return results
+    m = results["machine"]
+    stamp = f" [re-run alone on {m['date_utc']}, commit {m['git_commit']}, load {m['loadavg_start']}]"
+    for name, entry in results["benchmarks"].items():
+        previous["benchmarks"][name] = {**entry, "note": entry["note"] + stamp}
+    previous.setdefault("reruns", []).append({"benchmarks": list(results["benchmarks"]), "date_utc": m["date_utc"],
+                                              "git_commit": m["git_commit"], "loadavg_start": m["loadavg_start"],
+                                              "loadavg_end": m["loadavg_end"], "seconds": results["seconds"]})
+    return previous
 
 
 def main(argv=None) -> int:

@@ -94,7 +94,7 @@ def main():
                                               .argmax(axis=1)]
                 balanced = report(f"per-user SVC ({kind}, C={clf.C:g}), split '{name}': train {len(train)} / test "
                                   f"{len(test)} [{video}]", labels[test], predicted, classes)
-                figures.value(f"{video.split('_640')[0]}_{name.split()[0]}_{kind.split()[0]}", balanced,
+                figures.value(f"{video.split('_640')[0]}_{name}_{'geometry' if A is None else 'with_network'}", balanced,
                               "balanced accuracy", f"per-user SVC ({kind}) calibrated on this person's own frames, "
                               f"split '{name}' of {video}, raw per frame")
                 every = np.arange(len(labels))     # the filter runs over the whole clip, scored on the test frames
