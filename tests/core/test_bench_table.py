@@ -24,9 +24,11 @@ def test_each_row_names_the_run_all_command_of_its_benchmark():
     results = readme_table.load()
     for name, bench in results["benchmarks"].items():
         assert bench["command"] == f"bench/run_all.py --only {name}"
-    rows = [line for line in readme_table.block(results).splitlines() if line.startswith("| ") and "---" not in line]
-    table_rows = [r for r in rows if r.count("|") == 4 and not r.startswith("| what")]
-    assert table_rows and all("bench/run_all.py --only" in r for r in table_rows)
+    lines = readme_table.block(results).splitlines()
+    first = lines.index("| what | figure | command |") + 2
+    table_rows = lines[first:lines.index("", first)]          # the main table, up to its blank line
+    assert table_rows and all(r.rstrip(" |").endswith("`") and "bench/run_all.py --only" in r.split(" | ")[-1]
+                              for r in table_rows)
 
 
 def test_results_come_from_a_full_run_of_the_registry():
