@@ -224,7 +224,9 @@ def block(results: dict) -> str:
              f"{m['loadavg_end'][0]:.1f} at the end; the whole run took {results['seconds'] / 60:.0f} min). A figure is the median over separate runs, with the lowest "
              "and highest run where there were several; `bench/RESULTS.md` has every figure, the versions and "
              "what each includes. \"One core\": the benchmark ran pinned to one CPU (`sched_setaffinity`), "
-             "with BLAS and OpenMP on one thread." + reruns(results), "",
+             "with BLAS and OpenMP on one thread. Spreads are between the runs of one session: at another load "
+             "the same machine moves the timings further (`bench/REPRODUCTION.md` compares two sessions), so "
+             "compare a ratio, measured in one process, rather than two timings." + reruns(results), "",
              "| what | figure | command |", "|---|---|---|", *t.main_rows(), *t.follow_rows(), "",
              *section(t.deform_table, "deform"), "", *section(t.real_blender_table, "real_blender"), END]
     return "\n".join(lines)

@@ -315,8 +315,11 @@ def compare(a_path: Path, b_path: Path) -> int:
     """Print each figure of run B against run A's stated spread; return how many fall outside it."""
     a, b = (json.loads(Path(p).read_text()) for p in (a_path, b_path))
     outside = 0
-    print(f"A: {a['machine']['date_utc']} load {a['machine']['loadavg_start']}; "
-          f"B: {b['machine']['date_utc']} load {b['machine']['loadavg_start']}")
+    for label, r in (("A", a), ("B", b)):
+        m = r["machine"]
+        print(f"{label}: {m['date_utc']}, commit {m['git_commit']}, {r['seconds'] / 60:.1f} min, load average "
+              f"{m['loadavg_start']} at the start, {m['loadavg_end']} at the end")
+    print("verdict: B's median within the lowest-highest run of A, else within 5% of A's median, else OUTSIDE")
     for name, bench in a["benchmarks"].items():
         other = b["benchmarks"].get(name, {}).get("figures", {})
         for key, fa in bench.get("figures", {}).items():
