@@ -2,7 +2,7 @@
 
     .venv/blender45/bin/python bench/run_all.py                  # every benchmark in BENCHMARKS
     .venv/blender45/bin/python bench/run_all.py --only speed deform
-    .venv/blender45/bin/python bench/run_all.py --quick          # fewer repeats and shorter runs (development)
+    .venv/blender45/bin/python bench/run_all.py --quick          # fewer repeats, shorter runs -> build/bench_quick/
     .venv/blender45/bin/python bench/run_all.py --list
     .venv/blender45/bin/python bench/run_all.py --compare A.json B.json   # is B within A's stated spread?
 
@@ -38,6 +38,7 @@ ROOT = Path(__file__).resolve().parent.parent
 BENCH = ROOT / "bench"
 RESULTS_MD = BENCH / "RESULTS.md"
 RESULTS_JSON = BENCH / "results.json"
+QUICK_JSON = ROOT / "build" / "bench_quick" / "results.json"
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS",
                     "VECLIB_MAXIMUM_THREADS")
 
@@ -371,13 +372,15 @@ def main(argv=None) -> int:
     parser.add_argument("--only", nargs="+", metavar="NAME", help="run these benchmarks only (see --list)")
     parser.add_argument("--quick", action="store_true", help="one run each, shorter arguments (development)")
     parser.add_argument("--cpu", type=int, default=max(os.sched_getaffinity(0)), help="the CPU pinned runs use")
-    parser.add_argument("--out", type=Path, default=RESULTS_JSON, help="results.json to write (RESULTS.md beside)")
+    parser.add_argument("--out", type=Path, help="results.json to write, RESULTS.md beside it (default "
+                        "bench/results.json; with --quick build/bench_quick/results.json, never the figures of record)")
     parser.add_argument("--no-readme", action="store_true", help="do not rewrite the README's table")
     parser.add_argument("--list", action="store_true")
     parser.add_argument("--compare", nargs=2, type=Path, metavar=("A", "B"))
     args = parser.parse_args(argv)
     if args.compare:
         return 1 if compare(*args.compare) else 0
+    args.out = args.out or (QUICK_JSON if args.quick else RESULTS_JSON)
     benches = selected(args.only)
     if args.list:
         for b in benches:
@@ -385,7 +388,7 @@ def main(argv=None) -> int:
                   f"{b.note}")
         return 0
     logs = args.out.parent / "logs"
-    logs.mkdir(parents=True, exist_ok=True)
+    logs.mkdir(parents=True, exist_ok=True)        # bench/logs is git-ignored
     start = time.perf_counter()
     results = {"mode": "quick" if args.quick else "full",
                "machine": machine({interpreter(b) for b in benches if interpreter(b).exists()}, args.cpu),
