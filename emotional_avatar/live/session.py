@@ -111,6 +111,7 @@ class LiveSession:
         self.analyzer = None
         self.capture: LatestFrameCapture | None = None
         self._stamped: StampedSource | None = None
+        self._released = False
         self._result: LiveResult | None = None
         self._taken = 0
         self._preview: tuple[np.ndarray, tuple[int, int]] | None = None
@@ -155,8 +156,10 @@ class LiveSession:
     def _release(self) -> None:
         """Release the capture (or the bare source) once, whichever thread gets here first."""
         with self._lock:
+            if self._released:
+                return
+            self._released = True
             capture, stamped = self.capture, self._stamped
-            self.capture, self._stamped = None, None
         if capture is not None:
             capture.stop()
         elif stamped is not None:
