@@ -19,7 +19,7 @@ from mathutils import Matrix, Vector
 from ..emotional_avatar.errors import AvatarError
 from .accessories import add_default_accessories
 from .avatar import add_default_avatar
-from .materials import LIP_MATERIAL, MOUTH_MATERIAL
+from .materials import MOUTH_MATERIAL
 from .preview import add_camera_and_lights, configure_render, world_bounds
 from .rig import write_accessory_keys_for
 
@@ -83,7 +83,7 @@ class ExpressionStudio:
         # skin's colour when Workbench rendered one colour for everything; kept so, as before), not the mouth
         self.skin_materials = [m for o in (self.head, *self.head.children) if o not in self.accessories
                                for m in o.data.materials
-                               if m is not None and not m.name.startswith((MOUTH_MATERIAL, LIP_MATERIAL))]
+                               if m is not None and not m.name.startswith(MOUTH_MATERIAL)]
         low, high = world_bounds(self.head)
         height = high.z - low.z
         # the head turns about the top of the neck, not its bounding-box centre

@@ -86,6 +86,10 @@ def test_the_open_mouth_is_dark_inside(ext, empty_scene):
 
 def test_the_lips_read_in_the_solid_viewport(ext, empty_scene):
     """The lips have a slot of their own: a lip colour in the solid view, where materials show only that."""
+    from pathlib import Path
+
+    import cv2
+
     from emotional_avatar.cli.blender_layer import import_blender_module
 
     assert bpy.ops.avatar.add_default_avatar() == {'FINISHED'}
@@ -104,11 +108,14 @@ def test_the_lips_read_in_the_solid_viewport(ext, empty_scene):
     mouth_centre = centres[index == 1].mean(axis=0)
     assert np.abs(on_lips - mouth_centre).max(axis=0)[1] < 0.4                    # within 4 cm up and down
     assert np.ptp(on_lips[:, 0]) > 0.35                                            # corner to corner
-    studio = import_blender_module("operators.expression_render").ExpressionStudio("workbench", 256)
-    try:
-        image = studio.render().astype(float)                                      # RGB, material colours
-    finally:
-        studio.close()
+    preview = import_blender_module("operators.preview")
+    scene = bpy.context.scene
+    preview.add_camera_and_lights(scene, head)
+    preview.configure_render(scene, "workbench", (256, 256), 1)
+    scene.display.shading.color_type = 'MATERIAL'                                  # as the solid viewport
+    path = str(Path(bpy.app.tempdir or "/tmp") / "ea_lips_test.png")
+    preview.render_png(scene, path)
+    image = cv2.cvtColor(cv2.imread(path), cv2.COLOR_BGR2RGB).astype(float)
     redness = image[..., 0] - (image[..., 1] + image[..., 2]) / 2
     face = redness[64:192, 64:192]
     assert np.percentile(face, 99.5) > np.median(face) + 15                        # the lips stand out

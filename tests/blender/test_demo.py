@@ -41,7 +41,8 @@ def test_demo_bakes_the_sample_and_renders_a_contact_sheet(tmp_path):
     assert len(lines) < 30 and not any("Sample" in line or "Fra:" in line for line in lines), lines
     for figure in ("avatar set up (", "frames/s", "stages: ", "labels: ", "rendered ", "contact_sheet.png  "):
         assert figure in result.stdout, figure
-    assert "Sample" in (tmp_path / "blender.log").read_text()
+    log = (tmp_path / "blender.log").read_text()                # Blender 4.5 and 5.x word their logs apart
+    assert "Saved:" in log and "contact_sheet" not in result.stderr
     sheet = cv2.imread(str(tmp_path / "contact_sheet.png"))
     assert sheet is not None and sheet.shape[0] == 240 and sheet.std() > 10     # one row: 2 frames + renders
 
