@@ -73,23 +73,39 @@ def default_accessory_options(face: bpy.types.Object, face_mesh: PolyMesh) -> di
     return {"eyebrows": {"brow_landmarks": brow_landmarks_from_handles(face_mesh.vertices, handles)}}
 
 
+PARALLEL_ACCESSORIES = 2           # workers making default accessories (this machine's and most laptops' cores)
+
+
+def _make_default_accessory(name: str, face_mesh: PolyMesh, options: dict):
+    """One default accessory made for ``face_mesh`` and registered on it: (accessory, registration). Pure."""
+    from ..emotional_avatar.accessories.default import DEFAULT_ACCESSORIES
+
+    accessory = DEFAULT_ACCESSORIES[name](face_mesh, **options)
+    reg = register_accessory(face_mesh, accessory.mesh, st=(accessory.st_accessory, accessory.st_face),
+                             ld=accessory.ld, ks=accessory.ks, kb=accessory.kb)
+    return accessory, reg
+
+
 def add_default_accessories(face: bpy.types.Object, names=DEFAULT_ACCESSORY_NAMES,
                             progress=lambda done: None) -> list[bpy.types.Object]:
     """Make the default beard / moustache / topknot / eyebrows for ``face``, register and bind them.
 
     ``progress(done)`` is called after each accessory's registration (for the window manager's bar).
     """
-    from ..emotional_avatar.accessories.default import DEFAULT_ACCESSORIES
+    from concurrent.futures import ThreadPoolExecutor
+
+    from ..emotional_avatar.deform.basis import one_blas_thread
 
     face_mesh = polymesh_from_mesh(face.data)
     options = default_accessory_options(face, face_mesh)
     made = []
-    for name in names:                      # compute everything first: a failure adds nothing
-        accessory = DEFAULT_ACCESSORIES[name](face_mesh, **options.get(name, {}))
-        reg = register_accessory(face_mesh, accessory.mesh, st=(accessory.st_accessory, accessory.st_face),
-                                 ld=accessory.ld, ks=accessory.ks, kb=accessory.kb)
-        made.append((accessory, reg))
-        progress(len(made))
+    # compute everything first (a failure adds nothing), the accessories side by side: their sparse
+    # factorisations and solves release the GIL, and BLAS on one thread each keeps two from fighting
+    with one_blas_thread(), ThreadPoolExecutor(max_workers=PARALLEL_ACCESSORIES) as pool:
+        jobs = [pool.submit(_make_default_accessory, name, face_mesh, options.get(name, {})) for name in names]
+        for job in jobs:
+            made.append(job.result())
+            progress(len(made))
     stored = [_store(face, f"{face.name} {a.name.title()}", reg.vertices, a.mesh, reg.binding, a.colour)
               for a, reg in made]
     for obj, (_, reg) in zip(stored, made):
