@@ -47,31 +47,29 @@ def write_keys(id_data: bpy.types.ID, data_path: str, frames: np.ndarray, values
     return fcurve
 
 
-def fcurves_of(id_data: bpy.types.ID) -> list:
-    """The fcurves animating ``id_data`` (its action's, or its slot's channelbag in 4.4+ layered actions)."""
+def _fcurve_collection(id_data: bpy.types.ID):
+    """The collection holding ``id_data``'s fcurves (its action's, or its slot's channelbag in 4.4+
+    layered actions), or None without animation."""
     anim = id_data.animation_data
     if anim is None or anim.action is None:
-        return []
+        return None
     action = anim.action
     if getattr(action, "is_action_layered", False) or not hasattr(action, "fcurves"):
         from bpy_extras import anim_utils
 
         channelbag = anim_utils.action_get_channelbag_for_slot(action, anim.action_slot)
-        return list(channelbag.fcurves) if channelbag is not None else []
-    return list(action.fcurves)
+        return channelbag.fcurves if channelbag is not None else None
+    return action.fcurves
+
+
+def fcurves_of(id_data: bpy.types.ID) -> list:
+    """The fcurves animating ``id_data``."""
+    collection = _fcurve_collection(id_data)
+    return list(collection) if collection is not None else []
 
 
 def remove_fcurves(id_data: bpy.types.ID, fcurves) -> None:
     """Remove ``fcurves`` (from ``fcurves_of(id_data)``) from ``id_data``'s animation."""
-    anim = id_data.animation_data
-    if anim is None or anim.action is None or not fcurves:
-        return
-    action = anim.action
-    if getattr(action, "is_action_layered", False) or not hasattr(action, "fcurves"):
-        from bpy_extras import anim_utils
-
-        owner = anim_utils.action_get_channelbag_for_slot(action, anim.action_slot).fcurves
-    else:
-        owner = action.fcurves
-    for fcurve in fcurves:
-        owner.remove(fcurve)
+    collection = _fcurve_collection(id_data)
+    for fcurve in fcurves if collection is not None else ():
+        collection.remove(fcurve)
