@@ -23,8 +23,9 @@ MARGIN = 0.15
 MAX_DEPTH = 1.2
 
 
-def _ray_hits(origins: np.ndarray, directions: np.ndarray, p: np.ndarray, max_depth: float) -> np.ndarray:
-    """Whether each ray (origins, directions (m, 3)) meets a triangle of ``p`` (t, 3, 3) within the depth.
+def ray_hits_within(origins: np.ndarray, directions: np.ndarray, p: np.ndarray, max_depth: float,
+                    min_depth: float = 1e-4) -> np.ndarray:
+    """Whether each ray (origins, directions (m, 3)) meets a triangle of ``p`` (t, 3, 3) between the depths.
 
     Any wall counts, not only the nearest (``handles.raycast`` keeps the nearest hit, and a ray through a
     shared edge can round the other way there: the bag's polygons were chosen with this test).
@@ -41,7 +42,7 @@ def _ray_hits(origins: np.ndarray, directions: np.ndarray, p: np.ndarray, max_de
         q = np.cross(s, e1)
         v = f * (q @ d)
         t = f * np.einsum("ij,ij->i", e2, q)
-        hit[i] = np.any(ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 1e-4) & (t < max_depth))
+        hit[i] = np.any(ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > min_depth) & (t < max_depth))
     return hit
 
 
@@ -56,7 +57,7 @@ def mouth_interior(mesh: PolyMesh, low: np.ndarray, high: np.ndarray, margin: fl
     near = np.any(inside_box[triangles], axis=1)                    # only walls near the mouth can close it
     inner = np.zeros(len(v), bool)
     start = v[candidates] + 1e-3 * normals[candidates]
-    inner[candidates] = _ray_hits(start, normals[candidates], v[triangles[near]], max_depth)
+    inner[candidates] = ray_hits_within(start, normals[candidates], v[triangles[near]], max_depth)
     return np.logical_and.reduceat(inner[mesh.corner_verts], mesh.loop_starts)
 
 

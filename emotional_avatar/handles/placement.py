@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -11,6 +11,7 @@ from ..errors import AvatarError
 from .camera import PinholeCamera
 from .layout import HANDLE_LANDMARKS
 from .raycast import raycast
+from .refine import refine_handles
 
 #: refuse the placement when more handle rays than this miss the mesh (the face was not really found)
 MAX_MISS_FRACTION = 0.1
@@ -24,14 +25,17 @@ class HandlePlacement:
 
     vertices    : (100,) unique vertex index of each handle.
     hit_points  : (100, 3) surface point the landmark's ray hit (or the closest point to the ray on a miss).
-    snap_error  : (100,) distance from the hit point to the chosen vertex, in mesh units.
+    snap_error  : (100,) distance from the hit point to the chosen vertex, in mesh units (large where a
+                  lip handle was moved off the mouth's inside onto its lip).
     missed      : (100,) bool, True where the ray missed the mesh.
+    corrections : what ``refine.refine_handles`` found (a mouth opening, mirror symmetry).
     """
 
     vertices: np.ndarray
     hit_points: np.ndarray
     snap_error: np.ndarray
     missed: np.ndarray
+    corrections: dict = field(default_factory=dict)
 
     @property
     def landmarks(self) -> np.ndarray:
@@ -42,8 +46,9 @@ def place_handles(landmarks_px: np.ndarray, camera: PinholeCamera, vertices: np.
                   triangles: np.ndarray) -> HandlePlacement:
     """Cast the handle landmarks (468 x >=2 image pixels of a render) onto the mesh.
 
-    ``camera`` must be the render's camera expressed in the mesh's own frame. Each hit snaps to
-    the nearest vertex not already taken, so every handle is a distinct vertex.
+    ``camera`` must be the render's camera expressed in the mesh's own frame. The hits are corrected by
+    the mesh (``refine.py``: lip handles on their own lip, mirrored pairs on a symmetric mesh) and snap
+    to distinct vertices, nearest first.
     """
     landmarks_px = np.asarray(landmarks_px, dtype=np.float64)
     if landmarks_px.ndim != 2 or landmarks_px.shape[0] != 468:
@@ -56,8 +61,8 @@ def place_handles(landmarks_px: np.ndarray, camera: PinholeCamera, vertices: np.
                           "not found on it (is the face towards the camera?)")
     hits = np.einsum("rk,rkj->rj", bary, vertices[triangles[np.maximum(tri, 0)]])
     hits[missed] = _closest_to_rays(origins[missed], directions[missed], vertices)
-    chosen = snap_unique(hits, vertices)
-    return HandlePlacement(chosen, hits, np.linalg.norm(vertices[chosen] - hits, axis=1), missed)
+    chosen, corrections = refine_handles(hits, vertices, triangles, origins, directions)
+    return HandlePlacement(chosen, hits, np.linalg.norm(vertices[chosen] - hits, axis=1), missed, corrections)
 
 
 def _closest_to_rays(origins: np.ndarray, directions: np.ndarray, vertices: np.ndarray) -> np.ndarray:

@@ -1,0 +1,139 @@
+"""The mouth as the mesh draws it: the line where the lips part, its two arcs, and which skin is which lip.
+
+A camera ray through an inner-lip landmark passes close to where the lips meet, and on a mouth that is
+open even slightly it slips through the gap onto the mouth's inside (MakeHuman's mouth bag) or the back
+of the head. Pixels cannot tell upper from lower lip there; the mesh can:
+
+- seen from the camera that found the face, the lips' inner edge is where their surface turns away: an
+  **occluding contour** (edges between a triangle facing the camera and one facing away), or the mesh's
+  boundary where a mouth slit ends it;
+- the contour's **corners** are its extremes across the face; they split it into the upper and lower
+  **arcs** (two disjoint surface paths from corner to corner);
+- the skin facing the camera around it is **labelled** upper or lower lip by which arc is nearer along
+  that skin (the lips meet only at the corners, so a path from the lower lip to the upper goes round them).
+
+A closed-mouth mesh (lips joined into one smooth surface) has no such contour: ``find_mouth_opening``
+returns None.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components, dijkstra
+
+from ..deform.regions import edge_graph
+
+#: the mouth region: the inner-lip points' box grown by this fraction of the face height
+BOX_MARGIN = 0.12
+#: an inside normal meets the opposite wall within this fraction of the face height
+INSIDE_DEPTH = 0.6
+#: lips are labelled within this surface distance (fraction of the face height) of the opening
+LIP_REACH = 0.35
+
+
+@dataclass(frozen=True)
+class MouthOpening:
+    """The loop where the lips part, split at the corners (vertex indices, each arc corner to corner)."""
+
+    upper: np.ndarray          # (a,) the upper lip's inner edge, from the right corner to the left
+    lower: np.ndarray          # (b,) the lower lip's inner edge, from the right corner to the left
+    corners: np.ndarray        # (2,) right corner, left corner (subject's right: -lateral)
+    hidden: np.ndarray         # (n,) bool: vertices of no triangle facing the camera
+    lip: np.ndarray            # (n,) int8: +1 upper lip, -1 lower lip, 0 neither (outer skin near the mouth)
+
+
+def _contour_edges(V, F, front: np.ndarray, in_box: np.ndarray) -> np.ndarray:
+    """Edges (e, 2) in the box between a front- and a back-facing triangle, or on the mesh's boundary."""
+    edges = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    key = np.sort(edges, axis=1)
+    unique, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.ravel()
+    n_front = np.bincount(inverse, weights=np.tile(front, 3), minlength=len(unique))
+    turning = (n_front > 0) & (n_front < counts)
+    keep = (turning | (counts == 1)) & in_box[unique].all(axis=1)
+    return unique[keep]
+
+
+def _path(graph: sp.csr_matrix, start: int, end: int) -> np.ndarray | None:
+    """Shortest path (vertex indices) from ``start`` to ``end`` in ``graph``, or None."""
+    _, predecessors = dijkstra(graph, directed=False, indices=start, return_predecessors=True)
+    if predecessors[end] < 0:
+        return None
+    path = [end]
+    while path[-1] != start:
+        path.append(int(predecessors[path[-1]]))
+    return np.array(path[::-1], dtype=np.int64)
+
+
+def _arcs(V, edges: np.ndarray, lateral: np.ndarray):
+    """(arc, arc, corners) of one contour component: two disjoint paths between its lateral extremes."""
+    members = np.unique(edges)
+    s = V[members] @ lateral
+    right, left = int(members[np.argmin(s)]), int(members[np.argmax(s)])
+    graph = edge_graph(len(V), np.column_stack([edges, edges[:, 1]]), V)
+    first = _path(graph, right, left)
+    if first is None:
+        return None
+    cut = np.isin(edges, first[1:-1]).any(axis=1)
+    second = _path(edge_graph(len(V), np.column_stack([edges[~cut], edges[~cut][:, 1]]), V), right, left)
+    if second is None or len(second) < 3 or len(first) < 3:
+        return None
+    return first, second, np.array([right, left])
+
+
+def _label_lips(V, F, front, upper, lower, corners, reach, lateral, up) -> np.ndarray:
+    """+1 / -1 for skin facing the camera nearer (along that skin) the upper / lower arc, within ``reach``."""
+    graph = edge_graph(len(V), F[front], V)
+    sources = [np.setdiff1d(arc, corners) for arc in (upper, lower)]
+    dist = [dijkstra(graph, directed=False, indices=src, min_only=True, limit=reach) for src in sources]
+    label = np.zeros(len(V), dtype=np.int8)
+    near = np.minimum(*dist) <= reach
+    label[near & (dist[0] < dist[1])] = 1
+    label[near & (dist[1] < dist[0])] = -1
+    # beyond a corner both arcs are about as near: there the lip is the one above or below the corner
+    s, h = V @ lateral, V @ up
+    for corner, beyond in ((corners[0], s < s[corners[0]]), (corners[1], s > s[corners[1]])):
+        side = near & beyond
+        label[side] = np.where(h[side] >= h[corner], 1, -1)
+    return label
+
+
+def find_mouth_opening(V: np.ndarray, F: np.ndarray, lip_points: np.ndarray, lateral: np.ndarray,
+                       up: np.ndarray, face_height: float, camera: np.ndarray) -> MouthOpening | None:
+    """The opening between the lips framed by ``lip_points`` (k, 3; the outer lip line), or None on a
+    closed mouth. ``camera`` (3,) is where the face was seen from.
+
+    ``lateral`` points to the subject's left, ``up`` to the brows (unit vectors in the mesh's frame);
+    ``face_height`` (brows to chin, mesh units) scales every distance, so any unit works.
+    """
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    margin = BOX_MARGIN * face_height
+    low, high = lip_points.min(axis=0) - margin, lip_points.max(axis=0) + margin
+    in_box = np.all((V >= low) & (V <= high), axis=1)
+    normals = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    front = np.einsum("ij,ij->i", normals, np.asarray(camera, float) - V[F].mean(axis=1)) > 0
+    edges = _contour_edges(V, F, front, in_box)
+    if len(edges) == 0:
+        return None
+    _, labels = connected_components(edge_graph(len(V), np.column_stack([edges, edges[:, 1]])), directed=False)
+    centre, width = lip_points.mean(axis=0), np.ptp(lip_points @ lateral)
+    best = None
+    for label in np.unique(labels[edges[:, 0]]):
+        part = edges[labels[edges[:, 0]] == label]
+        points = V[np.unique(part)]
+        if not 0.5 * width < np.ptp(points @ lateral) < 1.3 * width:
+            continue              # a nostril's rim or a fold of the chin, not the lips
+        distance = np.linalg.norm(points.mean(axis=0) - centre)
+        if best is None or distance < best[0]:
+            best = (distance, part)
+    arcs = None if best is None else _arcs(V, best[1], lateral)
+    if arcs is None:
+        return None
+    one, other, corners = arcs
+    upper, lower = (one, other) if (V[one] @ up).mean() > (V[other] @ up).mean() else (other, one)
+    label = _label_lips(V, F, front, upper, lower, corners, LIP_REACH * face_height, lateral, up)
+    return MouthOpening(upper, lower, corners, ~np.isin(np.arange(len(V)), F[front]), label)

@@ -1,0 +1,199 @@
+"""Handle hits corrected by what the mesh knows: its mirror symmetry and its lips.
+
+FaceMesh on a render is a few pixels off, differently on each side, and a ray through an inner-lip
+landmark can slip between the lips. Left as they were, the default avatar's handles put one lower-lip
+point on the mouth bag and the two mouth corners 0.27 and 0.24 units from the middle: "EA happy" became a
+lopsided smirk with a dark hole under the lip. Here:
+
+1. **Lips.** Where the mesh has a mouth opening (``lips.find_mouth_opening``), the inner-lip handles go to
+   its arcs (the corners to the corners, upper points to the upper arc, lower to the lower), each at the
+   arc vertex nearest its landmark's ray; the outer-lip handles stay on the outer skin of their own lip.
+2. **Symmetry.** On a mirror-symmetric mesh (the plane is fitted to the handle pairs and checked on the
+   vertices), each pair's two targets are averaged through the mirror and the pair gets mirrored vertices;
+   a midline handle lies on the plane.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..errors import AvatarError
+from .layout import HANDLE_LANDMARKS, HANDLE_PARTS
+from .lips import MouthOpening, find_mouth_opening
+
+#: FaceMesh landmark mirror pairs among the handles (subject's right, left); the rest lie on the midline
+MIRROR_PAIRS = (
+    *zip(HANDLE_PARTS["right_brow"], HANDLE_PARTS["left_brow"]),
+    *zip(HANDLE_PARTS["right_eye"], HANDLE_PARTS["left_eye"]),
+    (98, 327), (61, 291), (185, 409), (40, 270), (39, 269), (37, 267), (146, 375), (91, 321), (181, 405),
+    (84, 314), (78, 308), (81, 311), (82, 312), (178, 402), (87, 317), (50, 280), (117, 346), (205, 425),
+    (67, 297), (54, 284), (162, 389), (234, 454), (132, 361), (172, 397), (150, 379), (176, 400),
+)
+MIDLINE = (168, 6, 195, 4, 1, 2, 0, 17, 13, 14, 10, 152)
+UPPER_INNER, LOWER_INNER, INNER_CORNERS = (82, 81, 13, 311, 312), (178, 87, 14, 317, 402), (78, 308)
+UPPER_OUTER = (185, 40, 39, 37, 0, 267, 269, 270, 409)
+LOWER_OUTER = (146, 91, 181, 84, 17, 314, 405, 321, 375)
+#: a mesh is mirror-symmetric when 95% of its vertices have a mirror image within this fraction of the face
+SYMMETRY_TOLERANCE = 0.01
+SYMMETRIC_SHARE = 0.95
+
+_ROW = {int(landmark): k for k, landmark in enumerate(HANDLE_LANDMARKS)}
+assert len(MIRROR_PAIRS) * 2 + len(MIDLINE) == len(HANDLE_LANDMARKS)
+assert set(np.ravel(MIRROR_PAIRS)) | set(MIDLINE) == set(_ROW)
+
+
+def rows(landmarks) -> np.ndarray:
+    """Handle rows (HANDLE_LANDMARKS order) of FaceMesh ``landmarks``."""
+    return np.array([_ROW[int(lm)] for lm in landmarks], dtype=np.int64)
+
+
+def face_axes(hits: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """(lateral to the subject's left, up, face height) from the handle hits (100, 3)."""
+    right, left = rows([p[0] for p in MIRROR_PAIRS]), rows([p[1] for p in MIRROR_PAIRS])
+    lateral = (hits[left] - hits[right]).sum(axis=0)
+    lateral /= np.linalg.norm(lateral)
+    up = hits[rows([10])[0]] - hits[rows([152])[0]]
+    height = float(np.linalg.norm(up))
+    up = up - (up @ lateral) * lateral
+    return lateral, up / np.linalg.norm(up), height
+
+
+def mirror_plane(hits: np.ndarray, lateral: np.ndarray, V: np.ndarray, face_height: float,
+                 iterations: int = 8) -> tuple[np.ndarray, float]:
+    """The plane ``x . normal = offset`` the face is mirrored in: from the handle pairs, then refined on
+    the face's vertices (each reflected point and its nearest vertex are a pair of the mesh's own)."""
+    right, left = rows([p[0] for p in MIRROR_PAIRS]), rows([p[1] for p in MIRROR_PAIRS])
+    normal = lateral
+    offset = float(np.median(((hits[left] + hits[right]) / 2) @ normal))
+    face = V[np.linalg.norm(V - hits.mean(axis=0), axis=1) < 0.8 * face_height]
+    tree = cKDTree(face)
+    for _ in range(iterations):
+        partner = face[tree.query(reflect(face, normal, offset))[1]]
+        apart = (face - partner) @ normal
+        use = np.abs(apart) > 0.05 * face_height
+        if use.sum() < 10:
+            break
+        step = (face[use] - partner[use]) * np.sign(apart[use])[:, None]
+        normal = step.sum(axis=0) / np.linalg.norm(step.sum(axis=0))
+        offset = float(np.median(((face[use] + partner[use]) / 2) @ normal))
+    return normal, offset
+
+
+def reflect(points: np.ndarray, lateral: np.ndarray, offset: float) -> np.ndarray:
+    return points - 2.0 * ((points @ lateral) - offset)[..., None] * lateral
+
+
+def is_mirror_symmetric(V: np.ndarray, lateral: np.ndarray, offset: float, face_height: float) -> bool:
+    """Whether the mesh's vertices map onto vertices through the plane (to SYMMETRY_TOLERANCE)."""
+    distance, _ = cKDTree(V).query(reflect(V, lateral, offset))
+    return bool(np.mean(distance < SYMMETRY_TOLERANCE * face_height) >= SYMMETRIC_SHARE)
+
+
+def _nearest_to_ray(candidates: np.ndarray, V: np.ndarray, origin: np.ndarray, direction: np.ndarray) -> int:
+    rel = V[candidates] - origin
+    along = rel @ direction
+    return int(candidates[np.argmin(np.linalg.norm(rel - along[:, None] * direction, axis=1))])
+
+
+def lip_targets(hits, V, origins, directions, opening: MouthOpening) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+    """Hits moved onto their own lip, and the vertices each lip handle may snap to (row -> candidates)."""
+    hits = hits.copy()
+    allowed: dict[int, np.ndarray] = {}
+    groups = ((UPPER_INNER, opening.upper[1:-1]), (LOWER_INNER, opening.lower[1:-1]),
+              (UPPER_OUTER, np.flatnonzero(opening.lip == 1)), (LOWER_OUTER, np.flatnonzero(opening.lip == -1)))
+    near = cKDTree(V).query(hits)[1]
+    for (landmarks, candidates), outer in zip(groups, (False, False, True, True)):
+        if len(candidates) == 0:
+            continue
+        for row in rows(landmarks):
+            if outer and np.isin(near[row], candidates):
+                allowed[int(row)] = candidates          # the ray found its own lip: the hit stands
+                continue
+            vertex = _nearest_to_ray(candidates, V, origins[row], directions[row])
+            hits[row] = V[vertex]
+            allowed[int(row)] = candidates
+    for row, corner in zip(rows(INNER_CORNERS), opening.corners):
+        hits[row] = V[corner]
+        allowed[int(row)] = np.array([corner])
+    return hits, allowed
+
+
+def symmetric_targets(hits: np.ndarray, lateral: np.ndarray, offset: float) -> np.ndarray:
+    """Each pair averaged through the mirror plane; midline points put on it."""
+    out = hits.copy()
+    for right, left in MIRROR_PAIRS:
+        r, l = _ROW[right], _ROW[left]
+        left_point = (hits[l] + reflect(hits[r], lateral, offset)) / 2
+        out[l], out[r] = left_point, reflect(left_point, lateral, offset)
+    mid = rows(MIDLINE)
+    out[mid] = hits[mid] - ((hits[mid] @ lateral) - offset)[:, None] * lateral
+    return out
+
+
+def choose_vertices(targets: np.ndarray, V: np.ndarray, allowed: dict[int, np.ndarray],
+                    mirror_of: np.ndarray | None = None, candidates_per_point: int = 8) -> np.ndarray:
+    """A distinct vertex per target, nearest first, within ``allowed[row]`` where given.
+
+    With ``mirror_of`` (each vertex's mirror image), the pairs are chosen together: the left handle's
+    vertex and its mirror for the right one, so the handles stay symmetric.
+    """
+    tree = cKDTree(V)
+    chosen = np.full(len(targets), -1, dtype=np.int64)
+    taken: set[int] = set()
+    partner = {}
+    if mirror_of is not None:
+        partner = {_ROW[l]: _ROW[r] for r, l in MIRROR_PAIRS}
+    order = np.argsort(tree.query(targets)[0])
+    skipped = set(partner.values())
+    for row in order:
+        row = int(row)
+        if row in skipped:
+            continue
+        pool = allowed.get(row)
+        if pool is not None:
+            near = pool[np.argsort(np.linalg.norm(V[pool] - targets[row], axis=1))]
+        else:
+            near = tree.query(targets[row], k=min(candidates_per_point * 4, len(V)))[1]
+        pick = next((int(v) for v in near if v not in taken
+                     and (row not in partner or int(mirror_of[v]) not in taken and mirror_of[v] != v)), None)
+        if pick is None:
+            raise AvatarError("the mesh is too coarse around the face for 100 distinct handle vertices")
+        chosen[row] = pick
+        taken.add(pick)
+        if row in partner:
+            chosen[partner[row]] = int(mirror_of[pick])
+            taken.add(int(mirror_of[pick]))
+    return chosen
+
+
+def _outer_lip_line(hits: np.ndarray, height: float) -> np.ndarray:
+    """The outer-lip hits, without those that went through the mouth (far from the others)."""
+    points = hits[rows((*UPPER_OUTER, *LOWER_OUTER, 61, 291))]
+    keep = np.linalg.norm(points - np.median(points, axis=0), axis=1) < 0.3 * height
+    return points[keep]
+
+
+def refine_handles(hits: np.ndarray, V: np.ndarray, F: np.ndarray, origins: np.ndarray,
+                   directions: np.ndarray) -> tuple[np.ndarray, dict]:
+    """Handle vertices (100,) from ray hits (100, 3), corrected at the lips and by symmetry, and a report."""
+    V = np.asarray(V, dtype=np.float64)
+    lateral, up, height = face_axes(hits)
+    opening = find_mouth_opening(V, F, _outer_lip_line(hits, height), lateral, up, height, origins.mean(axis=0))
+    allowed: dict[int, np.ndarray] = {}
+    if opening is not None:
+        hits, allowed = lip_targets(hits, V, origins, directions, opening)
+    lateral, offset = mirror_plane(hits, lateral, V, height)
+    mirror_of = None
+    if is_mirror_symmetric(V, lateral, offset, height):
+        hits = symmetric_targets(hits, lateral, offset)
+        mirror_of = cKDTree(V).query(reflect(V, lateral, offset))[1]
+        on_plane = np.flatnonzero(mirror_of == np.arange(len(V)))
+        for row in rows(MIDLINE):                 # a midline handle on a vertex that is its own mirror
+            pool = allowed.get(int(row), on_plane)
+            pool = np.intersect1d(pool, on_plane) if len(np.intersect1d(pool, on_plane)) else pool
+            allowed[int(row)] = pool
+    chosen = choose_vertices(hits, V, allowed, mirror_of)
+    report = {"mouth_opening": opening is not None, "mirror_symmetric": mirror_of is not None,
+              "opening_vertices": 0 if opening is None else len(opening.upper) + len(opening.lower) - 2}
+    return chosen, report
