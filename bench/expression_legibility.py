@@ -83,7 +83,7 @@ def close_up(rgb: np.ndarray, landmarks: np.ndarray) -> np.ndarray:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--accessories", default="default",
-                        help="'default' (all four), 'none', or a comma list of beard,moustache,topknot,eyebrows")
+                        help="'default' (Add Default Accessories' defaults: topknot, eyebrows), 'all', 'none', or a comma list of beard,moustache,topknot,eyebrows")
     parser.add_argument("--size", type=int, default=512)
     parser.add_argument("--samples", type=int, default=16)
     parser.add_argument("--weights", default="0.5,1.0")
@@ -99,7 +99,7 @@ def main(argv=None) -> int:
     from emotional_avatar.expression.prototypes import PrototypeClassifier
     from emotional_avatar.landmarks import FaceTracker
 
-    names = {"default": ("beard", "moustache", "topknot", "eyebrows"), "none": ()}.get(
+    names = {"default": ("topknot", "eyebrows"), "all": ("beard", "moustache", "topknot", "eyebrows"), "none": ()}.get(
         args.accessories, tuple(n for n in args.accessories.split(",") if n))
     weights = [float(w) for w in args.weights.split(",")]
     yaws = [float(y) for y in args.yaws.split(",")]

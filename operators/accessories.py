@@ -24,7 +24,10 @@ from .meshes import mesh_from_polymesh, polymesh_from_mesh
 
 BINDING_PROP = "emotional_avatar_binding"
 FIT_PROP = "emotional_avatar_fit"          # JSON: the last registration's report (gap, penetration, convergence)
-DEFAULT_ACCESSORY_NAMES = ("beard", "moustache", "topknot", "eyebrows")
+ACCESSORY_NAMES = ("beard", "moustache", "topknot", "eyebrows")
+#: what Add Default Accessories makes unless asked: a full beard and moustache hide the mouth (the network
+#: read a happy key as happy in 1 of 18 renders with them, issue 14), so they are offered, not defaulted
+DEFAULT_ACCESSORY_NAMES = ("topknot", "eyebrows")
 
 
 def accessories_of(face: bpy.types.Object) -> list[bpy.types.Object]:

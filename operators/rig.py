@@ -20,7 +20,10 @@ from .meshes import polymesh_from_mesh
 RIG_PROP = "emotional_avatar_rig"
 KEYS_PROP = "emotional_avatar_keys"     # JSON list of the shape keys set-up made (ours to rewrite)
 FIXED_GROUP = "EA Fixed"
-FIXED_RADIUS = 0.9          # vertices farther than this x the face height (geodesic) from every handle stay still
+FIXED_RADIUS = 0.5          # vertices farther than this x the face height (geodesic) from every handle stay still:
+#                             on the default avatar at 0.9 the back of the head moved 18.5 mm in "EA happy" and the
+#                             neck cut 7.6 mm in "EA detail mouth open"; at 0.5 the back moves at most 0.6 mm
+#                             (happy) and 2.6 mm (mouth open, the jaw's corner), the cut 0.0 mm, no triangle inverts
 
 _basis_cache = DataCache("deformation bases")      # (rig JSON digest, mesh fingerprint) -> DeformationBasis
 

@@ -44,7 +44,7 @@ class AVATAR_OT_setup_avatar(ActiveMeshPoll, AvatarOperator):
             obj[SETS_PROP] = sets_path
         finally:
             wm.progress_end()
-        for message in renamed:
+        for message in (*renamed, *library.problems):
             self.report({'WARNING'}, message)
         self.report({'INFO'}, f"Set up '{obj.name}': {len(rig.handle_vertices)} handles, "
                               f"{len(rig.fixed_vertices)} fixed vertices, {len(offsets)} expression keys")
@@ -52,23 +52,24 @@ class AVATAR_OT_setup_avatar(ActiveMeshPoll, AvatarOperator):
 
 
 class AVATAR_OT_add_default_accessories(ActiveMeshPoll, AvatarOperator):
-    """Make the default beard, moustache, topknot and eyebrows for the active face and bind them to it"""
+    """Make accessories for the active face and bind them to it: topknot and eyebrows, and on request a
+    beard and moustache (off by default: they hide the mouth's expressions)"""
 
     bl_idname = "avatar.add_default_accessories"
     bl_label = "Add Default Accessories"
     bl_options = {'REGISTER', 'UNDO'}
 
-    beard: BoolProperty(name="Beard", default=True)
-    moustache: BoolProperty(name="Moustache", default=True)
+    beard: BoolProperty(name="Beard", default=False, description="A full beard (hides the mouth's expressions)")
+    moustache: BoolProperty(name="Moustache", default=False, description="A moustache over the upper lip")
     topknot: BoolProperty(name="Topknot", default=True)
     eyebrows: BoolProperty(name="Eyebrows", default=True)
 
     def run(self, context):
-        from .accessories import DEFAULT_ACCESSORY_NAMES, add_default_accessories
+        from .accessories import ACCESSORY_NAMES, add_default_accessories
         from .rig import write_accessory_keys_for
 
         face = avatar_of(context)
-        names = [n for n in DEFAULT_ACCESSORY_NAMES if getattr(self, n)]
+        names = [n for n in ACCESSORY_NAMES if getattr(self, n)]
         wm = context.window_manager
         wm.progress_begin(0, 2 * len(names))        # register each, then write each one's keys
         try:

@@ -67,13 +67,18 @@ class ExpressionLibrary:
     sets: dict[str, DisplacementSet]
     details: dict[str, np.ndarray]
     details_neutral: np.ndarray
+    problems: tuple[str, ...] = ()      # what ``consistency.check_set`` found in the user's recorded sets
 
 
 def expression_library(custom_path=None) -> ExpressionLibrary:
     """The defaults, with the expressions of ``custom_path`` (recorded by the user) taking their place."""
+    from .consistency import check_set
+
     sets, details = load_default_sets()
     neutral = next(iter(sets.values())).neutral
+    problems: list[str] = []
     if custom_path:
         custom, _ = load_sets(custom_path)
         sets = {**sets, **custom}
-    return ExpressionLibrary(sets, details, neutral)
+        problems = [p for s in custom.values() for p in check_set(s)]
+    return ExpressionLibrary(sets, details, neutral, tuple(problems))

@@ -14,15 +14,17 @@ RECIPES: dict[str, dict[str, tuple[float, float, float]]] = {
         "mouthSmileLeft": (1.0, 0.0, 0.8), "mouthSmileRight": (1.0, 0.0, 0.8),
         "cheekSquintLeft": (0.7, 0.2, 1.0), "cheekSquintRight": (0.7, 0.2, 1.0),
         "eyeSquintLeft": (0.3, 0.3, 1.0), "eyeSquintRight": (0.3, 0.3, 1.0),
-        "mouthUpperUpLeft": (0.2, 0.4, 1.0), "mouthUpperUpRight": (0.2, 0.4, 1.0),
-        "jawOpen": (0.1, 0.4, 1.0),
+        # the smile lifts the lower lip more than the upper: the jaw and upper lip keep pace, or they cross
+        "mouthUpperUpLeft": (0.3, 0.0, 0.8), "mouthUpperUpRight": (0.3, 0.0, 0.8),
+        "jawOpen": (0.15, 0.0, 0.8),
     },
-    "angry": {                                  # AU4 + AU5/7 + AU9 + AU23/24
-        "browDownLeft": (1.0, 0.0, 0.6), "browDownRight": (1.0, 0.0, 0.6),
-        "eyeSquintLeft": (0.5, 0.1, 0.7), "eyeSquintRight": (0.5, 0.1, 0.7),
-        "noseSneerLeft": (0.5, 0.2, 0.9), "noseSneerRight": (0.5, 0.2, 0.9),
+    "angry": {                                  # AU4 + AU7 + AU9/10 + AU23/24: lowered, drawn brows, a snarl
+        "browDownLeft": (1.3, 0.0, 0.6), "browDownRight": (1.3, 0.0, 0.6),
+        "eyeSquintLeft": (0.7, 0.1, 0.7), "eyeSquintRight": (0.7, 0.1, 0.7),
+        "noseSneerLeft": (1.0, 0.2, 0.9), "noseSneerRight": (1.0, 0.2, 0.9),
+        "mouthUpperUpLeft": (0.6, 0.3, 1.0), "mouthUpperUpRight": (0.6, 0.3, 1.0),
         "mouthPressLeft": (0.6, 0.3, 1.0), "mouthPressRight": (0.6, 0.3, 1.0),
-        "mouthFrownLeft": (0.3, 0.3, 1.0), "mouthFrownRight": (0.3, 0.3, 1.0),
+        "mouthFrownLeft": (0.6, 0.3, 1.0), "mouthFrownRight": (0.6, 0.3, 1.0),
     },
     "surprised": {                              # AU1 + AU2 + AU5 + AU26
         "browInnerUp": (1.0, 0.0, 0.5), "browOuterUpLeft": (1.0, 0.0, 0.5),
@@ -30,13 +32,13 @@ RECIPES: dict[str, dict[str, tuple[float, float, float]]] = {
         "eyeWideLeft": (1.0, 0.0, 0.5), "eyeWideRight": (1.0, 0.0, 0.5),
         "jawOpen": (0.55, 0.2, 1.0), "mouthFunnel": (0.2, 0.3, 1.0),
     },
-    "sad": {                                    # AU1 + AU4 + AU15 (+ AU17)
-        "browInnerUp": (0.9, 0.0, 0.6), "browDownLeft": (0.25, 0.0, 0.6),
-        "browDownRight": (0.25, 0.0, 0.6),
-        "mouthFrownLeft": (1.0, 0.2, 0.9), "mouthFrownRight": (1.0, 0.2, 0.9),
-        "mouthShrugLower": (0.4, 0.3, 1.0), "mouthLowerDownLeft": (0.2, 0.4, 1.0),
-        "mouthLowerDownRight": (0.2, 0.4, 1.0),
-        "eyeSquintLeft": (0.15, 0.3, 1.0), "eyeSquintRight": (0.15, 0.3, 1.0),
+    "sad": {                                    # AU1 + AU4 + AU15 + AU17: oblique brows, corners down, chin up
+        "browInnerUp": (1.5, 0.0, 0.6), "browDownLeft": (0.4, 0.0, 0.6),
+        "browDownRight": (0.4, 0.0, 0.6),
+        "mouthFrownLeft": (2.0, 0.2, 0.9), "mouthFrownRight": (2.0, 0.2, 0.9),
+        "mouthStretchLeft": (0.3, 0.2, 0.9), "mouthStretchRight": (0.3, 0.2, 0.9),
+        "mouthShrugLower": (0.4, 0.3, 1.0), "mouthShrugUpper": (0.5, 0.3, 1.0),   # the chin pushes both lips up
+        "eyeBlinkLeft": (0.3, 0.3, 1.0), "eyeBlinkRight": (0.3, 0.3, 1.0),
     },
 }
 

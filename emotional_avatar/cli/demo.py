@@ -16,7 +16,7 @@ def add_arguments(parser):
                         help="render engine (default: cycles, CPU)")
     parser.add_argument("--samples", type=int, default=24, help="render samples (cycles/eevee)")
     parser.add_argument("--resolution", type=int, nargs=2, default=(640, 640), metavar=("W", "H"))
-    parser.add_argument("--no-accessories", action="store_true", help="without the default beard, moustache, topknot")
+    parser.add_argument("--no-accessories", action="store_true", help="without the default accessories (topknot, eyebrows)")
     parser.add_argument("--no-templates", action="store_true", help="without the emotional face-paint templates")
     parser.add_argument("--video", type=Path, default=None,
                         help="video to bake (default: the sample fetched by set-up, py-feat's sad-to-happy clip)")

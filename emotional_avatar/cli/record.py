@@ -34,4 +34,8 @@ def run(args) -> int:
     save_sets(args.out, sets, provenance={"how": "python -m emotional_avatar record"}, inputs=(args.video,))
     print(f"{args.expression}: {report['frames']} frames with a face, peak at {report['peak_time']:.2f} s "
           f"(handle motion {report['peak_motion']:.3f} of the eye span); wrote {args.out}")
+    from ..animation.consistency import check_set
+
+    for problem in check_set(recorded):      # written anyway: the user decides, Avatar Set-up warns again
+        print(f"warning: {problem}")
     return 0

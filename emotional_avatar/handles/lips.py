@@ -1,4 +1,4 @@
-"""The mouth as the mesh draws it: the line where the lips part, its two arcs, and which skin is which lip.
+"""Openings as the mesh draws them: where the lips part (and the eyelids), the two arcs, which skin is which lip.
 
 A camera ray through an inner-lip landmark passes close to where the lips meet, and on a mouth that is
 open even slightly it slips through the gap onto the mouth's inside (MakeHuman's mouth bag) or the back
@@ -13,7 +13,8 @@ of the head. Pixels cannot tell upper from lower lip there; the mesh can:
   that skin (the lips meet only at the corners, so a path from the lower lip to the upper goes round them).
 
 A closed-mouth mesh (lips joined into one smooth surface) has no such contour: ``find_mouth_opening``
-returns None.
+returns None. The eyes are found the same way (``find_opening``): a ray through the lid margin of a head
+whose eyeballs are separate objects meets the back of the socket.
 """
 
 from __future__ import annotations
@@ -45,8 +46,9 @@ class MouthOpening:
     lip: np.ndarray            # (n,) int8: +1 upper lip, -1 lower lip, 0 neither (outer skin near the mouth)
 
 
-def _contour_edges(V, F, front: np.ndarray, in_box: np.ndarray) -> np.ndarray:
-    """Edges (e, 2) in the box between a front- and a back-facing triangle, or on the mesh's boundary."""
+def _contour_edges(V, F, front: np.ndarray, in_box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Edges (e, 2) in the box between a front- and a back-facing triangle, or on the mesh's boundary,
+    and which of them are boundary edges (e,)."""
     edges = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
     key = np.sort(edges, axis=1)
     unique, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
@@ -54,7 +56,7 @@ def _contour_edges(V, F, front: np.ndarray, in_box: np.ndarray) -> np.ndarray:
     n_front = np.bincount(inverse, weights=np.tile(front, 3), minlength=len(unique))
     turning = (n_front > 0) & (n_front < counts)
     keep = (turning | (counts == 1)) & in_box[unique].all(axis=1)
-    return unique[keep]
+    return unique[keep], (counts == 1)[keep]
 
 
 def _path(graph: sp.csr_matrix, start: int, end: int) -> np.ndarray | None:
@@ -101,39 +103,60 @@ def _label_lips(V, F, front, upper, lower, corners, reach, lateral, up) -> np.nd
     return label
 
 
-def find_mouth_opening(V: np.ndarray, F: np.ndarray, lip_points: np.ndarray, lateral: np.ndarray,
-                       up: np.ndarray, face_height: float, camera: np.ndarray) -> MouthOpening | None:
-    """The opening between the lips framed by ``lip_points`` (k, 3; the outer lip line), or None on a
-    closed mouth. ``camera`` (3,) is where the face was seen from.
+def find_opening(V: np.ndarray, F: np.ndarray, frame_points: np.ndarray, lateral: np.ndarray, up: np.ndarray,
+                 face_height: float, camera: np.ndarray,
+                 width: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """(upper arc, lower arc, corners, front-facing triangle mask) of the opening framed by ``frame_points``
+    (k, 3): the mouth framed by its outer lip line, an eye by its lids. None when the mesh has none there.
 
     ``lateral`` points to the subject's left, ``up`` to the brows (unit vectors in the mesh's frame);
-    ``face_height`` (brows to chin, mesh units) scales every distance, so any unit works.
+    ``face_height`` (brows to chin, mesh units) scales every distance, so any unit works; ``camera`` (3,) is
+    where the face was seen from; ``width`` the opening's expected width (default: the points' spread).
     """
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
     margin = BOX_MARGIN * face_height
-    low, high = lip_points.min(axis=0) - margin, lip_points.max(axis=0) + margin
+    low, high = frame_points.min(axis=0) - margin, frame_points.max(axis=0) + margin
     in_box = np.all((V >= low) & (V <= high), axis=1)
     normals = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
     front = np.einsum("ij,ij->i", normals, np.asarray(camera, float) - V[F].mean(axis=1)) > 0
-    edges = _contour_edges(V, F, front, in_box)
+    edges, on_boundary = _contour_edges(V, F, front, in_box)
     if len(edges) == 0:
         return None
     _, labels = connected_components(edge_graph(len(V), np.column_stack([edges, edges[:, 1]])), directed=False)
-    centre, width = lip_points.mean(axis=0), np.ptp(lip_points @ lateral)
+    centre = frame_points.mean(axis=0)
+    width = np.ptp(frame_points @ lateral) if width is None else width
     best = None
     for label in np.unique(labels[edges[:, 0]]):
         part = edges[labels[edges[:, 0]] == label]
         points = V[np.unique(part)]
         if not 0.5 * width < np.ptp(points @ lateral) < 1.3 * width:
-            continue              # a nostril's rim or a fold of the chin, not the lips
+            continue              # a nostril's rim or a fold of the chin, not the opening
         distance = np.linalg.norm(points.mean(axis=0) - centre)
         if best is None or distance < best[0]:
-            best = (distance, part)
-    arcs = None if best is None else _arcs(V, best[1], lateral)
+            best = (distance, part, on_boundary[labels[edges[:, 0]] == label])
+    if best is None:
+        return None
+    # an opening in the mesh (eye holes, a mouth slit) is its boundary; a lid's fold is a contour too,
+    # joined to it at the corners, and the second path between them could run along the fold
+    part, boundary = best[1], best[2]
+    arcs = _arcs(V, part[boundary], lateral) if boundary.sum() >= 6 else None
+    arcs = arcs or _arcs(V, part, lateral)
     if arcs is None:
         return None
     one, other, corners = arcs
     upper, lower = (one, other) if (V[one] @ up).mean() > (V[other] @ up).mean() else (other, one)
+    return upper, lower, corners, front
+
+
+def find_mouth_opening(V: np.ndarray, F: np.ndarray, lip_points: np.ndarray, lateral: np.ndarray,
+                       up: np.ndarray, face_height: float, camera: np.ndarray) -> MouthOpening | None:
+    """The opening between the lips framed by ``lip_points`` (k, 3; the outer lip line), with the skin
+    around it labelled by lip, or None on a closed mouth (arguments as for ``find_opening``)."""
+    found = find_opening(V, F, lip_points, lateral, up, face_height, camera)
+    if found is None:
+        return None
+    upper, lower, corners, front = found
+    V, F = np.asarray(V, dtype=np.float64), np.asarray(F, dtype=np.int64)
     label = _label_lips(V, F, front, upper, lower, corners, LIP_REACH * face_height, lateral, up)
     return MouthOpening(upper, lower, corners, ~np.isin(np.arange(len(V)), F[front]), label)

@@ -5,9 +5,10 @@ landmark can slip between the lips. Left as they were, the default avatar's hand
 point on the mouth bag and the two mouth corners 0.27 and 0.24 units from the middle: "EA happy" became a
 lopsided smirk with a dark hole under the lip. Here:
 
-1. **Lips.** Where the mesh has a mouth opening (``lips.find_mouth_opening``), the inner-lip handles go to
-   its arcs (the corners to the corners, upper points to the upper arc, lower to the lower), each at the
-   arc vertex nearest its landmark's ray; the outer-lip handles stay on the outer skin of their own lip.
+1. **Lips and eyelids.** Where the mesh has a mouth opening (``lips.find_mouth_opening``), the inner-lip handles go to
+   its arcs (upper points to the upper arc, lower to the lower, each at the arc vertex nearest its
+   landmark's ray; the corners where the arcs come nearest the outer corners); the outer-lip handles stay
+   on the outer skin of their own lip. The eyelid handles go to the eye opening's arcs the same way.
 2. **Symmetry.** On a mirror-symmetric mesh (the plane is fitted to the handle pairs and checked on the
    vertices), each pair's two targets are averaged through the mirror and the pair gets mirrored vertices;
    a midline handle lies on the plane.
@@ -20,7 +21,7 @@ from scipy.spatial import cKDTree
 
 from ..errors import AvatarError
 from .layout import HANDLE_LANDMARKS, HANDLE_PARTS
-from .lips import MouthOpening, find_mouth_opening
+from .lips import MouthOpening, find_mouth_opening, find_opening
 
 #: FaceMesh landmark mirror pairs among the handles (subject's right, left); the rest lie on the midline
 MIRROR_PAIRS = (
@@ -32,6 +33,7 @@ MIRROR_PAIRS = (
 )
 MIDLINE = (168, 6, 195, 4, 1, 2, 0, 17, 13, 14, 10, 152)
 UPPER_INNER, LOWER_INNER, INNER_CORNERS = (82, 81, 13, 311, 312), (178, 87, 14, 317, 402), (78, 308)
+OUTER_CORNERS = (61, 291)
 UPPER_OUTER = (185, 40, 39, 37, 0, 267, 269, 270, 409)
 LOWER_OUTER = (146, 91, 181, 84, 17, 314, 405, 321, 375)
 #: a mesh is mirror-symmetric when 95% of its vertices have a mirror image within this fraction of the face
@@ -51,7 +53,14 @@ def rows(landmarks) -> np.ndarray:
 def face_axes(hits: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     """(lateral to the subject's left, up, face height) from the handle hits (100, 3)."""
     right, left = rows([p[0] for p in MIRROR_PAIRS]), rows([p[1] for p in MIRROR_PAIRS])
-    lateral = (hits[left] - hits[right]).sum(axis=0)
+    across = hits[left] - hits[right]
+    across = across / np.maximum(np.linalg.norm(across, axis=1, keepdims=True), 1e-12)
+    # robust to the pairs where one ray went through an eye or the mouth: the median direction, then the
+    # mean of the pairs that agree with it within 15 degrees
+    lateral = np.median(across, axis=0)
+    lateral /= np.linalg.norm(lateral)
+    agree = across @ lateral > np.cos(np.radians(15))
+    lateral = across[agree].mean(axis=0) if agree.any() else lateral
     lateral /= np.linalg.norm(lateral)
     up = hits[rows([10])[0]] - hits[rows([152])[0]]
     height = float(np.linalg.norm(up))
@@ -101,9 +110,10 @@ def lip_targets(hits, V, origins, directions, opening: MouthOpening) -> tuple[np
     hits = hits.copy()
     allowed: dict[int, np.ndarray] = {}
     groups = ((UPPER_INNER, opening.upper[1:-1]), (LOWER_INNER, opening.lower[1:-1]),
-              (UPPER_OUTER, np.flatnonzero(opening.lip == 1)), (LOWER_OUTER, np.flatnonzero(opening.lip == -1)))
+              (UPPER_OUTER, np.flatnonzero(opening.lip == 1)), (LOWER_OUTER, np.flatnonzero(opening.lip == -1)),
+              (OUTER_CORNERS, np.flatnonzero(opening.lip != 0)))
     near = cKDTree(V).query(hits)[1]
-    for (landmarks, candidates), outer in zip(groups, (False, False, True, True)):
+    for (landmarks, candidates), outer in zip(groups, (False, False, True, True, True)):
         if len(candidates) == 0:
             continue
         for row in rows(landmarks):
@@ -113,10 +123,46 @@ def lip_targets(hits, V, origins, directions, opening: MouthOpening) -> tuple[np
             vertex = _nearest_to_ray(candidates, V, origins[row], directions[row])
             hits[row] = V[vertex]
             allowed[int(row)] = candidates
-    for row, corner in zip(rows(INNER_CORNERS), opening.corners):
-        hits[row] = V[corner]
-        allowed[int(row)] = np.array([corner])
+    # the arcs meet deep in the corner of the mouth; the inner corner handle goes where the lips meet at
+    # the skin: the contour's point nearest the outer corner's hit (a ray on skin, seldom wrong)
+    contour = np.union1d(opening.upper, opening.lower)
+    for row, outer in zip(rows(INNER_CORNERS), rows(OUTER_CORNERS)):
+        vertex = int(contour[np.argmin(np.linalg.norm(V[contour] - hits[outer], axis=1))])
+        hits[row] = V[vertex]
+        allowed[int(row)] = np.array([vertex])
     return hits, allowed
+
+
+#: eye contours (FaceMesh): upper lid, lower lid, corners (outer, inner), per eye
+EYES = (((160, 159, 158), (144, 145, 153), (33, 133)), ((387, 386, 385), (373, 374, 380), (263, 362)))
+
+
+def eye_targets(hits, V, F, origins, directions, lateral, up, height, allowed) -> np.ndarray:
+    """Eyelid hits moved onto the eye opening's rim (its arcs), where the eyeballs are not part of the mesh."""
+    hits = hits.copy()
+    camera = origins.mean(axis=0)
+    view = directions.mean(axis=0) / np.linalg.norm(directions.mean(axis=0))
+    for upper_lid, lower_lid, corners in EYES:
+        # the lids' hits that met skin: no deeper than a corner's (a canthus is skin; a ray that slipped
+        # past one goes far deeper)
+        points = hits[rows((*upper_lid, *lower_lid, *corners))]
+        points = points[points @ view < (hits[rows(corners)] @ view).min() + 0.08 * height]
+        width = abs((hits[rows(corners)[0]] - hits[rows(corners)[1]]) @ lateral)    # corners meet skin
+        found = find_opening(V, F, points, lateral, up, height, camera, width) if len(points) >= 3 else None
+        if found is None:
+            continue
+        upper, lower, _, _ = found
+        for lid, arc in ((upper_lid, upper), (lower_lid, lower)):
+            for row in rows(lid):
+                vertex = _nearest_to_ray(arc, V, origins[row], directions[row])
+                hits[row] = V[vertex]
+                allowed[int(row)] = arc
+        rim = np.union1d(upper, lower)
+        for row in rows(corners):           # a corner's ray meets skin: the rim's point nearest it
+            vertex = int(rim[np.argmin(np.linalg.norm(V[rim] - hits[row], axis=1))])
+            hits[row] = V[vertex]
+            allowed[int(row)] = rim
+    return hits
 
 
 def symmetric_targets(hits: np.ndarray, lateral: np.ndarray, offset: float) -> np.ndarray:
@@ -179,11 +225,14 @@ def refine_handles(hits: np.ndarray, V: np.ndarray, F: np.ndarray, origins: np.n
     """Handle vertices (100,) from ray hits (100, 3), corrected at the lips and by symmetry, and a report."""
     V = np.asarray(V, dtype=np.float64)
     lateral, up, height = face_axes(hits)
+    lateral, offset = mirror_plane(hits, lateral, V, height)
+    up = up - (up @ lateral) * lateral
+    up /= np.linalg.norm(up)
     opening = find_mouth_opening(V, F, _outer_lip_line(hits, height), lateral, up, height, origins.mean(axis=0))
     allowed: dict[int, np.ndarray] = {}
     if opening is not None:
         hits, allowed = lip_targets(hits, V, origins, directions, opening)
-    lateral, offset = mirror_plane(hits, lateral, V, height)
+    hits = eye_targets(hits, V, F, origins, directions, lateral, up, height, allowed)
     mirror_of = None
     if is_mirror_symmetric(V, lateral, offset, height):
         hits = symmetric_targets(hits, lateral, offset)

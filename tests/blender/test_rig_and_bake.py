@@ -28,7 +28,7 @@ def rigged(ext):
     bpy.ops.avatar.add_default_avatar()
     head = bpy.context.active_object
     arkit_before = _co(head.data.shape_keys.key_blocks["jawOpen"]).copy()
-    assert bpy.ops.avatar.add_default_accessories(moustache=False) == {'FINISHED'}
+    assert bpy.ops.avatar.add_default_accessories(beard=True) == {'FINISHED'}
     assert bpy.ops.avatar.setup_avatar() == {'FINISHED'}
     path = tempfile.mkdtemp() + "/rigged.blend"
     bpy.ops.wm.save_as_mainfile(filepath=path)
