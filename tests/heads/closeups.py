@@ -1,0 +1,83 @@
+"""Close-up renders of a set-up head's mouth at rest and at each EA key, to look at.
+
+Workbench (studio light, one skin colour), orthographic, square, framed on the mouth in the face's own
+frame (so a centimetre Y-up head is framed as the default one). One PNG per key, and a sheet of them all.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import bpy
+from mathutils import Matrix, Vector
+
+from .measure import EXPRESSION_KEYS, HeadSetup
+
+CLOSEUP_PX = 384
+#: the close-up shows this many mouth widths across
+FRAME_WIDTHS = 1.8
+
+
+def _camera(head: HeadSetup, scene: bpy.types.Scene) -> bpy.types.Object:
+    """An orthographic camera in front of the mouth, looking back along the face's forward axis."""
+    world = head.obj.matrix_world
+    to_world = world.to_3x3()
+    centre = world @ Vector(head.frame.origin)
+    forward = (to_world @ Vector(head.frame.forward)).normalized()
+    up = (to_world @ Vector(head.frame.up)).normalized()
+    right = up.cross(forward)
+    width = (to_world @ Vector(head.rest[head.handle_of[61]] - head.rest[head.handle_of[291]])).length
+    data = bpy.data.cameras.new("EA close-up")
+    data.type, data.ortho_scale = 'ORTHO', FRAME_WIDTHS * width
+    data.clip_start, data.clip_end = 0.001, 10.0
+    cam = bpy.data.objects.new("EA close-up", data)
+    rotation = Matrix((right, up, forward)).transposed().to_4x4()      # camera looks down its -Z
+    cam.matrix_world = Matrix.Translation(centre + forward * (4 * width)) @ rotation
+    scene.collection.objects.link(cam)
+    return cam
+
+
+def _configure(scene: bpy.types.Scene) -> None:
+    scene.render.engine = 'BLENDER_WORKBENCH'
+    scene.display.shading.light = 'STUDIO'
+    scene.display.shading.color_type = 'SINGLE'
+    scene.display.shading.single_color = (0.8, 0.6, 0.5)
+    scene.display.shading.show_cavity = False
+    scene.render.resolution_x = scene.render.resolution_y = CLOSEUP_PX
+    scene.render.resolution_percentage = 100
+    scene.render.image_settings.file_format = 'PNG'
+
+
+def _show_only(obj: bpy.types.Object, name: str | None) -> None:
+    for key in obj.data.shape_keys.key_blocks[1:]:
+        key.value = 1.0 if key.name == name else 0.0
+
+
+def render_closeups(head: HeadSetup, folder: Path) -> list[Path]:
+    """Render the mouth at rest and at each expression key at 1.0 into ``folder``; returns the PNGs
+    (the last one is ``sheet.png``, all of them side by side, labelled in the file names' order)."""
+    import cv2
+
+    folder.mkdir(parents=True, exist_ok=True)
+    scene = bpy.context.scene
+    _configure(scene)
+    scene.camera = _camera(head, scene)
+    paths = []
+    try:
+        for name in (None, *EXPRESSION_KEYS):
+            _show_only(head.obj, name)
+            path = folder / f"{len(paths)}_{(name or 'rest').removeprefix('EA ').replace(' ', '_')}.png"
+            scene.render.filepath = str(path)
+            bpy.ops.render.render(write_still=True)
+            paths.append(path)
+    finally:
+        _show_only(head.obj, None)
+        cam = scene.camera
+        scene.camera = None
+        data = cam.data
+        bpy.data.objects.remove(cam)
+        bpy.data.cameras.remove(data)
+    sheet = folder / "sheet.png"
+    cv2.imwrite(str(sheet), np.hstack([cv2.imread(str(p)) for p in paths]))
+    return [*paths, sheet]
