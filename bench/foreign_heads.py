@@ -31,7 +31,7 @@ def main(argv=None) -> int:
     import bpy
     from emotional_avatar.cli.blender_layer import register_extension
     from heads.foreign import HEAD_NAMES, build_head, unit_metres
-    from heads.measure import EXPRESSION_KEYS, measure_key, rest_lip_gap_mm, set_up
+    from heads.measure import EXPRESSION_KEYS, measure_key, rest_lip_gap_mm, set_up, stray_lip_handles
 
     register_extension()
     names = [n for n in args.heads.split(",") if n] or list(HEAD_NAMES)
@@ -43,7 +43,8 @@ def main(argv=None) -> int:
         head = set_up(obj, unit_metres(obj))
         print(f"{name:<12} {len(head.rest)} vertices, set-up {head.seconds:.1f} s, {head.rays_missed} of 100 "
               f"rays missed, {100 * head.fixed_fraction:.1f}% fixed, neck cut {len(head.neck)} vertices, "
-              f"back {len(head.back)} vertices, rest lip gap {rest_lip_gap_mm(head):.2f} mm")
+              f"back {len(head.back)} vertices, rest lip gap {rest_lip_gap_mm(head):.2f} mm, "
+              f"inner-lip pairs off the lips (upper, lower, mm from the mouth) {stray_lip_handles(head)}")
         for key in EXPRESSION_KEYS:
             m = measure_key(head, key)
             print(f"{name:<12} {key:<22} {m.inverted:>4} {m.mouth_stretch:>7.2f} {m.lip_gap_mm:>7.2f} "

@@ -90,7 +90,7 @@ class FaceFrame:
     right   : towards the subject's left eye from the right one (the face's +x).
     up      : from the mouth towards the eyes, orthogonal to ``right``.
     forward : out of the face (right x up), so the nose tip is in front of the eyes.
-    origin  : the mouth's centre (mean of the inner-lip landmarks).
+    origin  : the mouth's centre (median of the inner-lip landmarks: one stray handle does not move it).
     """
 
     origin: np.ndarray
@@ -112,7 +112,7 @@ def face_frame(landmark_points: dict[int, np.ndarray]) -> FaceFrame:
     p = {k: np.asarray(v, dtype=np.float64) for k, v in landmark_points.items()}
     right_eye = (p[33] + p[133]) / 2
     left_eye = (p[263] + p[362]) / 2
-    mouth = np.mean([p[k] for k in UPPER_INNER_LIP + LOWER_INNER_LIP], axis=0)
+    mouth = np.median([p[k] for k in UPPER_INNER_LIP + LOWER_INNER_LIP], axis=0)
     right = left_eye - right_eye
     right /= np.linalg.norm(right)
     up = (left_eye + right_eye) / 2 - mouth
@@ -139,6 +139,16 @@ def lip_gap(upper: np.ndarray, lower: np.ndarray, frame: FaceFrame, samples: int
         return float(np.median(u[:, 1]) - np.median(lo[:, 1]))
     x = np.linspace(start, stop, samples)
     return float((np.interp(x, u[:, 0], u[:, 1]) - np.interp(x, lo[:, 0], lo[:, 1])).min())
+
+
+def lip_pairs_on_mouth(upper: np.ndarray, lower: np.ndarray, frame: FaceFrame, radius: float) -> np.ndarray:
+    """Mask (k,) of the matching upper/lower lip points that both lie within ``radius`` of the mouth's
+    centre: a handle whose ray went through the mouth opening and landed deep inside (on the mouth bag or
+    the throat) is not on the lips, and comparing its height would say nothing about them."""
+    def near(points):
+        return np.linalg.norm(np.asarray(points, dtype=np.float64) - frame.origin, axis=1) < radius
+
+    return near(upper) & near(lower)
 
 
 def lips_cross(rest_upper: np.ndarray, rest_lower: np.ndarray, upper: np.ndarray, lower: np.ndarray,
@@ -184,15 +194,18 @@ def neck_cut(V: np.ndarray, F: np.ndarray, frame: FaceFrame) -> np.ndarray:
     return loops[int(np.argmin([height[loop].min() for loop in loops]))]
 
 
-def back_of_head(V: np.ndarray, frame: FaceFrame, ear_points: np.ndarray, vertices: np.ndarray | None = None,
-                 margin: float = 0.0) -> np.ndarray:
-    """Vertices behind the ears' plane and above the mouth, in the face's frame: the back of the skull.
+def back_of_head(V: np.ndarray, frame: FaceFrame, ear_points: np.ndarray, eye_points: np.ndarray,
+                 vertices: np.ndarray | None = None, margin: float = 0.0) -> np.ndarray:
+    """Vertices behind the ears' plane and above the eyes, in the face's frame: the back of the skull.
 
     The ears' plane is normal to the face's forward axis through the mean of ``ear_points`` (e.g. the
-    face-oval landmarks 234 and 454, beside the ears), moved back by ``margin``. Only the vertices in
-    ``vertices`` (e.g. the skin's component) are considered; the neck below the mouth is left out.
+    face-oval landmarks 234 and 454, beside the ears), moved back by ``margin``. Only vertices above the
+    mean height of ``eye_points`` count: that leaves out the nape (the neck's, not the face's) and the
+    inside of the mouth (deep behind the lips on a face mask, but low). Only the vertices in ``vertices``
+    (e.g. the skin's piece) are considered.
     """
     c = frame.coords(V)
     ears = frame.coords(np.atleast_2d(ear_points)).mean(axis=0)
-    chosen = np.flatnonzero((c[:, 2] < ears[2] - margin) & (c[:, 1] > 0))
+    eyes = frame.coords(np.atleast_2d(eye_points)).mean(axis=0)
+    chosen = np.flatnonzero((c[:, 2] < ears[2] - margin) & (c[:, 1] > eyes[1]))
     return chosen if vertices is None else np.intersect1d(chosen, vertices)

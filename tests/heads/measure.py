@@ -22,6 +22,8 @@ EXPRESSION_KEYS = ("EA happy", "EA angry", "EA surprised", "EA sad", "EA detail 
                    "EA detail mouth open")
 #: the mouth region: vertices within this many mouth widths (corner to corner) of the mouth's centre
 MOUTH_RADIUS_WIDTHS = 0.75
+#: an inner-lip handle farther than this many mouth widths from the mouth's centre is not on the lips
+LIP_RADIUS_WIDTHS = 0.6
 #: the back of the head starts this many face widths (ear to ear) behind the ears' plane (~3.5 cm on an adult:
 #: the skull behind the mastoids, which no expression moves; a face mask has nothing there)
 BACK_MARGIN_WIDTHS = 0.25
@@ -65,6 +67,7 @@ class HeadSetup:
     handle_of: dict[int, int]           # FaceMesh landmark -> vertex
     frame: quality.FaceFrame
     mouth: np.ndarray                   # vertices around the mouth
+    lip_pairs: np.ndarray               # which UPPER/LOWER_INNER_LIP pairs lie on the lips at rest
     neck: np.ndarray                    # the neck cut (a mask's outer boundary)
     back: np.ndarray                    # the back of the skull (empty on a mask)
     edges: np.ndarray = field(repr=False, default=None)
@@ -86,9 +89,12 @@ def set_up(obj: bpy.types.Object, unit_m: float) -> HeadSetup:
     rest, triangles = mesh.vertices, mesh.triangulate()[0]
     handle_of = dict(zip(HANDLE_LANDMARKS.tolist(), rig.handle_vertices.tolist()))
     frame = quality.face_frame({k: rest[v] for k, v in handle_of.items()})
+    width = np.linalg.norm(rest[handle_of[61]] - rest[handle_of[291]])
+    upper, lower = (rest[[handle_of[k] for k in lip]] for lip in (quality.UPPER_INNER_LIP, quality.LOWER_INNER_LIP))
     return HeadSetup(obj, seconds, int(placements[-1].missed.sum()), len(rig.fixed_vertices) / len(rest),
-                     unit_m * 1000.0, rest, triangles, handle_of, frame,
-                     _mouth_region(rest, handle_of, frame), quality.neck_cut(rest, triangles, frame),
+                     unit_m * 1000.0, rest, triangles, handle_of, frame, _mouth_region(rest, handle_of, frame),
+                     quality.lip_pairs_on_mouth(upper, lower, frame, LIP_RADIUS_WIDTHS * width),
+                     quality.neck_cut(rest, triangles, frame),
                      _back_region(rest, triangles, handle_of, frame), quality.mesh_edges(triangles))
 
 
@@ -98,12 +104,13 @@ def _mouth_region(rest, handle_of, frame) -> np.ndarray:
 
 
 def _back_region(rest, triangles, handle_of, frame) -> np.ndarray:
-    """Behind the ears, on the skin (the nose's piece: loose eyeballs and teeth are not the skull)."""
+    """Behind the ears and above the eyes, on the skin (the nose's piece: loose eyeballs and teeth are not the skull)."""
     labels = components(len(rest), triangles)
     skin = np.flatnonzero(labels == labels[handle_of[1]])
     ears = rest[[handle_of[234], handle_of[454]]]
     width = np.linalg.norm(ears[0] - ears[1])
-    return quality.back_of_head(rest, frame, ears, skin, margin=BACK_MARGIN_WIDTHS * width)
+    eyes = rest[[handle_of[k] for k in (33, 133, 263, 362)]]
+    return quality.back_of_head(rest, frame, ears, eyes, skin, margin=BACK_MARGIN_WIDTHS * width)
 
 
 def key_shape(obj: bpy.types.Object, name: str) -> np.ndarray:
@@ -126,12 +133,28 @@ class KeyMeasures:
     face_mm: float                # largest motion anywhere (how strong the key is)
 
 
+def stray_lip_handles(head: HeadSetup) -> list[tuple[int, int, float]]:
+    """Inner-lip pairs left out of the lip checks: (upper landmark, lower landmark, farthest distance from
+    the mouth's centre in mm) for each pair with a handle off the lips."""
+    out = []
+    for k in np.flatnonzero(~head.lip_pairs):
+        u, lo = quality.UPPER_INNER_LIP[k], quality.LOWER_INNER_LIP[k]
+        far = max(np.linalg.norm(head.rest[head.handle_of[m]] - head.frame.origin) for m in (u, lo))
+        out.append((u, lo, round(float(far) * head.unit_mm, 1)))
+    return out
+
+
 def _lips(points: np.ndarray, head: HeadSetup) -> tuple[np.ndarray, np.ndarray]:
-    return (points[[head.handle_of[k] for k in quality.UPPER_INNER_LIP]],
-            points[[head.handle_of[k] for k in quality.LOWER_INNER_LIP]])
+    """The upper and lower inner-lip handle positions of the pairs on the lips."""
+    upper = points[[head.handle_of[k] for k in quality.UPPER_INNER_LIP]]
+    lower = points[[head.handle_of[k] for k in quality.LOWER_INNER_LIP]]
+    return upper[head.lip_pairs], lower[head.lip_pairs]
 
 
 def rest_lip_gap_mm(head: HeadSetup) -> float:
+    """The inner lips' smallest gap at rest (mm), over the pairs on the lips."""
+    if not head.lip_pairs.any():
+        return float("nan")
     return quality.lip_gap(*_lips(head.rest, head), head.frame) * head.unit_mm
 
 
@@ -141,11 +164,16 @@ def measure_key(head: HeadSetup, name: str) -> KeyMeasures:
     rest_upper, rest_lower = _lips(head.rest, head)
     upper, lower = _lips(shape, head)
     mm = head.unit_mm
+    if not head.lip_pairs.any():            # no lip to judge: a failed check, not a pass
+        gap, cross = float("nan"), True
+    else:
+        gap = quality.lip_gap(upper, lower, head.frame) * mm
+        cross = quality.lips_cross(rest_upper, rest_lower, upper, lower, head.frame)
     return KeyMeasures(
         inverted=len(quality.inverted_triangles(head.rest, shape, head.triangles)),
         mouth_stretch=quality.edge_stretch(head.rest, shape, head.edges, head.mouth),
-        lip_gap_mm=quality.lip_gap(upper, lower, head.frame) * mm,
-        lips_cross=quality.lips_cross(rest_upper, rest_lower, upper, lower, head.frame),
+        lip_gap_mm=gap,
+        lips_cross=cross,
         neck_mm=quality.region_motion(head.rest, shape, head.neck) * mm,
         back_mm=quality.region_motion(head.rest, shape, head.back) * mm,
         face_mm=quality.region_motion(head.rest, shape, np.arange(len(shape))) * mm,

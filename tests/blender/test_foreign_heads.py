@@ -1,0 +1,146 @@
+"""Avatar Set-up and the EA expression keys on heads the project never saw (issue 14, "a face that reads").
+
+Six heads are made by code from the default avatar (tests/heads/foreign.py): voxel-remeshed (closed mouth),
+decimated and subdivided to ~70k vertices, reshaped and stored Z-up in metres, a slit mouth with loose
+eyeballs and teeth, centimetres Y-up, and a face-only mask. Each is set up through the operator once per
+module; every EA key at 1.0 alone is then measured (emotional_avatar.deform.quality) and its mouth rendered
+into build/foreign_heads/<head>/ (sheet.png: rest, then the keys in EXPRESSION_KEYS order).
+
+The issue's bounds: no inverted triangle, the lips never cross, the neck cut moves under 0.5 mm. Two more
+bounds, from what the base mesh's own artists made (its 52 ARKit face units at 1.0 on the default head):
+- the worst edge stretch around the mouth stays within 4.0: their widest-open jaw (jawOpen) stretches a
+  mouth edge 3.67 times; a key beyond that tears the mouth;
+- the back of the head moves under 1 mm: none of their units moves it at all (0.0 mm), and no facial
+  muscle reaches the skull behind the ears.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+import bpy
+
+from heads.foreign import HEAD_NAMES, build_head, unit_metres
+from heads.measure import EXPRESSION_KEYS, HeadSetup, KeyMeasures, measure_key, set_up, stray_lip_handles
+from testdata import ROOT
+
+OUT = ROOT / "build" / "foreign_heads"
+NECK_MM = 0.5
+MOUTH_STRETCH = 4.0
+BACK_MM = 1.0
+
+
+@dataclass
+class Result:
+    head: HeadSetup
+    keys: dict[str, KeyMeasures]
+    closeups: list
+
+
+@pytest.fixture(scope="module")
+def heads(ext):
+    """Every foreign head built, set up and measured once; close-ups rendered (others hidden)."""
+    from heads.closeups import render_closeups
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    results = {}
+    for name in HEAD_NAMES:
+        for other in results.values():
+            other.head.obj.hide_render = True
+        obj = build_head(name)
+        head = set_up(obj, unit_metres(obj))
+        keys = {key: measure_key(head, key) for key in EXPRESSION_KEYS}
+        results[name] = Result(head, keys, render_closeups(head, OUT / name))
+    return results
+
+
+def _failures(result: Result, bad) -> dict[str, object]:
+    return {key: bad(m) for key, m in result.keys.items() if bad(m)}
+
+
+# -- the heads are what they claim to be ---------------------------------------------------------------
+
+def test_the_heads_are_foreign(heads):
+    """Each head differs from the default avatar the way its name says (so the checks test something)."""
+    from emotional_avatar.deform.quality import boundary_loops
+    from emotional_avatar.deform.regions import components
+
+    def loops(name):
+        return boundary_loops(heads[name].head.triangles)
+
+    counts = {name: len(r.head.rest) for name, r in heads.items()}
+    assert counts["remeshed"] not in (4328, counts["dense"]) and len(loops("remeshed")) == 1   # only the neck
+    assert 60_000 < counts["dense"] < 80_000
+    slit = heads["slit"].head
+    assert len(np.unique(components(len(slit.rest), slit.triangles))) >= 6    # skin, 2 eyes, 2 rows of teeth, tongue
+    cm = heads["centimetres"].head
+    assert 20 < np.ptp(cm.rest[:, 1]) < 35 and abs(cm.obj.matrix_world.to_scale().x - 0.01) < 1e-6   # cm, Y up
+    reshaped = heads["reshaped"].head
+    assert np.ptp(reshaped.rest[:, 2]) > np.ptp(reshaped.rest[:, 1])          # Z up in the data, metres
+    mask = heads["mask"].head
+    assert len(mask.back) == 0 and len(mask.neck) > 40                        # an outer edge, no skull
+
+
+@pytest.mark.parametrize("name", HEAD_NAMES)
+def test_set_up_finds_the_face(heads, name):
+    head = heads[name].head
+    assert head.rays_missed <= 10
+    assert 0.0 <= head.fixed_fraction < 1.0
+    for m in heads[name].keys.values():
+        assert m.face_mm > 1.0            # every key moves the face (set-up did not write empty keys)
+
+
+# -- the issue's bounds ------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", HEAD_NAMES)
+def test_no_inverted_triangle(heads, name):
+    bad = _failures(heads[name], lambda m: m.inverted)
+    assert not bad, f"{name}: inverted triangles per key {bad}"
+
+
+@pytest.mark.parametrize("name", HEAD_NAMES)
+def test_the_inner_lip_handles_sit_on_the_lips(heads, name):
+    """Each inner-lip handle within 0.6 mouth widths of the mouth's centre (else the lip check skips its pair)."""
+    stray = stray_lip_handles(heads[name].head)
+    assert not stray, f"{name}: inner-lip pairs (upper, lower landmark, mm from the mouth's centre) off the lips {stray}"
+
+
+@pytest.mark.parametrize("name", HEAD_NAMES)
+def test_the_lips_never_cross(heads, name):
+    bad = _failures(heads[name], lambda m: round(m.lip_gap_mm, 2) if m.lips_cross else None)
+    assert not bad, f"{name}: smallest inner-lip gap (mm, upper over lower) where the lips cross {bad}"
+
+
+@pytest.mark.parametrize("name", HEAD_NAMES)
+def test_the_neck_cut_stays_still(heads, name):
+    bad = _failures(heads[name], lambda m: round(m.neck_mm, 2) if m.neck_mm >= NECK_MM else None)
+    assert not bad, f"{name}: neck cut motion (mm) over {NECK_MM} mm {bad}"
+
+
+# -- bounds from the base mesh's own face units (see the module docstring) -------------------------------
+
+@pytest.mark.parametrize("name", HEAD_NAMES)
+def test_the_mouth_does_not_tear(heads, name):
+    bad = _failures(heads[name], lambda m: round(m.mouth_stretch, 2) if m.mouth_stretch > MOUTH_STRETCH else None)
+    assert not bad, f"{name}: worst edge stretch around the mouth over {MOUTH_STRETCH} {bad}"
+
+
+@pytest.mark.parametrize("name", HEAD_NAMES)
+def test_the_back_of_the_head_stays_still(heads, name):
+    bad = _failures(heads[name], lambda m: round(m.back_mm, 2) if m.back_mm >= BACK_MM else None)
+    assert not bad, f"{name}: back-of-head motion (mm) over {BACK_MM} mm {bad}"
+
+
+# -- the close-ups exist and show the mouth moving -----------------------------------------------------
+
+@pytest.mark.parametrize("name", HEAD_NAMES)
+def test_closeups_show_the_mouth(heads, name):
+    import cv2
+
+    rest, *keyed, sheet = [cv2.imread(str(p)).astype(float) for p in heads[name].closeups]
+    assert rest.shape == (384, 384, 3) and sheet.shape == (384, 384 * (1 + len(EXPRESSION_KEYS)), 3)
+    assert rest[150:234, 150:234].std() > 3             # the mouth is in the frame, shaded, not background
+    opened = keyed[EXPRESSION_KEYS.index("EA detail mouth open")]
+    assert np.abs(opened - rest).mean() > 1.0           # and it visibly moves
