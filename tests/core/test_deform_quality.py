@@ -92,8 +92,10 @@ def test_the_lips_cross_when_mouth_close_is_used_alone(head):
                            (("jawOpen", "mouthClose"), False)):
         moved = _lips(_shape(avatar, *units), handles, on_lips)
         assert q.lips_cross(*rest, *moved, frame) is crossed, units
-    swapped = q.lip_gap(rest[1], rest[0], frame)
-    assert swapped < 0
+    assert q.lip_gap(rest[1], rest[0], frame) < 0                          # upper and lower swapped
+    one_side = rest[0].copy()
+    one_side[0] -= 0.05 * frame.up                                          # one upper point 5 mm down:
+    assert q.lips_cross(*rest, one_side, rest[1], frame)                   # a crossing at one side counts
 
 
 def test_the_neck_cut_is_the_lowest_boundary_and_the_face_units_leave_it(head):
