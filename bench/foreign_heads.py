@@ -6,7 +6,7 @@ Run with the project's bpy environment from the project root:
 
 The heads are made by code from the default avatar (tests/heads/foreign.py). Per head: vertex count,
 set-up seconds (the operator, both renders included), handle rays that missed the mesh, the fixed
-fraction; then per EA key at 1.0: inverted triangles, worst edge stretch around the mouth, the smallest
+fraction; then per EA key at 1.0: inverted triangles (of which around the mouth), worst edge stretch around the mouth, the smallest
 inner-lip gap (mm; negative = the lips cross), the motion of the neck cut and of the back of the head (mm),
 and the largest motion anywhere. The issue's bounds: no inverted triangle, lips never cross, neck < 0.5 mm.
 """
@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -35,7 +36,7 @@ def main(argv=None) -> int:
 
     register_extension()
     names = [n for n in args.heads.split(",") if n] or list(HEAD_NAMES)
-    print(f"{'head':<12} {'key':<22} {'inv':>4} {'stretch':>7} {'lipgap':>7} {'cross':>5} "
+    print(f"{'head':<12} {'key':<22} {'inv (mouth)':>11} {'stretch':>7} {'lipgap':>7} {'cross':>5} "
           f"{'neck mm':>8} {'back mm':>8} {'max mm':>7}")
     for name in names:
         bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -47,13 +48,14 @@ def main(argv=None) -> int:
               f"inner-lip pairs off the lips (upper, lower, mm from the mouth) {stray_lip_handles(head)}")
         for key in EXPRESSION_KEYS:
             m = measure_key(head, key)
-            print(f"{name:<12} {key:<22} {m.inverted:>4} {m.mouth_stretch:>7.2f} {m.lip_gap_mm:>7.2f} "
+            print(f"{name:<12} {key:<22} {m.inverted:>4} ({m.inverted_mouth:>4}) {m.mouth_stretch:>7.2f} {m.lip_gap_mm:>7.2f} "
                   f"{'YES' if m.lips_cross else 'no':>5} {m.neck_mm:>8.2f} {m.back_mm:>8.2f} {m.face_mm:>7.2f}")
         if args.renders:
             from heads.closeups import render_closeups
 
-            for path in render_closeups(head, Path(args.renders) / name):
-                print(f"{name:<12} wrote {path}")
+            start = time.perf_counter()
+            paths = render_closeups(head, Path(args.renders) / name)
+            print(f"{name:<12} {len(paths) - 1} close-ups in {time.perf_counter() - start:.1f} s: {paths[-1]}")
     return 0
 
 

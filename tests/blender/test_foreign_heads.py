@@ -62,19 +62,33 @@ def _failures(result: Result, bad) -> dict[str, object]:
 
 # -- the heads are what they claim to be ---------------------------------------------------------------
 
+def _lip_path_ratio(head: HeadSetup) -> float:
+    """Shortest path along the mesh from the upper to the lower inner lip (landmarks 13, 14), over their
+    straight distance: ~1 across a closed mouth, large when the path must go round an opening."""
+    from scipy.sparse.csgraph import dijkstra
+
+    from emotional_avatar.deform.regions import edge_graph
+
+    a, b = head.handle_of[13], head.handle_of[14]
+    path = dijkstra(edge_graph(len(head.rest), head.triangles, head.rest), indices=a)[b]
+    return path / np.linalg.norm(head.rest[a] - head.rest[b])
+
+
 def test_the_heads_are_foreign(heads):
     """Each head differs from the default avatar the way its name says (so the checks test something)."""
     from emotional_avatar.deform.quality import boundary_loops
     from emotional_avatar.deform.regions import components
 
-    def loops(name):
-        return boundary_loops(heads[name].head.triangles)
-
     counts = {name: len(r.head.rest) for name, r in heads.items()}
-    assert counts["remeshed"] not in (4328, counts["dense"]) and len(loops("remeshed")) == 1   # only the neck
+    remeshed = heads["remeshed"].head
+    assert counts["remeshed"] not in (4328, counts["dense"]) and len(boundary_loops(remeshed.triangles)) == 1
+    assert _lip_path_ratio(remeshed) < 3 < _lip_path_ratio(heads["centimetres"].head)   # closed vs open mouth
     assert 60_000 < counts["dense"] < 80_000
     slit = heads["slit"].head
     assert len(np.unique(components(len(slit.rest), slit.triangles))) >= 6    # skin, 2 eyes, 2 rows of teeth, tongue
+    slit_width = np.linalg.norm(slit.rest[slit.handle_of[61]] - slit.rest[slit.handle_of[291]])
+    assert any(np.linalg.norm(slit.rest[loop].mean(axis=0) - slit.frame.origin) < 0.3 * slit_width
+               for loop in boundary_loops(slit.triangles))                     # the lips end at an open slit
     cm = heads["centimetres"].head
     assert 20 < np.ptp(cm.rest[:, 1]) < 35 and abs(cm.obj.matrix_world.to_scale().x - 0.01) < 1e-6   # cm, Y up
     reshaped = heads["reshaped"].head
@@ -96,7 +110,7 @@ def test_set_up_finds_the_face(heads, name):
 
 @pytest.mark.parametrize("name", HEAD_NAMES)
 def test_no_inverted_triangle(heads, name):
-    bad = _failures(heads[name], lambda m: m.inverted)
+    bad = _failures(heads[name], lambda m: f"{m.inverted} ({m.inverted_mouth} around the mouth)" if m.inverted else None)
     assert not bad, f"{name}: inverted triangles per key {bad}"
 
 

@@ -125,6 +125,7 @@ class KeyMeasures:
     """One key's checks; lengths in millimetres."""
 
     inverted: int                 # triangles flipped or collapsed
+    inverted_mouth: int           # of which around the mouth (a corner in the mouth region)
     mouth_stretch: float          # worst edge length ratio around the mouth
     lip_gap_mm: float             # smallest upper-over-lower inner-lip height (rest: see HeadSetup)
     lips_cross: bool
@@ -169,8 +170,12 @@ def measure_key(head: HeadSetup, name: str) -> KeyMeasures:
     else:
         gap = quality.lip_gap(upper, lower, head.frame) * mm
         cross = quality.lips_cross(rest_upper, rest_lower, upper, lower, head.frame)
+    inverted = quality.inverted_triangles(head.rest, shape, head.triangles)
+    near_mouth = np.zeros(len(shape), dtype=bool)
+    near_mouth[head.mouth] = True
     return KeyMeasures(
-        inverted=len(quality.inverted_triangles(head.rest, shape, head.triangles)),
+        inverted=len(inverted),
+        inverted_mouth=int(near_mouth[head.triangles[inverted]].any(axis=1).sum()),
         mouth_stretch=quality.edge_stretch(head.rest, shape, head.edges, head.mouth),
         lip_gap_mm=gap,
         lips_cross=cross,
