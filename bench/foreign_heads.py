@@ -6,9 +6,10 @@ Run with the project's bpy environment from the project root:
 
 The heads are made by code from the default avatar (tests/heads/foreign.py). Per head: vertex count,
 set-up seconds (the operator, both renders included), handle rays that missed the mesh, the fixed
-fraction; then per EA key at 1.0: inverted triangles (of which around the mouth), worst edge stretch around the mouth, the smallest
-inner-lip gap (mm; negative = the lips cross), the motion of the neck cut and of the back of the head (mm),
-and the largest motion anywhere. The issue's bounds: no inverted triangle, lips never cross, neck < 0.5 mm.
+fraction; then per EA key at 1.0: inverted triangles (of which around the mouth), worst edge stretch
+around the mouth, the smallest inner-lip gap (mm; negative = the lips cross), the motion of the neck
+cut and of the back of the head (mm), and the largest motion anywhere.
+The issue's bounds: no inverted triangle, lips never cross, neck < 0.5 mm.
 """
 
 from __future__ import annotations
@@ -48,8 +49,9 @@ def main(argv=None) -> int:
               f"inner-lip pairs off the lips (upper, lower, mm from the mouth) {stray_lip_handles(head)}")
         for key in EXPRESSION_KEYS:
             m = measure_key(head, key)
-            print(f"{name:<12} {key:<22} {m.inverted:>4} ({m.inverted_mouth:>4}) {m.mouth_stretch:>7.2f} {m.lip_gap_mm:>7.2f} "
-                  f"{'YES' if m.lips_cross else 'no':>5} {m.neck_mm:>8.2f} {m.back_mm:>8.2f} {m.face_mm:>7.2f}")
+            print(f"{name:<12} {key:<22} {m.inverted:>4} ({m.inverted_mouth:>4}) {m.mouth_stretch:>7.2f} "
+                  f"{m.lip_gap_mm:>7.2f} {'YES' if m.lips_cross else 'no':>5} {m.neck_mm:>8.2f} "
+                  f"{m.back_mm:>8.2f} {m.face_mm:>7.2f}")
         if args.renders:
             from heads.closeups import render_closeups
 

@@ -110,7 +110,7 @@ def test_set_up_finds_the_face(heads, name):
 
 @pytest.mark.parametrize("name", HEAD_NAMES)
 def test_no_inverted_triangle(heads, name):
-    bad = _failures(heads[name], lambda m: f"{m.inverted} ({m.inverted_mouth} around the mouth)" if m.inverted else None)
+    bad = _failures(heads[name], lambda m: m.inverted and f"{m.inverted} ({m.inverted_mouth} around the mouth)")
     assert not bad, f"{name}: inverted triangles per key {bad}"
 
 
@@ -118,7 +118,7 @@ def test_no_inverted_triangle(heads, name):
 def test_the_inner_lip_handles_sit_on_the_lips(heads, name):
     """Each inner-lip handle within 0.6 mouth widths of the mouth's centre (else the lip check skips its pair)."""
     stray = stray_lip_handles(heads[name].head)
-    assert not stray, f"{name}: inner-lip pairs (upper, lower landmark, mm from the mouth's centre) off the lips {stray}"
+    assert not stray, f"{name}: inner-lip pairs off the lips (upper, lower landmark, mm from the mouth) {stray}"
 
 
 @pytest.mark.parametrize("name", HEAD_NAMES)

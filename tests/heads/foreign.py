@@ -25,7 +25,6 @@ from emotional_avatar.mesh import PolyMesh, read_obj
 #: the order the tests and the benchmark go through them
 HEAD_NAMES = ("remeshed", "dense", "reshaped", "slit", "centimetres", "mask")
 
-#: Blender units (metres) per mesh unit, for each head: the checks convert displacements with it
 REMESH_VOXEL_DM = 0.035          # 3.5 mm voxels: ~20k vertices, a closed mouth, no MakeHuman edge left
 DECIMATE_RATIO = 0.95            # then Catmull-Clark twice: ~70k vertices
 NECK_RECUT_DM = 0.1              # the remeshed neck is cut again this far above the old cut (its cap goes)

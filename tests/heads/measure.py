@@ -104,7 +104,8 @@ def _mouth_region(rest, handle_of, frame) -> np.ndarray:
 
 
 def _back_region(rest, triangles, handle_of, frame) -> np.ndarray:
-    """Behind the ears and above the eyes, on the skin (the nose's piece: loose eyeballs and teeth are not the skull)."""
+    """Behind the ears and above the eyes, on the skin: the nose's piece (loose eyeballs and teeth are not
+    the skull)."""
     labels = components(len(rest), triangles)
     skin = np.flatnonzero(labels == labels[handle_of[1]])
     ears = rest[[handle_of[234], handle_of[454]]]
