@@ -26,7 +26,8 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--heads", default="", help="comma-separated subset of the heads (default: all)")
+    parser.add_argument("--heads", default="", help="comma-separated subset of the heads (default: all); "
+                                                    "'default' is the default head itself, for reference")
     parser.add_argument("--renders", default="", help="also write mouth close-ups into this folder")
     args = parser.parse_args(argv)
 

@@ -217,12 +217,17 @@ def mask(avatar, collection):
     return obj
 
 
-BUILDERS = {"remeshed": remeshed, "dense": dense, "reshaped": reshaped, "slit": slit,
+def default(avatar, collection):
+    """The default head itself, bare (no materials, no face units): the reference the others differ from."""
+    return _default_object(avatar, "Reference default", collection, "default")
+
+
+BUILDERS = {"default": default, "remeshed": remeshed, "dense": dense, "reshaped": reshaped, "slit": slit,
             "centimetres": centimetres, "mask": mask}
 
 
 def build_head(name: str, collection=None):
-    """Make the foreign head ``name`` (one of HEAD_NAMES) in ``collection`` (the scene's by default)."""
+    """Make the foreign head ``name`` (one of HEAD_NAMES, or "default") in ``collection`` (the scene's by default)."""
     collection = collection or bpy.context.scene.collection
     return BUILDERS[name](load_default_avatar(), collection)
 
