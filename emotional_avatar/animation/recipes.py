@@ -18,13 +18,14 @@ RECIPES: dict[str, dict[str, tuple[float, float, float]]] = {
         "mouthUpperUpLeft": (0.3, 0.0, 0.8), "mouthUpperUpRight": (0.3, 0.0, 0.8),
         "jawOpen": (0.15, 0.0, 0.8),
     },
-    "angry": {                                  # AU4 + AU7 + AU9/10 + AU23/24: lowered, drawn brows, a snarl
-        "browDownLeft": (1.3, 0.0, 0.6), "browDownRight": (1.3, 0.0, 0.6),
-        "eyeSquintLeft": (0.7, 0.1, 0.7), "eyeSquintRight": (0.7, 0.1, 0.7),
-        "noseSneerLeft": (1.0, 0.2, 0.9), "noseSneerRight": (1.0, 0.2, 0.9),
-        "mouthUpperUpLeft": (0.6, 0.3, 1.0), "mouthUpperUpRight": (0.6, 0.3, 1.0),
-        "mouthPressLeft": (0.6, 0.3, 1.0), "mouthPressRight": (0.6, 0.3, 1.0),
-        "mouthFrownLeft": (0.6, 0.3, 1.0), "mouthFrownRight": (0.6, 0.3, 1.0),
+    "angry": {                                  # AU4 + AU7 + AU9/10 + AU20/23: lowered, drawn brows, a snarl
+        "browDownLeft": (1.6, 0.0, 0.6), "browDownRight": (1.6, 0.0, 0.6),
+        "eyeSquintLeft": (0.8, 0.1, 0.7), "eyeSquintRight": (0.8, 0.1, 0.7),
+        "noseSneerLeft": (1.3, 0.2, 0.9), "noseSneerRight": (1.3, 0.2, 0.9),
+        "mouthUpperUpLeft": (1.0, 0.2, 1.0), "mouthUpperUpRight": (1.0, 0.2, 1.0),
+        "mouthStretchLeft": (0.4, 0.3, 1.0), "mouthStretchRight": (0.4, 0.3, 1.0),
+        "mouthFrownLeft": (0.8, 0.3, 1.0), "mouthFrownRight": (0.8, 0.3, 1.0),
+        "jawOpen": (0.2, 0.3, 1.0),                 # bared teeth: the snarl opens the mouth a little
     },
     "surprised": {                              # AU1 + AU2 + AU5 + AU26
         "browInnerUp": (1.0, 0.0, 0.5), "browOuterUpLeft": (1.0, 0.0, 0.5),
@@ -37,7 +38,7 @@ RECIPES: dict[str, dict[str, tuple[float, float, float]]] = {
         "browDownRight": (0.4, 0.0, 0.6),
         "mouthFrownLeft": (2.0, 0.2, 0.9), "mouthFrownRight": (2.0, 0.2, 0.9),
         "mouthStretchLeft": (0.3, 0.2, 0.9), "mouthStretchRight": (0.3, 0.2, 0.9),
-        "mouthShrugLower": (0.4, 0.3, 1.0), "mouthShrugUpper": (0.5, 0.3, 1.0),   # the chin pushes both lips up
+        "mouthShrugLower": (0.3, 0.3, 1.0), "mouthShrugUpper": (0.7, 0.2, 0.9),   # the chin pushes both lips up
         "eyeBlinkLeft": (0.3, 0.3, 1.0), "eyeBlinkRight": (0.3, 0.3, 1.0),
     },
 }

@@ -44,3 +44,24 @@ def fixed_by_distance(V: np.ndarray, F: np.ndarray, handles: np.ndarray, radius:
         raise InvalidInputError("the fixed-region radius must be positive")
     dist = dijkstra(edge_graph(len(V), F, V), directed=False, indices=handles, min_only=True, limit=radius * 1.0001)
     return np.flatnonzero(~(dist <= radius)).astype(np.int64)
+
+
+def open_cuts(V: np.ndarray, F: np.ndarray, openings: np.ndarray, radius: float) -> np.ndarray:
+    """Vertices of the mesh's open boundaries that are cuts, not openings of the face.
+
+    A boundary loop is an opening (a mouth slit, an eye hole) when most of it lies within ``radius`` of
+    one of the ``openings`` points (k, 3: the lip and eye handles); every other loop is where the mesh was
+    cut off a body (a neck, a mask's rim) and is held still, so the cut never moves.
+    Returns sorted vertex indices ``(m,) int64``.
+    """
+    from scipy.spatial import cKDTree
+
+    from .quality import boundary_loops
+
+    V = np.asarray(V, dtype=np.float64)
+    loops = boundary_loops(F)
+    if not loops or len(openings) == 0:
+        return np.zeros(0, dtype=np.int64)
+    near = cKDTree(np.asarray(openings, dtype=np.float64))
+    cuts = [loop for loop in loops if np.mean(near.query(V[loop])[0] <= radius) < 0.5]
+    return np.unique(np.concatenate(cuts)).astype(np.int64) if cuts else np.zeros(0, dtype=np.int64)

@@ -1,0 +1,138 @@
+"""Does the baked avatar show what the person showed? Issue 14's transfer measure, frame by frame.
+
+Run with the project's bpy environment from the project root:
+
+    .venv/blender45/bin/python bench/bake_transfer.py [--frames 24] [--engine workbench] [--size 512]
+        [--templates] [--out build/bake_transfer]
+
+For each sample video in ../shared/data/video: the product's bake path (``operators/jobs.py``: the default
+avatar with its default accessories, set up, ``bake_onto`` with the default settings but the head turn off,
+so the avatar faces the camera), then ``--frames`` frames spread over the clip. Each is judged twice by the
+project's person-independent network (``NetworkClassifier``: face-api.js's FaceExpressionNet, five classes):
+on the person's video frame and on a frontal render of the baked avatar at that frame. Printed per video:
+how often the two classes agree, against the agreement of always answering the person's most common class,
+and the person's and the avatar's class per frame. Templates are off unless ``--templates`` (paint is for
+people, and the network was not made to read kumadori). A contact sheet goes to ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+VIDEOS = ("smile_neutral_640x360.mp4", "sad_to_happy_640x360.mp4")
+
+
+def person_classes(video: Path, indices, tracker, net):
+    """(frames RGB, classes or None) of the person at the given frame indices."""
+    import cv2
+
+    capture = cv2.VideoCapture(str(video))
+    frames, classes, wanted, i = [], [], set(indices), 0
+    while True:
+        ok, bgr = capture.read()
+        if not ok:
+            break
+        if i in wanted:
+            rgb = bgr[:, :, ::-1].copy()
+            tracker.reset()
+            found = tracker.process_image(rgb)
+            frames.append(rgb)
+            classes.append(int(np.argmax(net.read(rgb, found.landmarks).probabilities)) if found.face_found else None)
+        i += 1
+    capture.release()
+    return frames, classes
+
+
+def frame_count(video: Path) -> int:
+    import cv2
+
+    capture = cv2.VideoCapture(str(video))
+    n = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
+    capture.release()
+    return n
+
+
+def avatar_classes(obj, indices, frame_start, engine, size, out: Path, tracker, net):
+    import bpy
+    import cv2
+    from emotional_avatar.cli.blender_layer import import_blender_module
+
+    preview = import_blender_module("operators.preview")
+    scene = bpy.context.scene
+    if scene.camera is None:
+        preview.add_camera_and_lights(scene, obj)
+    preview.configure_render(scene, engine, (size, size), 16)
+    renders, classes = [], []
+    for i in indices:
+        scene.frame_set(frame_start + i)
+        path = out / f"avatar_{i:04d}.png"
+        scene.render.filepath = str(path)
+        bpy.ops.render.render(write_still=True)
+        rgb = cv2.imread(str(path))[:, :, ::-1].copy()
+        tracker.reset()
+        found = tracker.process_image(rgb)
+        renders.append(rgb)
+        classes.append(int(np.argmax(net.read(rgb, found.landmarks).probabilities)) if found.face_found else None)
+    return renders, classes
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--frames", type=int, default=24)
+    parser.add_argument("--engine", default="workbench")
+    parser.add_argument("--size", type=int, default=512)
+    parser.add_argument("--templates", action="store_true")
+    parser.add_argument("--out", type=Path, default=ROOT / "build" / "bake_transfer")
+    parser.add_argument("--shared", type=Path, default=ROOT.parent / "shared")
+    args = parser.parse_args(argv)
+
+    import cv2
+    from emotional_avatar.animation.driver import DriveSettings
+    from emotional_avatar.appearance.model import AppearanceModel
+    from emotional_avatar.cli.blender_layer import import_blender_module, register_extension
+    from emotional_avatar.expression import CLASSES
+    from emotional_avatar.landmarks import FaceTracker
+
+    register_extension()
+    jobs = import_blender_module("operators.jobs")
+    tracker, net = FaceTracker(), AppearanceModel()
+    total_agree = total_base = total_n = 0
+    for name in VIDEOS:
+        video = args.shared / "data" / "video" / name
+        if not video.exists():
+            raise SystemExit(f"missing sample video {video}: ../shared must be beside the checkout")
+        out = args.out / video.stem
+        out.mkdir(parents=True, exist_ok=True)
+        indices = np.linspace(0, frame_count(video) - 1, args.frames).round().astype(int).tolist()
+        obj = jobs.default_scene(accessories=True)
+        if args.templates:
+            jobs.apply_default_templates(obj)
+        jobs.bake_onto(obj, video, settings=DriveSettings(head_rotation=False), log=lambda *a: None)
+        people, person = person_classes(video, indices, tracker, net)
+        renders, avatar = avatar_classes(obj, indices, 1, args.engine, args.size, out, tracker, net)
+        judged = [(p, a) for p, a in zip(person, avatar) if p is not None]
+        agree = sum(p == a for p, a in judged)
+        common = max(set(p for p, _ in judged), key=[p for p, _ in judged].count)
+        base = sum(p == common for p, _ in judged)
+        total_agree, total_base, total_n = total_agree + agree, total_base + base, total_n + len(judged)
+        print(f"{video.name}: the avatar's class agrees with the person's on {agree}/{len(judged)} frames "
+              f"= {agree / max(len(judged), 1):.2f} (always '{CLASSES[common]}': {base}/{len(judged)})")
+        print("  person: " + " ".join(CLASSES[c][:3] if c is not None else "---" for c in person))
+        print("  avatar: " + " ".join(CLASSES[c][:3] if c is not None else "---" for c in avatar))
+        sheet = [np.hstack([cv2.resize(p, (int(p.shape[1] * 256 / p.shape[0]), 256)), cv2.resize(r, (256, 256))])
+                 for p, r in zip(people, renders)][::max(1, args.frames // 6)]
+        cv2.imwrite(str(out / "sheet.png"), np.vstack(sheet)[:, :, ::-1])
+    print(f"all videos: {total_agree}/{total_n} = {total_agree / max(total_n, 1):.2f} agree "
+          f"(the majority-class answer: {total_base / max(total_n, 1):.2f}); engine {args.engine}, {args.size} px, "
+          f"templates {'on' if args.templates else 'off'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
