@@ -21,18 +21,21 @@ from ..errors import InvalidInputError
 from ..handles.layout import HANDLE_LANDMARKS, HANDLE_PARTS
 from ..mesh import PolyMesh
 from .template import Template
-from .uv import handle_uvs
+from .uv import handle_uvs, uv_islands
 
 MASK_DILATE = 3            # px the painted texels grow by (texture filtering across seams)
 MIN_FACING = 0.05          # cosine between a painted triangle's normal and the face's forward axis
 FRONT_DEPTH = 0.35         # triangles deeper than this x face height behind the face oval get no paint
+FEATURE_FACING = 0.25      # a feature point's skin faces the canonical view at least this squarely ...
+STAND_IN_REACH = 0.03      # ... else it steers from the visible vertex within this x face height (frontally)
 
 
 @dataclass
 class AlignedTemplate:
     """``image`` (h, w, 4) uint8 straight-alpha RGBA covering ``uv_box`` (u0, v0, u1, v1) of the UV map.
 
-    Row 0 of ``image`` is the top (v = v1), as in a PNG file; ``points`` are the handles' pixels in it.
+    Row 0 of ``image`` is the top (v = v1), as in a PNG file; ``points`` are the handles' pixels in it
+    (a stand-in's where the handle's own skin turns away from the view, see :func:`stand_ins`).
     """
 
     name: str
@@ -41,6 +44,8 @@ class AlignedTemplate:
     uv_box: tuple[float, float, float, float]
     points: dict[int, np.ndarray]
     report: dict = field(default_factory=dict)
+    edge_on: frozenset = frozenset()     # handle landmarks whose texel lies on skin seen edge-on
+    folded: frozenset = frozenset()      # ... whose handle vertex does not face the view (edge-on or turned in)
 
     def uv_to_pixel(self, uv: np.ndarray) -> np.ndarray:
         """(k, 2) UVs -> (k, 2) (x, y) pixel coordinates in ``image`` (continuous, 0 = left/top edge)."""
@@ -59,8 +64,16 @@ class AlignedTemplate:
         return out.reshape(-1, 4)
 
     def as_template(self) -> Template:
-        """This aligned texture as a template in its own right (its points are the handle pixels)."""
-        return Template(self.name, self.image, dict(self.points), self.emotion)
+        """This aligned texture as a template in its own right (its points are the handle pixels).
+
+        The pixels of handles whose own skin turns away from the view (``folded``: the inner side of a
+        lid's rim, the face oval seen edge-on) are left out, stand-in or not: the unwrap folds at the lid's
+        rim and, on the silhouette, its coordinates run ~1/cos(view angle) times faster than the frontal
+        position, so a spline through them overshoots between the points. Measured on the default head,
+        kumadori drawn on MakeHuman's unwrap -> the cylindrical one, IoU of the painted face vertices:
+        0.52 with all 100 handle pixels, 0.70 with stand-ins, 0.82 with the folded ones left out."""
+        points = {lm: p for lm, p in self.points.items() if lm not in self.folded}
+        return Template(self.name, self.image, points if len(points) >= 6 else dict(self.points), self.emotion)
 
 
 def _tps(src: np.ndarray, dst: np.ndarray, smoothing: float = 0.0):
@@ -100,6 +113,49 @@ def _triangles(mesh: PolyMesh) -> tuple[np.ndarray, np.ndarray]:
     k = np.arange(len(poly)) - first[poly]
     base = mesh.loop_starts[poly]
     return np.stack([base, base + k + 1, base + k + 2], axis=1), poly
+
+
+def _vertex_facing(mesh: PolyMesh, tri_verts: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """(n_vertices,) cosine between each vertex's (area-weighted) normal and the face's forward axis."""
+    summed = np.zeros((mesh.n_vertices, 3))
+    for j in range(3):
+        np.add.at(summed, tri_verts[:, j], normal)
+    return summed[:, 2] / np.maximum(np.linalg.norm(summed, axis=1), 1e-12)
+
+
+def stand_ins(handle_vertices: np.ndarray, local: np.ndarray, vertex_facing: np.ndarray, face_height: float,
+              usable: np.ndarray | None = None) -> np.ndarray:
+    """(100,) vertex each feature point is pinned to: the handle itself where its skin faces the canonical
+    view (``FEATURE_FACING``), else the visible vertex nearest to it in the frontal view, no further than
+    ``STAND_IN_REACH`` face heights and not behind it (and ``usable``: on the face's UV island).
+
+    Handles found by raycasting a face render sit where the landmark is seen from the front, but on a
+    lid's rim the ray can end on the inner side that turns in under the lid in front (facing away), and
+    on the face oval on skin seen edge-on. Their frontal position is right, their texel is not a place
+    paint reaches: the paint there is cut by the silhouette, or hidden, and the unwrap folds or stretches
+    around it (a UV-space drawing steered by such a texel bends). The visible skin next to it is at
+    nearly the same frontal position, so the warp keeps its shape and the feature lands where it shows.
+    Where no visible skin is that near (the face oval's silhouette on a round head) the handle stays:
+    moving it would pull the oval inwards (``AlignedTemplate.edge_on``).
+    """
+    from scipy.spatial import cKDTree
+
+    out = handle_vertices.copy()
+    hidden = np.flatnonzero(vertex_facing[handle_vertices] < FEATURE_FACING)
+    if not len(hidden):
+        return out
+    visible = np.flatnonzero((vertex_facing >= FEATURE_FACING) & (True if usable is None else usable))
+    tree = cKDTree(local[visible, :2])
+    reach = STAND_IN_REACH * face_height
+    for k in hidden:
+        v = handle_vertices[k]
+        near = visible[tree.query_ball_point(local[v, :2], reach)]
+        near = near[(local[near, 2] > local[v, 2] - 0.01 * face_height)
+                    & (np.linalg.norm(local[near] - local[v], axis=1) < 5 * reach)]
+        near = near[~np.isin(near, out)]           # two features on one vertex would tear the spline
+        if len(near):
+            out[k] = near[np.argmin(np.linalg.norm(local[near, :2] - local[v, :2], axis=1))]
+    return out
 
 
 def _rasterise(tri_px: np.ndarray, tri_values: np.ndarray, w: int, h: int) -> tuple[np.ndarray, np.ndarray]:
@@ -149,19 +205,39 @@ def align_template(template: Template, mesh: PolyMesh, handle_vertices, size: in
     handle_vertices = np.asarray(handle_vertices, dtype=np.int64)
     if len(handle_vertices) != len(HANDLE_LANDMARKS):
         raise InvalidInputError(f"expected {len(HANDLE_LANDMARKS)} handle vertices, got {len(handle_vertices)}")
-    handles = handle_uvs(mesh, handle_vertices)
     index_of = {int(lm): k for k, lm in enumerate(HANDLE_LANDMARKS)}
     landmarks = [int(lm) for lm in template.landmarks]
     src = template.pixels(landmarks)
 
-    # every vertex's template pixel, through the face's frontal plane
+    # the face's frontal frame, and how squarely each triangle (and vertex) faces the canonical view
     positions = mesh.vertices[handle_vertices]
     frame = face_frame(positions)
     centre = positions.mean(axis=0)
     local = (mesh.vertices - centre) @ frame.T
     frontal = local[:, :2] * [1.0, -1.0]                          # image convention: y down
+    corners, poly_of_tri = _triangles(mesh)
+    tri_verts = mesh.corner_verts[corners]
+    face_height = np.ptp(local[handle_vertices, 1])
+    front = (local[tri_verts, 2] > local[handle_vertices, 2].min() - FRONT_DEPTH * face_height).all(axis=1)
+    p0, p1, p2 = local[tri_verts[:, 0]], local[tri_verts[:, 1]], local[tri_verts[:, 2]]
+    normal = np.cross(p1 - p0, p2 - p0)
+    facing = normal[:, 2] / np.maximum(np.linalg.norm(normal, axis=1), 1e-12)
+    winding = np.sign(np.median(facing[front])) or 1.0              # either winding
+    facing, normal = facing * winding, normal * winding
+    vertex_facing = _vertex_facing(mesh, tri_verts, normal)
+
+    # feature points on skin the canonical view sees: a handle on the inner side of the eyelid's rim (it
+    # turns in under the lid in front; the default head's upper and lower lids' middle points, facing
+    # -0.97 / -0.83) has its texel where no paint lands and the unwrap folds, so its feature steers from
+    # the visible skin next to it (a stand-in, ~0.005 face heights away in the frontal view)
+    islands = uv_islands(mesh)
+    face_island = handle_uvs(mesh, handle_vertices, islands).island
+    on_face = np.zeros(mesh.n_vertices, bool)
+    on_face[mesh.corner_verts[np.repeat(islands, mesh.loop_totals) == face_island]] = True
+    features = stand_ins(handle_vertices, local, vertex_facing, face_height, usable=on_face)
+    handles = handle_uvs(mesh, features, islands)
     used = np.array([index_of[lm] for lm in landmarks])
-    vertex_px = _tps(frontal[handle_vertices[used]], src)(frontal)
+    vertex_px = _tps(frontal[features[used]], src)(frontal)
 
     # the face's UV box: the handles on the face island, plus a margin
     on = handles.uv[handles.on_island]
@@ -174,18 +250,13 @@ def align_template(template: Template, mesh: PolyMesh, handle_vertices, size: in
                               (float(low[0]), float(low[1]), float(high[0]), float(high[1])), {})
     aligned.points = {int(lm): p for lm, p, ok in zip(HANDLE_LANDMARKS, aligned.uv_to_pixel(handles.uv),
                                                       handles.on_island) if ok}
+    aligned.edge_on = frozenset(int(lm) for lm, f in zip(HANDLE_LANDMARKS, vertex_facing[features])
+                                if f < FEATURE_FACING)
+    aligned.folded = frozenset(int(lm) for lm, f in zip(HANDLE_LANDMARKS, vertex_facing[handle_vertices])
+                               if f < FEATURE_FACING)
 
-    # front-facing triangles whose UVs reach into the box
-    corners, poly_of_tri = _triangles(mesh)
-    tri_verts = mesh.corner_verts[corners]
-    face_height = np.ptp(local[handle_vertices, 1])
-    front = (local[tri_verts, 2] > local[handle_vertices, 2].min() - FRONT_DEPTH * face_height).all(axis=1)
-    # ... and facing the front: surfaces under the chin or the nose share the frontal position of the
-    # skin in front of them and must not take its paint
-    p0, p1, p2 = local[tri_verts[:, 0]], local[tri_verts[:, 1]], local[tri_verts[:, 2]]
-    normal = np.cross(p1 - p0, p2 - p0)
-    facing = normal[:, 2] / np.maximum(np.linalg.norm(normal, axis=1), 1e-12)
-    facing *= np.sign(np.median(facing[front])) or 1.0         # either winding
+    # front-facing triangles whose UVs reach into the box; facing the front: surfaces under the chin or
+    # the nose share the frontal position of the skin in front of them and must not take its paint
     front &= facing > MIN_FACING
     tri_px = aligned.uv_to_pixel(mesh.corner_uvs[corners].reshape(-1, 2)).reshape(-1, 3, 2)
     inside = (tri_px.max(axis=1) >= 0).all(axis=1) & (tri_px.min(axis=1) <= [w, h]).all(axis=1)
@@ -220,12 +291,16 @@ def align_template(template: Template, mesh: PolyMesh, handle_vertices, size: in
                 errors.append(np.linalg.norm(maps[y, x] - template.points[lm]))
     aligned.report = {"points_used": len(landmarks), "points_on_face_island": len(aligned.points),
                       "handles_on_several_islands": int(handles.multi_island.sum()),
+                      "stand_ins": int((features != handle_vertices).sum()),
+                      # feature points left on skin seen edge-on (the face oval's silhouette): paint round
+                      # them is cut where the surface turns away
+                      "edge_on": [lm for lm in landmarks if lm in aligned.edge_on],
                       "size": (w, h), "triangles": len(keep),
                       "feature_error_px": float(np.median(errors) * px_per_template) if errors else float("nan"),
                       "feature_error_px_max": float(np.max(errors) * px_per_template) if errors else float("nan"),
                       "seconds": time.perf_counter() - t0}
     if holdout:
-        loo = holdout_error(frontal[handle_vertices[used]], src) * px_per_template
+        loo = holdout_error(frontal[features[used]], src) * px_per_template
         aligned.report.update(holdout_px_mean=float(loo.mean()), holdout_px_max=float(loo.max()))
     return aligned
 
