@@ -69,3 +69,27 @@ def vertex_uvs(mesh, vertices, island_handles) -> np.ndarray:
     on = island_of_corner == island_handles.island
     uv[mesh.corner_verts[on]] = mesh.corner_uvs[on]
     return uv[vertices]
+
+
+def handles_off_the_face_island(mesh, handle_vertices, landmarks=(159, 374)) -> np.ndarray:
+    """The handles with ``landmarks`` moved onto the nearest vertex that no polygon of the face island uses.
+
+    What a ray through a lid's margin does when the eyeballs are separate objects: it ends at the back of
+    the eye socket, another UV island (the default head's handles did so before they were refined onto the
+    eye opening's rim; a user's own mesh and its raycast handles can still). The seam handling is tested
+    with these."""
+    from emotional_avatar.handles.layout import HANDLE_LANDMARKS
+    from emotional_avatar.templates.uv import handle_uvs
+
+    out = np.array(handle_vertices, dtype=np.int64)
+    where = handle_uvs(mesh, out)
+    island_of_corner = np.repeat(where.islands, mesh.loop_totals)
+    on_face = np.zeros(mesh.n_vertices, bool)
+    on_face[mesh.corner_verts[island_of_corner == where.island]] = True
+    used = np.zeros(mesh.n_vertices, bool)
+    used[mesh.corner_verts] = True
+    elsewhere = np.flatnonzero(used & ~on_face)
+    for lm in landmarks:
+        k = int(np.flatnonzero(HANDLE_LANDMARKS == lm)[0])
+        out[k] = elsewhere[np.argmin(np.linalg.norm(mesh.vertices[elsewhere] - mesh.vertices[out[k]], axis=1))]
+    return out

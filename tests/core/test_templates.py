@@ -19,7 +19,7 @@ from emotional_avatar.templates.avatar import default_handle_vertices
 from emotional_avatar.templates.builtin import FEATURE_LANDMARKS
 from emotional_avatar.templates.canonical import canonical_points
 from emotional_avatar.templates.uv import handle_uvs, uv_islands
-from templatedata import cylindrical_copy, face_vertices, reshaped_copy, vertex_uvs
+from templatedata import cylindrical_copy, face_vertices, handles_off_the_face_island, reshaped_copy, vertex_uvs
 
 
 @pytest.fixture(scope="module")
@@ -165,7 +165,7 @@ def test_feature_points_land_on_their_handles(head, handles, layout):
     assert report["points_used"] >= 40 and report["feature_error_px"] < 1.0
     alpha = (aligned.image[..., 3] > 128).astype(np.uint8)
     n, labels, stats, centroids = cv2.connectedComponentsWithStats(alpha)
-    errors, missing = [], []
+    errors, missing, edge_on = [], [], []
     for lm, expected in aligned.points.items():
         if lm not in FEATURE_LANDMARKS:
             continue
@@ -175,13 +175,18 @@ def test_feature_points_land_on_their_handles(head, handles, layout):
             missing.append(lm)
             continue
         label = np.bincount(around[around > 0]).argmax()
-        errors.append(np.linalg.norm(centroids[label] + 0.5 - expected) if stats[label, 4] < 2000 else np.nan)
+        error = np.linalg.norm(centroids[label] + 0.5 - expected) if stats[label, 4] < 2000 else np.nan
+        (edge_on if lm in report["edge_on"] else errors).append(error)
     # a cylindrical projection folds at the eyelids: there the surface in front wins and a few dots hide;
-    # on MakeHuman's own unwrap only the upper lids' middle points may (their handles sit on the lid's rim,
-    # where it turns in under the lid in front)
-    if layout == "makehuman":
-        assert set(missing) <= {159, 386}, missing
-    assert len(missing) <= 4, missing
+    # on MakeHuman's own unwrap none may (handles on the lid's inner rim steer from the visible lid: stand-ins)
+    assert len(missing) <= (0 if layout == "makehuman" else 4), missing
+    # dots on the face oval's silhouette (skin seen edge-on, no visible skin next to the handle) are cut
+    # where the surface turns away and stretched round the side: their visible part's centroid is not on
+    # the handle however well the point lands (361 on the default head: 14.4 / 8.4 / 2.6 px for dots of
+    # radius 7 / 4 / 2 template px, while the texel at the handle looks up the feature point, < 1 px).
+    # They are painted (not missing, above) but left out of the centroid statistics.
+    oval_sides = {389, 454, 361, 397, 172, 132, 234, 162}
+    assert set(report["edge_on"]) <= oval_sides, report["edge_on"]
     errors = np.array(errors)
     separate = errors[~np.isnan(errors)]          # dots that stayed apart: their centre is measurable
     assert len(separate) >= 25, len(separate)
@@ -189,9 +194,12 @@ def test_feature_points_land_on_their_handles(head, handles, layout):
 
 
 def test_paint_only_on_the_surface_and_seams_are_handled(head, handles):
+    # the default head's handles are all on the face island (some on its seam with the eye sockets); two
+    # are moved into the sockets, another island, as a raycast through a lid's margin can put them
+    handles = handles_off_the_face_island(head, handles)
     aligned = align_template(builtin_template("kumadori"), head, handles)
     where = handle_uvs(head, handles)
-    assert where.multi_island.sum() >= 1 and (~where.on_island).sum() >= 1, "the default head has seams at its handles"
+    assert where.multi_island.sum() >= 1 and (~where.on_island).sum() >= 2, "handles at seams and off the face island"
     assert aligned.report["points_used"] == len(FEATURE_LANDMARKS), "handles off the face island still steer the warp"
     # texels that no triangle of the UV map covers (gaps between islands) carry no paint
     from emotional_avatar.templates.uv import island_triangles_uv
@@ -246,8 +254,9 @@ def test_a_texture_drawn_on_one_mesh_uvs_transfers_to_another(head, handles):
     n, a, b = _agreement(head, on_a, other, on_b, handles)
     painted_a, painted_b = a[:, 3] > 0.5, b[:, 3] > 0.5
     iou = (painted_a & painted_b).sum() / (painted_a | painted_b).sum()
-    # the UV-space drawing is steered by its 92 handle pixels only (between them the two unwraps differ),
-    # so the transfer is looser than a template drawn on the canonical face (IoU > 0.9 above)
+    # the UV-space drawing is steered by its handle pixels only (between them the two unwraps differ; the
+    # pixels of handles on skin that turns away from the view are left out, ~70 remain), so the transfer is
+    # looser than a template drawn on the canonical face (IoU > 0.9 above)
     assert iou > 0.6, iou
     red = painted_a & painted_b
     assert np.abs(a[red, :3] - b[red, :3]).mean() < 0.08, "colours survive the transfer"
