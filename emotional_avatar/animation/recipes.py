@@ -25,7 +25,7 @@ RECIPES: dict[str, dict[str, tuple[float, float, float]]] = {
         "mouthUpperUpLeft": (1.0, 0.2, 1.0), "mouthUpperUpRight": (1.0, 0.2, 1.0),
         "mouthStretchLeft": (0.4, 0.3, 1.0), "mouthStretchRight": (0.4, 0.3, 1.0),
         "mouthFrownLeft": (0.8, 0.3, 1.0), "mouthFrownRight": (0.8, 0.3, 1.0),
-        "jawOpen": (0.2, 0.3, 1.0),                 # bared teeth: the snarl opens the mouth a little
+        "jawOpen": (0.2, 0.3, 1.0),                 # a shout: the snarl opens the mouth a little
     },
     "surprised": {                              # AU1 + AU2 + AU5 + AU26
         "browInnerUp": (1.0, 0.0, 0.5), "browOuterUpLeft": (1.0, 0.0, 0.5),

@@ -70,20 +70,33 @@ def _path(graph: sp.csr_matrix, start: int, end: int) -> np.ndarray | None:
     return np.array(path[::-1], dtype=np.int64)
 
 
-def _arcs(V, edges: np.ndarray, lateral: np.ndarray):
-    """(arc, arc, corners) of one contour component: two disjoint paths between its lateral extremes."""
+def _arcs(V, edges: np.ndarray, lateral: np.ndarray, up: np.ndarray):
+    """(arc, arc, corners) of one contour component: two disjoint paths between its lateral extremes.
+
+    Where the contour is not a closed loop (a flatter face turns part of a lid towards the camera), its
+    vertices are split by the line through the corners instead: above it one arc, below it the other.
+    """
     members = np.unique(edges)
     s = V[members] @ lateral
     right, left = int(members[np.argmin(s)]), int(members[np.argmax(s)])
+    corners = np.array([right, left])
     graph = edge_graph(len(V), np.column_stack([edges, edges[:, 1]]), V)
     first = _path(graph, right, left)
     if first is None:
         return None
     cut = np.isin(edges, first[1:-1]).any(axis=1)
     second = _path(edge_graph(len(V), np.column_stack([edges[~cut], edges[~cut][:, 1]]), V), right, left)
-    if second is None or len(second) < 3 or len(first) < 3:
+    if second is not None and len(second) >= 3 and len(first) >= 3:
+        return first, second, corners
+    t = (s - s.min()) / max(np.ptp(s), 1e-12)
+    line = (1 - t) * (V[right] @ up) + t * (V[left] @ up)
+    height = V[members] @ up - line
+    inner = ~np.isin(members, corners)
+    sides = [members[inner & (height > 0)], members[inner & (height < 0)]]
+    if min(len(side) for side in sides) < 2:
         return None
-    return first, second, np.array([right, left])
+    arcs = [np.concatenate([[right], side[np.argsort(V[side] @ lateral)], [left]]) for side in sides]
+    return arcs[0], arcs[1], corners
 
 
 def _label_lips(V, F, front, upper, lower, corners, reach, lateral, up) -> np.ndarray:
@@ -140,8 +153,8 @@ def find_opening(V: np.ndarray, F: np.ndarray, frame_points: np.ndarray, lateral
     # an opening in the mesh (eye holes, a mouth slit) is its boundary; a lid's fold is a contour too,
     # joined to it at the corners, and the second path between them could run along the fold
     part, boundary = best[1], best[2]
-    arcs = _arcs(V, part[boundary], lateral) if boundary.sum() >= 6 else None
-    arcs = arcs or _arcs(V, part, lateral)
+    arcs = _arcs(V, part[boundary], lateral, up) if boundary.sum() >= 6 else None
+    arcs = arcs or _arcs(V, part, lateral, up)
     if arcs is None:
         return None
     one, other, corners = arcs
