@@ -19,8 +19,8 @@ RECIPES: dict[str, dict[str, tuple[float, float, float]]] = {
         "jawOpen": (0.15, 0.0, 0.8),
     },
     "angry": {                                  # AU4 + AU7 + AU9/10 + AU20/23: lowered, drawn brows, a snarl
-        "browDownLeft": (1.6, 0.0, 0.6), "browDownRight": (1.6, 0.0, 0.6),
-        "eyeSquintLeft": (0.8, 0.1, 0.7), "eyeSquintRight": (0.8, 0.1, 0.7),
+        "browDownLeft": (1.4, 0.0, 0.6), "browDownRight": (1.4, 0.0, 0.6),
+        "eyeSquintLeft": (0.5, 0.1, 0.7), "eyeSquintRight": (0.5, 0.1, 0.7),
         "noseSneerLeft": (1.3, 0.2, 0.9), "noseSneerRight": (1.3, 0.2, 0.9),
         "mouthUpperUpLeft": (1.0, 0.2, 1.0), "mouthUpperUpRight": (1.0, 0.2, 1.0),
         "mouthStretchLeft": (0.4, 0.3, 1.0), "mouthStretchRight": (0.4, 0.3, 1.0),
