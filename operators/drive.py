@@ -100,6 +100,9 @@ class LiveAvatar:
         from .templates import TemplateChannels
 
         self.templates = TemplateChannels(obj)        # emotional templates' mix factors (may be empty)
+        from .head_turn import ensure_hooks
+
+        self.control = ensure_hooks(obj)              # the neck-bending turn's empty; None: turn the object
         p = Vector(self.rig.pivot)
         self._to_pivot, self._from_pivot = Matrix.Translation(p), Matrix.Translation(-p)
         self._pose, self._mix = self._live_channels()
@@ -109,9 +112,11 @@ class LiveAvatar:
         """Notifier-free channels for the head's pose and the templates' mix (see live_channels.py)."""
         from .live_channels import LiveChannels
 
-        obj = self.obj
+        obj, control = self.obj, self.control
         pose = None
-        if obj.parent is None:                     # drivers set the local transform: world only without a parent
+        if control is not None:                    # its local rotation is the turn itself, parent or not
+            pose = LiveChannels(control, "ea_live_pose", [(control, "rotation_quaternion", i) for i in range(4)])
+        elif obj.parent is None:                   # drivers set the local transform: world only without a parent
             pose = LiveChannels(obj, "ea_live_pose", [(obj, "location", i) for i in range(3)]
                                 + [(obj, "rotation_quaternion", i) for i in range(4)])
         mix = LiveChannels(obj, "ea_live_templates", self.templates.channels()) if self.templates else None
@@ -121,11 +126,17 @@ class LiveAvatar:
         location, rotation, _ = matrix.decompose()
         return [*location, *rotation]
 
+    def _current_pose(self) -> list[float]:
+        """The pose channels' current values: the control's rotation, or the object's location + rotation."""
+        if self.control is not None:
+            return list(self.control.rotation_quaternion)
+        return self._pose_values(self.obj.matrix_world)
+
     def _install_live_channels(self) -> None:
         """First frame: the drivers, from the head's current pose and the templates' current mix."""
         if self._pose is not None and not (self._pose.installed or self._pose.refused):
             self._rotation_mode = self.obj.rotation_mode
-            if self._pose.install(self._pose_values(self.obj.matrix_world)):
+            if self._pose.install(self._current_pose()) and self.control is None:
                 self.obj.rotation_mode = 'QUATERNION'
         if self._mix is not None and not (self._mix.installed or self._mix.refused):
             self._mix.install(self.templates.values())
@@ -133,12 +144,15 @@ class LiveAvatar:
     def suspend_live_channels(self) -> None:
         """Remove the drivers, keeping the head where it is (before a save; the next frame re-adds them)."""
         world = self.obj.matrix_world.copy()
+        turn = self.control.rotation_quaternion.copy() if self.control is not None else None
         mix = self.templates.values() if self.templates else None
         for channels in (self._pose, self._mix):
             if channels is not None:
                 channels.remove()
         self.obj.rotation_mode = self._rotation_mode
         self.obj.matrix_world = world
+        if turn is not None:
+            self.control.rotation_quaternion = turn
         if mix is not None:
             self.templates.set_values(mix)
 
@@ -160,9 +174,17 @@ class LiveAvatar:
         if self._mix is None or not self._mix.write(self.templates.mix(frame.values)):
             self.templates.set(frame.values)
         if frame.head_quaternion is not None and self.driver.settings.head_rotation:
-            matrix = self.head_matrix(frame.head_quaternion)
-            if self._pose is None or not self._pose.write(self._pose_values(matrix)):
-                self.obj.matrix_world = matrix
+            self._turn(frame.head_quaternion)
+
+    def _turn(self, quaternion) -> None:
+        """The head turned by ``quaternion``: the control's rotation (the neck bends), else the whole object."""
+        if self.control is not None:
+            if self._pose is None or not self._pose.write(quaternion):
+                self.control.rotation_quaternion = tuple(quaternion)
+            return
+        matrix = self.head_matrix(quaternion)
+        if self._pose is None or not self._pose.write(self._pose_values(matrix)):
+            self.obj.matrix_world = matrix
 
     def restore(self) -> None:
         """Back to the rest transform and neutral values, drivers removed (end of a live session)."""
@@ -171,6 +193,8 @@ class LiveAvatar:
                 channels.remove()
         self.obj.rotation_mode = self._rotation_mode
         self.obj.matrix_world = self.rest_matrix
+        if self.control is not None:
+            self.control.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
         for keys in [self.keys] + [a.keys for a in self.accessories]:
             for key in keys.values():
                 key.value = 0.0
@@ -226,7 +250,8 @@ def bake_video(obj: bpy.types.Object, source, analyzer, settings: DriveSettings 
                frame_start: int = 1, progress=None, cancel=None) -> BakeReport:
     """Run ``source`` through analysis and the per-frame step; write keyframes for every frame.
 
-    Keys: every "EA" shape-key value, the head (location + quaternion about the neck pivot) and,
+    Keys: every "EA" shape-key value, the head's turn (the head-turn empty's quaternion; an avatar set up
+    without one: the object's location + quaternion about the neck pivot) and,
     when ``mirror_mix`` > 0, the live motion as "EA mirror NN" keys. Nothing is written before the
     whole video has been analysed, so a failure or a cancel leaves the object as it was. The modal
     operator runs the same two halves, ``analyse_video`` on a worker and ``write_bake`` here.
@@ -308,8 +333,9 @@ def _owned_paths(id_data) -> list:
 def clear_baked_channels(obj: bpy.types.Object, avatar: LiveAvatar) -> None:
     """Take out what an earlier bake keyed on ``obj`` and its accessories: every "EA " key's curve, the
     "EA mirror NN" keys themselves (a re-bake with fewer or no mirror modes left old ones playing), the head's
-    transform curves when the head's action is a bake's own. (The templates' curves are rewritten whole.)"""
-    from .keyframes import BAKE_ACTION_SUFFIX, fcurves_of, remove_fcurves
+    transform curves and the head-turn empty's rotation curves when their action is a bake's own. (The
+    templates' curves are rewritten whole.)"""
+    from .keyframes import fcurves_of, remove_fcurves
 
     for target in (obj, *(a.obj for a in avatar.accessories)):
         shape_keys = target.data.shape_keys
@@ -318,9 +344,46 @@ def clear_baked_channels(obj: bpy.types.Object, avatar: LiveAvatar) -> None:
         remove_fcurves(shape_keys, _owned_paths(shape_keys))
         for key in [k for k in shape_keys.key_blocks if k.name.startswith(MIRROR_KEY_PREFIX)]:
             target.shape_key_remove(key)
-    action = obj.animation_data.action if obj.animation_data else None
-    if action is not None and action.name.endswith(BAKE_ACTION_SUFFIX):
+    if _baked_by_us(obj):
         remove_fcurves(obj, [f for f in fcurves_of(obj) if f.data_path in ("location", "rotation_quaternion")])
+    if avatar.control is not None and _baked_by_us(avatar.control):
+        remove_fcurves(avatar.control, [f for f in fcurves_of(avatar.control) if f.data_path == "rotation_quaternion"])
+
+
+def _baked_by_us(id_data) -> bool:
+    """Whether ``id_data``'s action is one a bake made (a user's own action is never cleared)."""
+    from .keyframes import BAKE_ACTION_SUFFIX
+
+    action = id_data.animation_data.action if id_data.animation_data else None
+    return action is not None and action.name.endswith(BAKE_ACTION_SUFFIX)
+
+
+def _continuous(rotations: np.ndarray) -> np.ndarray:
+    """Quaternions (T, 4) with signs flipped where needed: q and -q are one rotation, the curve stays smooth."""
+    rotations = np.array(rotations, dtype=np.float64)
+    flips = np.cumsum(np.r_[0, (rotations[1:] * rotations[:-1]).sum(1) < 0]) % 2 == 1
+    rotations[flips] *= -1
+    return rotations
+
+
+def _write_head_keys(obj, avatar: LiveAvatar, frames, quats, tolerance: float) -> None:
+    """The head's turn keyed: the control's rotation (the neck bends), or, without one, the object's transform."""
+    from .keyframes import write_keys
+
+    turn_tolerance = tolerance * HEAD_TOLERANCE["rotation_quaternion"]
+    if avatar.control is not None:
+        rotations = _continuous(np.asarray(quats) / np.linalg.norm(quats, axis=1, keepdims=True))
+        for axis in range(4):
+            write_keys(avatar.control, "rotation_quaternion", frames, rotations[:, axis], axis, turn_tolerance)
+        return
+    obj.rotation_mode = 'QUATERNION'
+    parts = [avatar.head_matrix(q).decompose() for q in quats]
+    locations = np.array([loc for loc, _, _ in parts])
+    rotations = _continuous([rot for _, rot, _ in parts])
+    for axis in range(3):
+        write_keys(obj, "location", frames, locations[:, axis], axis, tolerance * HEAD_TOLERANCE["location"])
+    for axis in range(4):
+        write_keys(obj, "rotation_quaternion", frames, rotations[:, axis], axis, turn_tolerance)
 
 
 def _write_bake(obj, avatar: LiveAvatar, frame_start: int, times, values, live, quats, scene) -> None:
@@ -349,17 +412,6 @@ def _write_bake(obj, avatar: LiveAvatar, frame_start: int, times, values, live, 
             write_keys(target.data.shape_keys, f'key_blocks["{name}"].value', frames, channel, tolerance=tolerance)
     avatar.templates.write_keys(frames, channels)     # template mix factors, on the material's node tree
     if avatar.driver.settings.head_rotation:
-        obj.rotation_mode = 'QUATERNION'
-        matrices = [avatar.head_matrix(q) for q in quats]
-        parts = [m.decompose() for m in matrices]
-        locations = np.array([loc for loc, _, _ in parts])
-        rotations = np.array([rot for _, rot, _ in parts])
-        flips = np.cumsum(np.r_[0, (rotations[1:] * rotations[:-1]).sum(1) < 0]) % 2 == 1
-        rotations[flips] *= -1                        # q and -q are one rotation: keep the curve continuous
-        for axis in range(3):
-            write_keys(obj, "location", frames, locations[:, axis], axis, tolerance * HEAD_TOLERANCE["location"])
-        for axis in range(4):
-            write_keys(obj, "rotation_quaternion", frames, rotations[:, axis], axis,
-                       tolerance * HEAD_TOLERANCE["rotation_quaternion"])
+        _write_head_keys(obj, avatar, frames, quats, tolerance)
     scene.frame_start = frame_start
     scene.frame_end = int(np.ceil(frames[-1]))

@@ -15,6 +15,7 @@ from ..emotional_avatar.animation.rig import AvatarRig
 from ..emotional_avatar.deform import fixed_by_distance
 from ..emotional_avatar.errors import AvatarError
 from .caches import DataCache
+from .head_turn import write_head_turn
 from .meshes import polymesh_from_mesh
 
 RIG_PROP = "emotional_avatar_rig"
@@ -169,6 +170,7 @@ def write_setup(obj: bpy.types.Object, rig: AvatarRig, basis, offsets: dict, mes
     _basis_cache.put(_basis_key(rig), basis)
     for accessory, planned in accessory_keys:
         write_planned_keys(accessory, planned)
+    write_head_turn(obj, rig, mesh)                     # the neck bends with the head (head_turn.py)
     return renamed
 
 
