@@ -57,11 +57,13 @@ def test_live_modal_moves_the_face_and_esc_releases_everything(ext, empty_scene,
     keys["Basis"].points.foreach_get("co", basis)
     assert np.abs(live_co - basis).max() > 1e-4          # the mirrored motion reached the mesh
     assert beard.data.shape_keys.key_blocks["EA happy"].value == pytest.approx(keys["EA happy"].value)
-    # the head's pose and the templates' mix go through drivers while live (no notifier per frame);
-    # Blender's event loop evaluates them, the bpy module only when asked
-    assert {d.data_path for d in head.animation_data.drivers} == {"location", "rotation_quaternion"}
+    # the head's turn (the head-turn empty's rotation: the neck bends) and the templates' mix go through
+    # drivers while live (no notifier per frame); Blender's event loop evaluates them, the bpy module only when asked
+    control = run.avatar.control
+    assert {d.data_path for d in control.animation_data.drivers} == {"rotation_quaternion"} and not _drivers(head)
     bpy.context.view_layer.update()
-    assert head.matrix_world != run.avatar.rest_matrix   # head rotation applied
+    assert control.rotation_quaternion.angle > 1e-4      # head rotation applied
+    assert head.matrix_world == run.avatar.rest_matrix   # to the control: the object and its shoulders stay
     assert settings.live_label in ("happy", "neutral") and settings.live_fps > 5
     assert 0 < settings.live_latency_ms < 1000
     image = bpy.data.images["EA Camera Preview"]
@@ -79,7 +81,8 @@ def test_live_modal_moves_the_face_and_esc_releases_everything(ext, empty_scene,
     assert session._stamped.source._video is None        # the video (the camera's stand-in) is released
     assert our_threads() == []
     assert keys["EA happy"].value == 0.0 and head.matrix_world == run.avatar.rest_matrix
-    assert not _drivers(head) and "ea_live_pose" not in head
+    assert control.rotation_quaternion.angle < 1e-6
+    assert not _drivers(head) and not _drivers(control) and "ea_live_pose" not in control
 
 
 def test_live_ends_with_the_video_and_reports(ext, empty_scene, live):
@@ -165,6 +168,8 @@ def _drivers(id_data) -> list[str]:
 
 def test_a_file_saved_during_live_mode_keeps_no_live_drivers(ext, empty_scene, live, tmp_path):
     """Live mode drives the head and the templates through drivers; a save must never keep them."""
+    from mathutils import Quaternion
+
     head = make_avatar(accessories=True)
     assert bpy.ops.avatar.apply_templates('EXEC_DEFAULT') == {'FINISHED'}
     mode = head.rotation_mode
@@ -173,27 +178,56 @@ def test_a_file_saved_during_live_mode_keeps_no_live_drivers(ext, empty_scene, l
     run = live.active_run()
     drive_modal(run.operator, until=lambda: run.applied >= 3, timeout=20)
     trees = [m.node_tree for m in head.data.materials if m is not None and m.node_tree is not None]
-    assert _drivers(head) and any(_drivers(t) for t in trees)            # both go through drivers
+    control = run.avatar.control                                          # the head-turn empty
+    assert _drivers(control) and any(_drivers(t) for t in trees)         # both go through drivers
+    turn = Quaternion(control["ea_live_pose"])                            # the turn the drivers show
     path = tmp_path / "during_live.blend"
     assert bpy.ops.wm.save_as_mainfile(filepath=str(path), copy=True) == {'FINISHED'}
-    assert not _drivers(head) and "ea_live_pose" not in head              # suspended for the save
+    assert not _drivers(control) and "ea_live_pose" not in control        # suspended for the save
+    assert control.rotation_quaternion.rotation_difference(turn).angle < 1e-5     # the head stays turned
     drive_modal(run.operator, until=lambda: run.applied >= 6, timeout=20)
-    assert _drivers(head)                                                 # back with the next frame
+    assert _drivers(control)                                              # back with the next frame
     live.stop_live()
     assert head.rotation_mode == mode and not _drivers(head) and not any(_drivers(t) for t in trees)
-    assert "ea_live_pose" not in head and "ea_live_templates" not in head
+    assert not _drivers(control) and "ea_live_pose" not in control and "ea_live_templates" not in head
     bpy.ops.wm.open_mainfile(filepath=str(path))
     saved = bpy.data.objects["Avatar Head"]
     assert not _drivers(saved) and "ea_live_pose" not in saved and "ea_live_templates" not in saved
+    saved_control = next(c for c in saved.children if c.type == 'EMPTY')
+    assert not _drivers(saved_control) and "ea_live_pose" not in saved_control
     assert not any(_drivers(m.node_tree) for m in saved.data.materials if m is not None and m.node_tree)
 
 
-def test_a_users_driver_on_the_head_is_left_alone(ext, empty_scene, live):
-    """Where the user drives the head's location, live mode writes the transform directly instead."""
+def test_a_users_driver_on_the_head_turn_is_left_alone(ext, empty_scene, live):
+    """Where the user drives the head-turn empty's rotation, live mode writes the rotation directly instead."""
     from emotional_avatar.animation.driver import DriveFrame
     from emotional_avatar_extension.operators.drive import LiveAvatar
 
     head = make_avatar()
+    avatar = LiveAvatar(head)
+    control = avatar.control
+    driver = control.driver_add("rotation_quaternion", 3).driver
+    driver.type, driver.expression = 'SCRIPTED', "0.0"
+    values = {name: 0.0 for name in avatar.keys}
+    quarter = np.array([np.cos(np.pi / 16), 0, np.sin(np.pi / 16), 0])
+    for _ in range(2):
+        avatar.apply(DriveFrame(values, None, quarter, "neutral", True))
+    assert _drivers(control) == ["rotation_quaternion"] and avatar._pose.refused and not avatar._pose.installed
+    assert control.rotation_quaternion[2] == pytest.approx(quarter[2], abs=1e-6)   # turned all the same
+    avatar.restore()
+    assert _drivers(control) == ["rotation_quaternion"] and control.rotation_quaternion[2] == 0.0
+
+
+def test_a_users_driver_on_an_old_heads_location_is_left_alone(ext, empty_scene, live):
+    """A face set up before the head-turn empty turns as an object; a user's driver there is written around."""
+    from emotional_avatar.animation.driver import DriveFrame
+    from emotional_avatar_extension.operators.drive import LiveAvatar
+    from emotional_avatar_extension.operators.head_turn import MODIFIER, control_of
+
+    head = make_avatar()
+    bpy.data.objects.remove(control_of(head))                             # as an older set-up left it
+    for obj in [head, *head.children]:
+        obj.modifiers.remove(obj.modifiers[MODIFIER])
     driver = head.driver_add("location", 0).driver
     driver.type, driver.expression = 'SCRIPTED', "0.0"
     avatar = LiveAvatar(head)

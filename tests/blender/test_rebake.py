@@ -34,19 +34,22 @@ def set_up(ext, empty_scene):
 
 
 def test_rebaking_clears_the_first_bakes_mirror_keys_and_head_keys(set_up):
+    from emotional_avatar_extension.operators.head_turn import control_of
+
     head = set_up
     moustache = next(o for o in head.children if "Moustache" in o.name)
     _bake(head, DriveSettings(mirror_mix=0.6))
     mirrors = [k.name for k in head.data.shape_keys.key_blocks if k.name.startswith("EA mirror ")]
     assert mirrors and all(moustache.data.shape_keys.key_blocks.get(n) for n in mirrors)
-    assert ("rotation_quaternion", 0) in _paths(head)
+    control = control_of(head)
+    assert ("rotation_quaternion", 0) in _paths(control) and not _paths(head)      # the neck-bending turn
 
     _bake(head, DriveSettings(mirror_mix=0.0, head_rotation=False))
     for target in (head, moustache):
         names = [k.name for k in target.data.shape_keys.key_blocks]
         assert not any(n.startswith("EA mirror ") for n in names), names
         assert not any("EA mirror" in path for path, _ in _paths(target.data.shape_keys))
-    assert not {p for p, _ in _paths(head)} & {"location", "rotation_quaternion"}     # the old turn is gone
+    assert not {p for p, _ in _paths(head) | _paths(control)} & {"location", "rotation_quaternion"}   # turn gone
     assert ('key_blocks["EA happy"].value', 0) in _paths(head.data.shape_keys)
 
 
@@ -73,3 +76,22 @@ def test_the_bake_uses_the_scene_it_started_in(set_up):
         report = _bake(head, DriveSettings(), scene=start)
     assert start.frame_end == int(-(-(1 + report.times[-1] * 24) // 1))       # ceil, at the start scene's rate
     assert other.frame_end == 250
+
+
+def test_rebaking_an_avatar_baked_before_the_head_turn_control_clears_the_objects_turn(set_up):
+    """A face baked as an object (before set-up made the control) and set up again: the new bake owns both."""
+    from emotional_avatar_extension.operators.head_turn import MODIFIER, control_of
+
+    head = set_up
+    control = control_of(head)
+    bpy.data.objects.remove(control)                               # the older set-up had no control
+    for obj in [head, *head.children]:
+        if obj.modifiers.get(MODIFIER):                            # (the moustache came after set-up: none)
+            obj.modifiers.remove(obj.modifiers[MODIFIER])
+    _bake(head, DriveSettings())
+    assert ("rotation_quaternion", 0) in _paths(head)              # turned as an object, as before
+    bpy.context.view_layer.objects.active = head
+    assert bpy.ops.avatar.setup_avatar() == {'FINISHED'}
+    _bake(head, DriveSettings())
+    assert not {p for p, _ in _paths(head)} & {"location", "rotation_quaternion"}
+    assert ("rotation_quaternion", 0) in _paths(control_of(head))

@@ -95,12 +95,11 @@ def test_live_apply_moves_face_and_accessories(rigged):
     for accessory in live.accessories:
         assert accessory.keys["EA happy"].value == pytest.approx(0.7)
     bpy.context.view_layer.update()     # the turn goes through drivers: Blender's event loop evaluates them
-    turned = (live.rest_matrix.inverted() @ head.matrix_world).to_quaternion()
-    assert turned.angle == pytest.approx(np.pi / 8, abs=1e-4)
-    # the default avatar's origin is its neck pivot: the turn is a rotation, Location stays where it was
-    assert (head.matrix_world.translation - live.rest_matrix.translation).length < 1e-6
+    # the head-turn empty turns (the neck bends, see test_head_turn.py); the object, shoulders' frame, stays
+    assert live.control.rotation_quaternion.angle == pytest.approx(np.pi / 8, abs=1e-4)
+    assert head.matrix_world == live.rest_matrix
     live.restore()
-    assert keys["EA happy"].value == 0 and head.matrix_world == live.rest_matrix
+    assert keys["EA happy"].value == 0 and live.control.rotation_quaternion.angle < 1e-6
 
 
 def test_bake_writes_a_key_per_frame_on_face_and_accessories(rigged):
@@ -127,14 +126,14 @@ def test_bake_writes_a_key_per_frame_on_face_and_accessories(rigged):
     assert 1 <= len(mirror) <= 16
     beard = bpy.data.objects["Avatar Head Beard"]
     assert beard.data.shape_keys.animation_data.action is not None
-    assert head.animation_data.action is not None                # head rotation keys
-    head_curves = (head.animation_data.action.fcurves if bpy.app.version < (5, 0, 0) else
-                   anim_utils.action_get_channelbag_for_slot(head.animation_data.action,
-                                                             head.animation_data.action_slot).fcurves)
-    turns = [np.ptp([k.co[1] for k in f.keyframe_points]) for f in head_curves if f.data_path == "rotation_quaternion"]
-    moves = [np.ptp([k.co[1] for k in f.keyframe_points]) for f in head_curves if f.data_path == "location"]
-    assert len(turns) == 4 and max(turns) > 0.01                 # the head turns, about its origin at the neck:
-    assert len(moves) in (0, 3) and max(moves, default=0) < 1e-5  # no Location keys that move
+    from emotional_avatar_extension.operators.head_turn import control_of
+    from emotional_avatar_extension.operators.keyframes import fcurves_of
+
+    control = control_of(head)                                   # head rotation keys: on the head-turn empty
+    turns = [np.ptp([k.co[1] for k in f.keyframe_points]) for f in fcurves_of(control)
+             if f.data_path == "rotation_quaternion"]
+    assert len(turns) == 4 and max(turns) > 0.01                 # the head turns about the neck pivot
+    assert not fcurves_of(head)                                  # the object (and the shoulders) stays
     scene = bpy.context.scene                                    # video time mapped onto the scene's rate
     last = happy.keyframe_points[-1].co[0]
     assert last == pytest.approx(1 + 71 / 30 * scene.render.fps / scene.render.fps_base, abs=1e-3)
