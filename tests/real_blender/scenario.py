@@ -370,6 +370,7 @@ def step_live():
     yield 1.0
     head = bpy.data.objects["Avatar Head"]
     out["values_while_live"] = {k.name: k.value for k in head.data.shape_keys.key_blocks if k.name.startswith("EA ")}
+    out["turn_drivers"] = {"control": _driven(_head_turn(head)), "head": _driven(head)}     # the neck-bending turn
     out["stopped"] = op("avatar.live_stop")
     yield 0.5
     out["running_after"] = ext_module("operators.live").active_run() is not None
@@ -464,6 +465,23 @@ def step_calibrate():
     s.calibration_path = ""          # the bakes below use the person-independent network
 
 
+def _head_turn(head):
+    """The head-turn empty Avatar Set-up made (operators/head_turn.py), or None."""
+    return next((c for c in head.children if c.type == 'EMPTY' and "emotional_avatar_head_turn" in c), None)
+
+
+def _driven(obj):
+    anim = obj.animation_data if obj is not None else None
+    return sorted(f"{d.data_path}[{d.array_index}]" for d in anim.drivers) if anim is not None else []
+
+
+def _transform_keys(obj):
+    """Key counts of ``obj``'s own transform curves (Blender 4.3: ``action.fcurves``)."""
+    action = obj.animation_data.action if obj is not None and obj.animation_data else None
+    return {f"{fc.data_path}[{fc.array_index}]": len(fc.keyframe_points) for fc in action.fcurves
+            if fc.data_path in ("location", "rotation_quaternion", "rotation_euler")} if action else {}
+
+
 def _keys(head):
     action = head.data.shape_keys.animation_data.action if head.data.shape_keys.animation_data else None
     if action is None:
@@ -493,7 +511,8 @@ def step_bake():
     screenshot("08_baked")
     out = {"started": started, "seconds": seconds, "progress": progress, "message": s.bake_message,
            "panel_open": (yield from panel_is_open("Bake")),
-           "total": s.bake_frames_total, "keys": keys, "threads_after": our_threads()}
+           "total": s.bake_frames_total, "keys": keys, "threads_after": our_threads(),
+           "turn_keys": {"control": _transform_keys(_head_turn(head)), "head": _transform_keys(head)}}
 
     # a second bake, cancelled half-way: nothing written
     t0 = time.perf_counter()

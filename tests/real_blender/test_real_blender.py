@@ -76,6 +76,9 @@ def test_live_mode_runs_through_the_real_timer_and_stops_clean(session):
     assert hidden["redraws_per_s"]["view3d"] == 0                    # nothing draws the hidden view
     assert any(abs(v) > 0.05 for k, v in live["values_while_live"].items() if k in FACE_KEYS)
     assert live["stopped"] == ["FINISHED"] and not live["running_after"] and live["threads_after"] == []
+    # the head turns through the "EA Head Turn" empty's rotation (the neck bends), driven; the object is not
+    turn = live["turn_drivers"]
+    assert turn["control"] == [f"rotation_quaternion[{i}]" for i in range(4)] and turn["head"] == [], turn
     assert all(v == 0 for v in live["values_after"].values())        # back to neutral
 
 
@@ -136,6 +139,9 @@ def test_modal_bake_keys_every_frame_and_a_cancelled_one_writes_nothing(session)
     for key in FACE_KEYS:
         assert bake["keys"][f'key_blocks["{key}"].value'] >= 400
     assert bake["threads_after"] == []
+    turn = bake["turn_keys"]                       # the turn is keyed on the head-turn empty, not the object
+    assert sorted(turn["control"]) == [f"rotation_quaternion[{i}]" for i in range(4)] and turn["head"] == {}, turn
+    assert max(turn["control"].values()) >= 10, turn
     assert bake["second_started"] == ["RUNNING_MODAL"] and bake["cancel"] == ["FINISHED"]
     after = bake["after_cancel"]
     assert not after["running"] and after["keys"] == bake["keys"] and after["threads"] == []
