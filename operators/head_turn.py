@@ -50,8 +50,9 @@ def _face_weights(face: bpy.types.Object, rig, mesh) -> tuple[np.ndarray, bool]:
     kept = group_weights(face)
     if kept is not None:
         return kept, False
-    triangles = mesh.triangulate()[0]
-    return neck_weights(mesh.vertices, rig.pivot, rig.handle_positions(mesh), triangles), True
+    from ..emotional_avatar.avatar.default import boundary_vertices
+
+    return neck_weights(mesh.vertices, rig.pivot, rig.handle_positions(mesh), boundary_vertices(mesh)), True
 
 
 def _child_weights(child: bpy.types.Object, face_weights: np.ndarray):

@@ -31,14 +31,6 @@ def head_up(handles: np.ndarray) -> np.ndarray:
     return up / np.linalg.norm(up)
 
 
-def boundary_vertices(triangles: np.ndarray) -> np.ndarray:
-    """Vertices on an open edge (an edge of exactly one triangle): the mesh's cuts."""
-    t = np.asarray(triangles, dtype=np.int64)
-    edges = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
-    unique, count = np.unique(edges, axis=0, return_counts=True)
-    return np.unique(unique[count == 1])
-
-
 def _neck_radius(height: np.ndarray, radius: np.ndarray, low: float, chin: float) -> tuple[float, float]:
     """(radius, height) of the narrowest band between ``low`` and the chin: the neck (median distance
     from the axis; the shoulders and the jaw are wider)."""
@@ -52,12 +44,12 @@ def _neck_radius(height: np.ndarray, radius: np.ndarray, low: float, chin: float
 
 
 def neck_weights(vertices: np.ndarray, pivot: np.ndarray, handles: np.ndarray,
-                 triangles: np.ndarray | None = None) -> np.ndarray:
+                 boundary: np.ndarray | None = None) -> np.ndarray:
     """Head-turn weight (n,) in 0..1 of each vertex: 1 above the chin, smoothstep down to 0 at the neck cut.
 
     ``vertices`` (n, 3) and ``pivot`` (3,) (the rig's neck pivot) in the mesh's frame, ``handles`` the
-    100 handle positions. The cut is the top of the open edges below the chin (``triangles`` given), else
-    the lowest vertex. Below the neck's narrowest band, vertices far from its axis (shoulders) fade to 0
+    100 handle positions, ``boundary`` the indices of the vertices on open edges (the mesh's cuts, e.g.
+    ``avatar.default.boundary_vertices``). The cut is the top of those below the chin, else the lowest vertex. Below the neck's narrowest band, vertices far from its axis (shoulders) fade to 0
     too. A face without a neck (a mask ending at the chin) turns whole: all 1.
     """
     v = np.asarray(vertices, dtype=np.float64)
@@ -71,8 +63,8 @@ def neck_weights(vertices: np.ndarray, pivot: np.ndarray, handles: np.ndarray,
     if low > chin - NO_NECK * face:
         return np.ones(len(v))
     cut = low
-    if triangles is not None:
-        rim = boundary_vertices(triangles)
+    if boundary is not None:
+        rim = np.asarray(boundary, dtype=np.int64)
         rim = rim[height[rim] < 0.5 * (low + chin)]           # the cut at the bottom, not the eyes' or mouth's
         cut = float(height[rim].max()) if len(rim) else low
     weights = smoothstep((height - cut) / max(chin - cut, 1e-12))

@@ -74,7 +74,8 @@ def test_setup_makes_the_control_group_and_hooks(rigged):
 
 
 def test_a_30_degree_yaw_bends_the_neck_and_turns_the_head(rigged):
-    from emotional_avatar.animation.neck import boundary_vertices
+    from emotional_avatar.avatar.default import boundary_vertices
+    from emotional_avatar_extension.operators.meshes import polymesh_from_mesh
 
     head = _open(rigged)
     rig = AvatarRig.from_json(head["emotional_avatar_rig"])
@@ -83,7 +84,7 @@ def test_a_30_degree_yaw_bends_the_neck_and_turns_the_head(rigged):
     turned = _evaluated(head)
     head.data.calc_loop_triangles()
     triangles = np.array([list(t.vertices) for t in head.data.loop_triangles])
-    rim = boundary_vertices(triangles)
+    rim = boundary_vertices(polymesh_from_mesh(head.data))
     cut = rim[rest[rim, 1] < rest[:, 1].min() + 0.01]                      # the lowest open edge: the neck cut
     assert len(cut) > 20
     assert np.linalg.norm(turned[cut] - rest[cut], axis=1).max() < 0.005   # < 0.5 mm (decimetres)
