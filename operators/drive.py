@@ -78,7 +78,11 @@ class KeyValues:
 
 
 class LiveAvatar:
-    """A set-up avatar ready for per-frame updates: basis, rest shape and rest transform cached."""
+    """A set-up avatar ready for per-frame updates: basis, rest shape and rest transform cached.
+
+    The head turns through its "EA Head Turn" empty (``control``; the neck bends, see head_turn.py); a face
+    set up before the empty existed (``control`` None) turns as a whole object, as it did then.
+    """
 
     def __init__(self, obj: bpy.types.Object, settings: DriveSettings | None = None, library=None):
         self.obj = obj

@@ -3,9 +3,10 @@
 Setting ``obj.matrix_world`` or a node socket's ``default_value`` runs an RNA update that sends a
 notifier, and every such notifier redraws the Properties editor, the Outliner and the sidebar: once per
 frame, measured in the real Blender (tests/real_blender). While live mode runs, drivers on those
-channels read one float-array custom property of the head instead; a frame writes that property (an ID
-property: no update, no notifier) and tags the head for the depsgraph, which re-evaluates the drivers
-and redraws only the viewport. The drivers are removed when live mode stops and before a file is saved,
+channels read one float-array custom property of their source object instead (the head-turn empty for
+the turn, the head for the templates' mix); a frame writes that property (an ID property: no update, no
+notifier) and tags the source for the depsgraph, which re-evaluates the drivers (and the hooks that
+follow the empty) and redraws only the viewport. The drivers are removed when live mode stops and before a file is saved,
 so no file keeps them. A channel that already has a driver of the user's is written directly.
 """
 
