@@ -174,3 +174,17 @@ def test_a_face_set_up_before_the_control_still_turns_as_an_object(rigged):
     assert turned.angle == pytest.approx(YAW, abs=1e-4)
     live.restore()
     assert head.matrix_world == live.rest_matrix
+
+
+def test_an_accessory_added_after_set_up_gets_its_hook_when_the_head_next_turns(rigged):
+    from emotional_avatar_extension.operators.drive import LiveAvatar
+    from emotional_avatar_extension.operators.head_turn import GROUP, MODIFIER, control_of, group_weights
+
+    head = _open(rigged)
+    bpy.context.view_layer.objects.active = head
+    assert bpy.ops.avatar.add_default_accessories(beard=False, topknot=False, eyebrows=False) == {'FINISHED'}
+    moustache = bpy.data.objects["Avatar Head Moustache"]
+    assert moustache.modifiers.get(MODIFIER) is None
+    LiveAvatar(head, DriveSettings())                                         # live mode or a bake starts
+    assert moustache.modifiers[0].name == MODIFIER and moustache.modifiers[0].object is control_of(head)
+    assert np.allclose(group_weights(moustache, GROUP), 1.0)                  # on the upper lip: the head
