@@ -43,37 +43,55 @@ def _neck_radius(height: np.ndarray, radius: np.ndarray, low: float, chin: float
     return best
 
 
+def _along_neck(vertices: np.ndarray, pivot: np.ndarray, handles: np.ndarray):
+    """(height above the pivot along the face's up, distance from the neck's axis) of each vertex, and
+    the chin's height and the face's height (chin to forehead)."""
+    v, h = np.asarray(vertices, dtype=np.float64), np.asarray(handles, dtype=np.float64)
+    up = head_up(h)
+    height = (v - pivot) @ up
+    radius = np.linalg.norm((v - pivot) - np.outer(height, up), axis=1)
+    order = list(HANDLE_LANDMARKS)
+    chin = float((h[order.index(CHIN)] - pivot) @ up)
+    return height, radius, chin, float((h[order.index(FOREHEAD)] - h[order.index(CHIN)]) @ up)
+
+
+def _cut_height(height: np.ndarray, chin: float, boundary) -> float:
+    """The top of the neck cut: the highest open-edge vertex in the lower half below the chin (not an eye's
+    or the mouth's rim), else the lowest vertex."""
+    low = float(height.min())
+    if boundary is None:
+        return low
+    rim = np.asarray(boundary, dtype=np.int64)
+    rim = rim[height[rim] < 0.5 * (low + chin)]
+    return float(height[rim].max()) if len(rim) else low
+
+
+def _shoulders(height: np.ndarray, radius: np.ndarray, chin: float) -> np.ndarray:
+    """Factor (n,) taking the shoulders out: below the neck's narrowest band, 1 near its axis to 0 far out."""
+    neck_r, neck_h = _neck_radius(height, radius, float(height.min()), chin)
+    factor = np.ones(len(height))
+    if np.isfinite(neck_r):
+        below = height < neck_h
+        inner, outer = SHOULDER[0] * neck_r, SHOULDER[1] * neck_r
+        factor[below] = 1.0 - smoothstep((radius[below] - inner) / (outer - inner))
+    return factor
+
+
 def neck_weights(vertices: np.ndarray, pivot: np.ndarray, handles: np.ndarray,
                  boundary: np.ndarray | None = None) -> np.ndarray:
     """Head-turn weight (n,) in 0..1 of each vertex: 1 above the chin, smoothstep down to 0 at the neck cut.
 
     ``vertices`` (n, 3) and ``pivot`` (3,) (the rig's neck pivot) in the mesh's frame, ``handles`` the
     100 handle positions, ``boundary`` the indices of the vertices on open edges (the mesh's cuts, e.g.
-    ``avatar.default.boundary_vertices``). The cut is the top of those below the chin, else the lowest vertex. Below the neck's narrowest band, vertices far from its axis (shoulders) fade to 0
-    too. A face without a neck (a mask ending at the chin) turns whole: all 1.
+    ``avatar.default.boundary_vertices``; without them the cut is the lowest vertex). Below the neck's
+    narrowest band, vertices far from its axis (shoulders) fade to 0 too. A face without a neck (a mask
+    ending at the chin) turns whole: all 1.
     """
-    v = np.asarray(vertices, dtype=np.float64)
-    up = head_up(np.asarray(handles, dtype=np.float64))
-    height = (v - pivot) @ up
-    radius = np.linalg.norm((v - pivot) - np.outer(height, up), axis=1)
-    order = list(HANDLE_LANDMARKS)
-    chin = float((handles[order.index(CHIN)] - pivot) @ up)
-    face = float((handles[order.index(FOREHEAD)] - handles[order.index(CHIN)]) @ up)
-    low = float(height.min())
-    if low > chin - NO_NECK * face:
-        return np.ones(len(v))
-    cut = low
-    if boundary is not None:
-        rim = np.asarray(boundary, dtype=np.int64)
-        rim = rim[height[rim] < 0.5 * (low + chin)]           # the cut at the bottom, not the eyes' or mouth's
-        cut = float(height[rim].max()) if len(rim) else low
-    weights = smoothstep((height - cut) / max(chin - cut, 1e-12))
-    neck_r, neck_h = _neck_radius(height, radius, low, chin)
-    if np.isfinite(neck_r):
-        below = height < neck_h
-        far = smoothstep((radius[below] - SHOULDER[0] * neck_r) / ((SHOULDER[1] - SHOULDER[0]) * neck_r))
-        weights[below] *= 1.0 - far
-    return weights
+    height, radius, chin, face = _along_neck(vertices, pivot, handles)
+    if height.min() > chin - NO_NECK * face:
+        return np.ones(len(height))
+    cut = _cut_height(height, chin, boundary)
+    return smoothstep((height - cut) / max(chin - cut, 1e-12)) * _shoulders(height, radius, chin)
 
 
 def follower_weights(face_weights: np.ndarray, selection, spread) -> np.ndarray:
