@@ -9,7 +9,6 @@ from mathutils import Vector
 from ..emotional_avatar.errors import AvatarError
 from ..emotional_avatar.handles import HandlePlacement, place_handles, raycast
 from .face_render import render_rest_shape
-from .preview import world_bounds
 
 FACE_MARGIN = 1.8          # second render frames the face's height times this
 
@@ -31,9 +30,22 @@ def _triangles(obj: bpy.types.Object) -> tuple[np.ndarray, np.ndarray]:
     return mesh.vertices, mesh.triangulate()[0]
 
 
+def _rest_bounds(obj: bpy.types.Object) -> tuple[Vector, Vector]:
+    """World bounds of ``obj``'s rest shape, the one rendered: its modifiers (the head-turn hook, whose
+    identity at rest is only exact to float precision) and shape keys must not move the framing."""
+    co = np.empty(len(obj.data.vertices) * 3, dtype=np.float32)
+    obj.data.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    lo, hi = co.min(axis=0).tolist(), co.max(axis=0).tolist()
+    corners = [obj.matrix_world @ Vector((x, y, z))
+               for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+    return (Vector(tuple(min(c[i] for c in corners) for i in range(3))),
+            Vector(tuple(max(c[i] for c in corners) for i in range(3))))
+
+
 def find_face(obj: bpy.types.Object) -> tuple[np.ndarray, object]:
     """Landmarks (468x3 px) on a face-framed render of ``obj`` and that render's camera (obj frame)."""
-    low, high = world_bounds(obj, children=False)
+    low, high = _rest_bounds(obj)
     first, camera = render_rest_shape(obj, (low + high) / 2, max(high.z - low.z, high.x - low.x))
     landmarks = _detect(first, obj.name)
     # zoom on the face: its centre on the surface and its height, from the first view
