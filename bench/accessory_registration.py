@@ -1,6 +1,7 @@
 """Registration from a rough placement, exact MakeHuman import and rigid props, against the .mhclo truth.
 
     OMP_NUM_THREADS=1 python bench/accessory_registration.py [--runs 10] [--seed 0] [--heads default,foreign]
+        [--proxies eyebrow001,short02,ponytail01] [--diagnose]
 
 For each MakeHuman proxy in ../shared (eyebrow001, short02, ponytail01) the truth is where its .mhclo
 puts it on the head. The proxy starts there, moved as a user's rough placement would be (a rotation of
@@ -10,6 +11,12 @@ truth over all of the proxy's vertices, in % of the head's height (its vertical 
 The heads: the default avatar, and a foreign one made by code from it (reshaped, in centimetres, moved,
 every triangle split in four: another topology, so the .mhclo import falls back to registration).
 A code-built pair of glasses is bound rigidly and posed by every face unit.
+
+``--diagnose`` also registers each proxy starting from its truth (no perturbation) and tells where the
+error comes from: how far the fit moves away from the truth (split into scale, rotation and shift), how far
+apart the registrations from the different perturbations end (``spread``: 0 means the error does not depend
+on the start but is where the fit's objective has its minimum), and, at the truth and at the fit, the
+share of the proxy's vertices under the skin and within 0.1 % of the head's height of it.
 """
 
 from __future__ import annotations
@@ -176,7 +183,9 @@ def registration_rows(face: PolyMesh, positions: np.ndarray, runs: int, seed: in
             seconds = time.perf_counter() - t0
             err = np.linalg.norm(reg.vertices - truth, axis=1) / height * 100
             sim_err = np.linalg.norm(reg.aligned - truth, axis=1) / height * 100
+            first = reg.vertices if run == 0 else first      # the spread: how far from the first run's fit
             rows.append({"proxy": name, "run": run, "seconds": seconds,
+                         "spread": float((np.linalg.norm(reg.vertices - first, axis=1) / height * 100).mean()),
                          "start": float((np.linalg.norm(start - truth, axis=1) / height * 100).mean()),
                          "mean": float(err.mean()), "worst": float(err.max()),
                          "similarity_mean": float(sim_err.mean()), "converged": reg.report["converged"],
@@ -195,9 +204,43 @@ def summary(rows: list[dict]) -> dict:
                      for key in ("start", "similarity_mean", "mean", "worst", "gap_mean", "gap_worst",
                                  "penetration", "seconds")}
         out[name]["worst_of_worst"] = float(max(r["worst"] for r in own))
+        out[name]["spread"] = float(max(r["spread"] for r in own))
         out[name]["converged"] = sum(r["converged"] for r in own)
         out[name]["runs"] = len(own)
     return out
+
+
+def diagnose_rows(face: PolyMesh, positions: np.ndarray, proxies=PROXIES) -> list[dict]:
+    """Per proxy, registered from its truth: the fit's drift from the truth (% of head height) as scale,
+    rotation (degrees) and shift of the centroid, and the shares of vertices under / within 0.1 % of the
+    skin at the truth and at the fit (closest points on the face's open boundary left out)."""
+    from emotional_avatar.accessories import Surface
+    from emotional_avatar.accessories.contact_fit import open_boundary_triangles
+    from emotional_avatar.deform import mesh_triangles
+
+    height = head_height(face.vertices)
+    surface = Surface(face.vertices, mesh_triangles(face))
+    cut = open_boundary_triangles(surface.F)
+
+    def shares(X):
+        hit = surface.closest(X)
+        h = hit.signed_distance[~cut[hit.triangle]] / height * 100
+        return float(np.mean(h < 0)), float(np.mean(np.abs(h) < 0.1))
+
+    rows = []
+    for name in proxies:
+        asset = read_asset(MAKEHUMAN / "accessories" / name / f"{name}.mhclo")
+        truth = asset.fit.apply(positions)
+        accessory = PolyMesh(truth, asset.mesh.loop_starts, asset.mesh.loop_totals, asset.mesh.corner_verts)
+        reg = register_accessory(face, accessory, name=name)
+        err = np.linalg.norm(reg.vertices - truth, axis=1) / height * 100
+        centre = truth.mean(axis=0)
+        rows.append({"proxy": name, "mean": float(err.mean()), "worst": float(err.max()),
+                     "scale": reg.similarity.scale - 1.0,
+                     "degrees": float(np.rad2deg(Rotation.from_matrix(reg.similarity.rotation).magnitude())),
+                     "shift": float(np.linalg.norm(reg.similarity.apply(centre[None])[0] - centre) / height * 100),
+                     "truth": shares(truth), "fit": shares(reg.vertices)})
+    return rows
 
 
 def import_rows(face: PolyMesh, positions: np.ndarray, base: PolyMesh) -> list[dict]:
@@ -261,6 +304,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--heads", default="default,foreign")
     parser.add_argument("--proxies", default=",".join(PROXIES))
+    parser.add_argument("--diagnose", action="store_true", help="also register from the truth (see above)")
     args = parser.parse_args()
     made = heads()
     from emotional_avatar.avatar.default import load_default_avatar
@@ -287,7 +331,13 @@ def main() -> None:
             print(f"  {name:11s} start {s['start']:.2f}  similarity {s['similarity_mean']:.2f}  registered mean "
                   f"{s['mean']:.2f} worst {s['worst']:.2f} (worst run {s['worst_of_worst']:.2f})  converged "
                   f"{s['converged']}/{s['runs']}  gap {s['gap_mean']:.3f}/{s['gap_worst']:.3f}  penetration "
-                  f"{s['penetration']:.3f}  {s['seconds']:.1f} s", flush=True)
+                  f"{s['penetration']:.3f}  spread {s['spread']:.4f}  {s['seconds']:.1f} s", flush=True)
+        if args.diagnose:
+            for d in diagnose_rows(face, positions, args.proxies.split(",")):
+                print(f"  {d['proxy']:11s} from its truth: registered mean {d['mean']:.2f} worst {d['worst']:.2f}  "
+                      f"scale {100 * d['scale']:+.2f}%  rotation {d['degrees']:.2f} deg  shift {d['shift']:.2f}  "
+                      f"under the skin {100 * d['truth'][0]:.1f}% -> {100 * d['fit'][0]:.1f}% of vertices, "
+                      f"within 0.1 {100 * d['truth'][1]:.1f}% -> {100 * d['fit'][1]:.1f}%", flush=True)
 
 
 if __name__ == "__main__":

@@ -8,6 +8,10 @@ so what stands off drops out while the contact layer is found. Points below the 
 four times as wide as points above it: an accessory rests on the skin, so sinking in costs more than
 standing off. Closest points on the face's open boundary (the neck cut) are ignored: what lies there
 belongs to a body the face mesh does not have; for hair, so is the neck near the cut (``boundary_margin``).
+Hair rests on the cranium, not on the ears or the face's features: with ``smooth_skin_only`` the skin
+counts only where it is smooth at the scale of a few percent of the head's height (``rough_triangles``).
+Measured (bench/accessory_registration.py --diagnose): MakeHuman's short02 otherwise sinks onto the ears, which
+tilts the whole fit (1.1 deg; 0.58 % of the head's height mean error from its own placement, 0.32 % without).
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from ..geometry.similarity import Similarity
-from .closest import Surface
+from .closest import Surface, vertex_normals
 
 # Robust windows, as fractions of the head's height (measured on the MakeHuman proxies, bench/accessory_registration.py)
 WINDOWS = (0.015, 0.01, 0.006, 0.004, 0.0025)
@@ -31,6 +35,12 @@ STEP_TOLERANCE = 1e-5           # a window is done when a step moves no vertex m
 CONVERGED = 1e-3                # converged: the last SETTLE steps moved no vertex more than this (x head height)
 SETTLE = 5
 ANCHOR_WEIGHT = 0.5             # all anchors together weigh half as much as the contact layer
+# Smooth skin: the vertex normals within SMOOTH_RADIUS head heights of a vertex turn by less than
+# SMOOTH_LIMIT on average (mean of 1 - n.n'); a sphere of the head's size gives ~0.002, ears and lips > 0.1.
+# Chosen on the foreign head of bench/accessory_registration.py (short02: 0.645 % -> 0.395 % mean error from
+# its placement; flat for limits 0.03-0.1), not on the default head whose figures are reported.
+SMOOTH_RADIUS = 0.03
+SMOOTH_LIMIT = 0.03
 
 
 @dataclass
@@ -81,6 +91,17 @@ def _step(X: np.ndarray, normal: np.ndarray, r: np.ndarray, w: np.ndarray, with_
     return Similarity(scale, rot, centre - scale * rot @ centre + x[3:6])
 
 
+def rough_triangles(V: np.ndarray, F: np.ndarray, radius: float, limit: float = SMOOTH_LIMIT) -> np.ndarray:
+    """``(m,) bool``: triangles with a corner where the surface is not smooth at the scale ``radius`` (mesh
+    units): the mean of ``1 - n . n'`` over the vertices within ``radius`` (itself included) exceeds ``limit``."""
+    normals = vertex_normals(V, F)
+    pairs = cKDTree(V).query_pairs(radius, output_type="ndarray")
+    bend = 1.0 - np.einsum("ij,ij->i", normals[pairs[:, 0]], normals[pairs[:, 1]])
+    total = np.bincount(pairs.ravel(), weights=np.repeat(bend, 2), minlength=len(V))
+    count = np.bincount(pairs.ravel(), minlength=len(V)) + 1.0
+    return (total / count > limit)[F].any(axis=1)
+
+
 def near_boundary_triangles(F: np.ndarray, V: np.ndarray, distance: float) -> np.ndarray:
     """``(m,) bool``: triangles with a corner within ``distance`` of a vertex of the open boundary."""
     open_tris = open_boundary_triangles(F)
@@ -106,7 +127,7 @@ def _with_anchors(X, normal, h, w, anchors, weight, sim, P):
 def fit_on_skin(surface: Surface, points: np.ndarray, head_height: float, initial: Similarity | None = None,
                 ignore_triangles: np.ndarray | None = None, with_scale: bool = True,
                 windows=WINDOWS, below_wider: float = BELOW_WIDER, boundary_margin: float = 0.0,
-                anchors=(), anchor_weight: float = ANCHOR_WEIGHT) -> ContactFit:
+                anchors=(), anchor_weight: float = ANCHOR_WEIGHT, smooth_skin_only: bool = False) -> ContactFit:
     """Similarity putting the touching part of ``points (n, 3)`` onto ``surface``, from ``initial``.
 
     ``head_height`` sets the robust windows' size (mesh units). ``ignore_triangles (m,) bool`` marks
@@ -114,12 +135,15 @@ def fit_on_skin(surface: Surface, points: np.ndarray, head_height: float, initia
     ``boundary_margin`` head heights). ``windows`` (fractions of ``head_height``) and ``below_wider``
     set the robust windows above and below the skin. ``anchors`` (:class:`anchors.Anchor`) pin parts of
     the accessory to face landmarks along one axis, each with ``anchor_weight`` times the contact weight.
+    ``smooth_skin_only`` also ignores the skin that is not smooth (:func:`rough_triangles`): for hair and hats.
     ``converged`` is False when the last steps did not settle or too few points touch at the end.
     """
     P = np.asarray(points, dtype=np.float64)
     sim = initial or Similarity()
     if ignore_triangles is None:
         ignore_triangles = near_boundary_triangles(surface.F, surface.V, boundary_margin * head_height)
+    if smooth_skin_only:
+        ignore_triangles = ignore_triangles | rough_triangles(surface.V, surface.F, SMOOTH_RADIUS * head_height)
     steps, moved, w, recent = 0, np.inf, np.zeros(len(P)), []
     for number, window in enumerate(windows):
         above = window * head_height

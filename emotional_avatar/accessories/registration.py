@@ -30,6 +30,12 @@ class RegistrationError(AvatarError):
 # (bench/accessory_registration.py: eyebrow001 0.39% mean from its true placement, against 0.52%).
 THIN_LAYERS = ("eyebrow", "brow", "eyelash", "lash", "moustache", "mustache")
 THIN_PROFILE = {"windows": (0.03, 0.02, 0.012, 0.008, 0.005), "below_wider": 1.5}
+# What rests on the cranium's smooth skin, not on the ears or the face's features: hair and hats, by the name,
+# or, when the name says nothing (MakeHuman's "short02"), by reaching within CROWN head heights of the top.
+ON_CRANIUM = ("hair", "hat", "cap", "helmet", "wig", "ponytail", "braid", "bun")
+ON_FEATURES = ("beard", "moustache", "mustache", "glasses", "spectacle", "earring", "teeth", "tongue")
+CRANIUM_PROFILE = {"smooth_skin_only": True}
+CROWN = 0.1
 RIGID_CONTACT = 0.005           # a prop's contact points: its vertices this close to the skin (x head height)
 
 
@@ -174,9 +180,11 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
     fit = None
     if refine and st is None:
         # a prop keeps its own size (glasses are not stretched to a head); the rest are fitted with scale
-        anchors = face_anchors(name, initial.apply(accessory.vertices), landmarks or {})
+        start = initial.apply(accessory.vertices)
+        anchors = face_anchors(name, start, landmarks or {})
+        crown = start[:, 1].max() > face.vertices[:, 1].max() - CROWN * head_height
         fit = fit_on_skin(surface, accessory.vertices, head_height, initial, with_scale=motion != "rigid",
-                          anchors=anchors, **contact_profile(name))
+                          anchors=anchors, **contact_profile(name, crown))
         sim = fit.similarity
         if conform is None:
             conform = "contact"
@@ -222,10 +230,16 @@ def _register_rigid(face, surface, accessory, sim, aligned, ld, rule, ld_distanc
     return Registration(sim, aligned, aligned.copy(), binding, None, report)
 
 
-def contact_profile(name: str) -> dict:
-    """The contact fit's robust windows for an accessory called ``name`` (see ``contact_fit``)."""
+def contact_profile(name: str, covers_crown: bool = False) -> dict:
+    """The contact fit's settings for an accessory called ``name`` (see ``contact_fit``): thin layers' windows,
+    the cranium's smooth skin only for hair and hats (``covers_crown``: it reaches the top of the head, for
+    names that say nothing), the default settings otherwise."""
     lowered = name.lower()
-    return dict(THIN_PROFILE) if any(word in lowered for word in THIN_LAYERS) else {}
+    if any(word in lowered for word in THIN_LAYERS):
+        return dict(THIN_PROFILE)
+    if any(word in lowered for word in ON_FEATURES):
+        return {}
+    return dict(CRANIUM_PROFILE) if covers_crown or any(word in lowered for word in ON_CRANIUM) else {}
 
 
 def _bind_ld(face: PolyMesh, surface: Surface, accessory: PolyMesh, points: np.ndarray, ld: np.ndarray, rule: str,

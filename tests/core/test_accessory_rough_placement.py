@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from emotional_avatar.accessories import register_accessory
-from emotional_avatar.accessories.contact_fit import open_boundary_triangles
+from emotional_avatar.accessories.contact_fit import open_boundary_triangles, rough_triangles
+from emotional_avatar.accessories.registration import contact_profile
 from emotional_avatar.accessories.makehuman import read_asset
 from emotional_avatar.mesh import PolyMesh, write_obj
 
@@ -45,12 +46,53 @@ def test_eyebrows_register_to_their_mhclo_placement(makehuman_dir, heads, head):
     assert all(r[3].report["converged"] for r in runs)
 
 
-def test_hair_gets_closer_and_its_scale_is_corrected(makehuman_dir, heads):
-    """short02 from three rough placements (3 % scale errors): the fit removes most of the error."""
-    runs = _runs(makehuman_dir, *heads["default"], "short02", 3, seed=5)
-    for start, mean, worst, reg in runs:
-        assert mean < 0.4 * start and worst < 0.02
-        assert reg.report["converged"]
+@pytest.fixture(scope="module")
+def short_hair_runs(makehuman_dir, heads):
+    return _runs(makehuman_dir, *heads["default"], "short02", 3, seed=5)
+
+
+def test_short_hair_registers_within_the_issue_bounds(short_hair_runs):
+    """short02 from three rough placements (the full bench: ten, see bench/NOTES.md): mean 0.5 %, worst 2 %."""
+    assert np.mean([r[1] for r in short_hair_runs]) < 0.005
+    assert np.mean([r[2] for r in short_hair_runs]) < 0.02
+    for start, mean, worst, reg in short_hair_runs:
+        assert mean < 0.2 * start and reg.report["converged"]
+
+
+def test_the_fit_does_not_depend_on_the_start(short_hair_runs):
+    """Every rough placement ends at the same fit: what error is left is where the objective has its minimum."""
+    first = short_hair_runs[0][3].vertices
+    height = short_hair_runs[0][3].report["head_height"]
+    for *_, reg in short_hair_runs[1:]:
+        assert np.linalg.norm(reg.vertices - first, axis=1).max() < 1e-3 * height
+
+
+@pytest.mark.xfail(strict=True, reason="ponytail01's cap stands 0.25-0.8 % of the head's height off the skin "
+                   "where it comes closest: a contact fit shrinks and tilts it (bench/NOTES.md, issue 15)")
+def test_the_ponytail_registers_within_the_issue_bounds(makehuman_dir, heads):
+    runs = _runs(makehuman_dir, *heads["default"], "ponytail01", 2, seed=5)
+    assert np.mean([r[1] for r in runs]) < 0.005
+    assert np.mean([r[2] for r in runs]) < 0.02
+
+
+def test_hair_rests_on_the_smooth_skin_only():
+    """A sphere with a sharp ridge: the ridge's triangles are rough, the sphere's away from it are not; hair
+    (by its name, or reaching the crown) fits on smooth skin only, brows and glasses on all of it."""
+    lat, lon = np.meshgrid(np.linspace(0.05, np.pi - 0.05, 40), np.linspace(0, 2 * np.pi, 80, endpoint=False),
+                           indexing="ij")
+    radius = 1.0 + 0.15 * np.exp(-((lon - np.pi) / 0.05) ** 2)          # a thin ridge along one meridian
+    V = np.stack([np.sin(lat) * np.cos(lon), np.cos(lat), np.sin(lat) * np.sin(lon)], -1) * radius[..., None]
+    i, j = np.meshgrid(np.arange(39), np.arange(80), indexing="ij")
+    a, b, c, d = i * 80 + j, i * 80 + (j + 1) % 80, (i + 1) * 80 + (j + 1) % 80, (i + 1) * 80 + j
+    F = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)])
+    rough = rough_triangles(V.reshape(-1, 3), F, 0.15)              # about two rows of the grid
+    lon_of, lat_of = lon.ravel()[F].mean(axis=1), lat.ravel()[F].mean(axis=1)
+    band = np.abs(lat_of - np.pi / 2) < 1.0                            # away from the poles' crowded rows
+    assert rough[band & (np.abs(lon_of - np.pi) < 0.05)].all()
+    assert not rough[band & (np.abs(lon_of - np.pi) > 0.5)].any()
+    assert contact_profile("hair") == contact_profile("short02", covers_crown=True) == {"smooth_skin_only": True}
+    assert contact_profile("short02") == contact_profile("glasses", covers_crown=True) == {}
+    assert "smooth_skin_only" not in contact_profile("eyebrow001", covers_crown=True)
 
 
 def test_the_contact_layer_is_pulled_out_of_the_skin(makehuman_dir, heads):
