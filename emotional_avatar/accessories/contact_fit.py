@@ -41,6 +41,7 @@ ANCHOR_WEIGHT = 0.5             # all anchors together weigh half as much as the
 # its placement; flat for limits 0.03-0.1), not on the default head whose figures are reported.
 SMOOTH_RADIUS = 0.03
 SMOOTH_LIMIT = 0.03
+RESTART_DEGREES = 4.0           # restarts: a rough placement's rotation error (issue 15), about each axis
 
 
 @dataclass
@@ -140,10 +141,7 @@ def fit_on_skin(surface: Surface, points: np.ndarray, head_height: float, initia
     """
     P = np.asarray(points, dtype=np.float64)
     sim = initial or Similarity()
-    if ignore_triangles is None:
-        ignore_triangles = near_boundary_triangles(surface.F, surface.V, boundary_margin * head_height)
-    if smooth_skin_only:
-        ignore_triangles = ignore_triangles | rough_triangles(surface.V, surface.F, SMOOTH_RADIUS * head_height)
+    ignore_triangles = ignored_triangles(surface, head_height, ignore_triangles, boundary_margin, smooth_skin_only)
     steps, moved, w, recent = 0, np.inf, np.zeros(len(P)), []
     for number, window in enumerate(windows):
         above = window * head_height
@@ -167,3 +165,57 @@ def fit_on_skin(surface: Surface, points: np.ndarray, head_height: float, initia
     settled = moved < STEP_TOLERANCE or (len(recent) == SETTLE and max(recent) < CONVERGED)
     converged = settled and np.count_nonzero(w) >= MIN_CONTACT
     return ContactFit(sim, bool(converged), np.flatnonzero(w > 0), steps, float(moved))
+
+
+def ignored_triangles(surface: Surface, head_height: float, ignore_triangles: np.ndarray | None = None,
+                      boundary_margin: float = 0.0, smooth_skin_only: bool = False) -> np.ndarray:
+    """``(m,) bool``: the face triangles whose closest points the contact fit does not count (see fit_on_skin)."""
+    if ignore_triangles is None:
+        ignore_triangles = near_boundary_triangles(surface.F, surface.V, boundary_margin * head_height)
+    if smooth_skin_only:
+        ignore_triangles = ignore_triangles | rough_triangles(surface.V, surface.F, SMOOTH_RADIUS * head_height)
+    return ignore_triangles
+
+
+def contact_loss(surface: Surface, X: np.ndarray, head_height: float, window: float, below_wider: float,
+                 ignore_triangles: np.ndarray) -> float:
+    """Mean Tukey loss of the heights of ``X (n, 3)`` in the window ``window`` (x head height; ``below_wider``
+    times wider below the skin): 0 for a vertex on the skin, 1 beyond the window or over an ignored triangle."""
+    hit = surface.closest(X)
+    width = np.where(hit.signed_distance < 0, below_wider, 1.0) * window * head_height
+    r = np.minimum(np.abs(hit.signed_distance) / width, 1.0)
+    loss = 1.0 - (1.0 - r ** 2) ** 3
+    loss[ignore_triangles[hit.triangle]] = 1.0
+    return float(loss.mean())
+
+
+def rotated_starts(points: np.ndarray, initial: Similarity, degrees: float = RESTART_DEGREES) -> list[Similarity]:
+    """``initial``, then ``initial`` followed by a turn of +-``degrees`` about each axis through the placed centroid."""
+    centre = initial.apply(points).mean(axis=0)
+    starts = [initial]
+    for axis in np.eye(3):
+        for sign in (-1.0, 1.0):
+            rot = Rotation.from_rotvec(sign * np.deg2rad(degrees) * axis).as_matrix()
+            starts.append(initial.then(Similarity(1.0, rot, centre - rot @ centre)))
+    return starts
+
+
+def fit_from_starts(surface: Surface, points: np.ndarray, head_height: float, initial: Similarity | None = None,
+                    degrees: float = RESTART_DEGREES, **options) -> ContactFit:
+    """:func:`fit_on_skin` from ``initial`` and from six starts turned by ``degrees`` (:func:`rotated_starts`):
+    the fit whose contact is best (lowest :func:`contact_loss` in the last window).
+
+    A thin layer on a curved face can settle tilted across it from an unlucky start (eyebrow001: 3 of 10
+    rough placements 11-16 deg off, bench/accessory_registration.py); the right placement touches best."""
+    P = np.asarray(points, dtype=np.float64)
+    ignore = ignored_triangles(surface, head_height, options.pop("ignore_triangles", None),
+                               options.pop("boundary_margin", 0.0), options.pop("smooth_skin_only", False))
+    window = options.get("windows", WINDOWS)[-1]
+    below = options.get("below_wider", BELOW_WIDER)
+    best, best_loss = None, np.inf
+    for start in rotated_starts(P, initial or Similarity(), degrees):
+        fit = fit_on_skin(surface, P, head_height, start, ignore_triangles=ignore, **options)
+        loss = contact_loss(surface, fit.similarity.apply(P), head_height, window, below, ignore)
+        if loss < best_loss:
+            best, best_loss = fit, loss
+    return best

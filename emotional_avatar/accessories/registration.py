@@ -13,7 +13,7 @@ from ..mesh import PolyMesh
 from .binding import Binding, bind
 from .closest import Surface
 from .anchors import face_anchors
-from .contact_fit import fit_on_skin
+from .contact_fit import fit_from_starts, fit_on_skin
 from .rigid import contact_points, default_motion
 from .feature_points import LD_DISTANCE_EDGES, choose_ld_points, mean_edge_length
 from ..geometry.similarity import Similarity, umeyama
@@ -29,7 +29,9 @@ class RegistrationError(AvatarError):
 # all over: a wider window above the skin and a narrower one below fit them best
 # (bench/accessory_registration.py: eyebrow001 0.39% mean from its true placement, against 0.52%).
 THIN_LAYERS = ("eyebrow", "brow", "eyelash", "lash", "moustache", "mustache")
-THIN_PROFILE = {"windows": (0.03, 0.02, 0.012, 0.008, 0.005), "below_wider": 1.5}
+# They are fitted from several starts (contact_fit.fit_from_starts): cheap for them, and a thin layer can settle
+# tilted across the face from an unlucky start; hair, measured, ends at the same fit from any rough placement.
+THIN_PROFILE = {"windows": (0.03, 0.02, 0.012, 0.008, 0.005), "below_wider": 1.5, "restarts": True}
 # What rests on the cranium's smooth skin, not on the ears or the face's features: hair and hats, by the name,
 # or, when the name says nothing (MakeHuman's "short02"), by reaching within CROWN head heights of the top.
 ON_CRANIUM = ("hair", "hat", "cap", "helmet", "wig", "ponytail", "braid", "bun")
@@ -145,7 +147,8 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
         moved from the head it was made for keeps its clearances on this one).
     ks, kb : the accessory's thin-shell weights.
     name : the accessory's name; "eyebrow", "eyelash", "moustache" (thin layers on the skin) pick the
-        contact fit's narrower profile.
+        contact fit's narrower profile; hair and hats (by the name, or, for a name that says nothing, an
+        accessory reaching the top of the head) rest on the cranium's smooth skin only (:func:`contact_profile`).
     initial : starting similarity without ST pairs (default: the current placement).
     motion : "deform" (the thin-shell deformation over the LD points), "rigid" (a prop: only the
         similarity; its contact points, the vertices touching the skin, are bound and it never bends)
@@ -183,8 +186,10 @@ def register_accessory(face: PolyMesh, accessory: PolyMesh, st: tuple[np.ndarray
         start = initial.apply(accessory.vertices)
         anchors = face_anchors(name, start, landmarks or {})
         crown = start[:, 1].max() > face.vertices[:, 1].max() - CROWN * head_height
-        fit = fit_on_skin(surface, accessory.vertices, head_height, initial, with_scale=motion != "rigid",
-                          anchors=anchors, **contact_profile(name, crown))
+        profile = contact_profile(name, crown)
+        fitter = fit_from_starts if profile.pop("restarts", False) else fit_on_skin
+        fit = fitter(surface, accessory.vertices, head_height, initial, with_scale=motion != "rigid",
+                     anchors=anchors, **profile)
         sim = fit.similarity
         if conform is None:
             conform = "contact"
