@@ -16,7 +16,7 @@ tilts the whole fit (1.1 deg; 0.58 % of the head's height mean error from its ow
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -42,6 +42,12 @@ ANCHOR_WEIGHT = 0.5             # all anchors together weigh half as much as the
 SMOOTH_RADIUS = 0.03
 SMOOTH_LIMIT = 0.03
 RESTART_DEGREES = 4.0           # restarts: a rough placement's rotation error (issue 15), about each axis
+# A fit that turns the accessory by more than this or rescales it by more than this fraction corrects more than a
+# rough placement errs (4 deg, 3 %): among restarts it is not a candidate (a brow patch shrunk to half its size
+# touches the skin better, and is wrong)
+PLAUSIBLE_DEGREES = 10.0
+PLAUSIBLE_SCALE = 0.1
+RESTART_SAMPLE = 500            # the starts are compared on at most this many of the accessory's vertices
 
 
 @dataclass
@@ -202,8 +208,9 @@ def rotated_starts(points: np.ndarray, initial: Similarity, degrees: float = RES
 
 def fit_from_starts(surface: Surface, points: np.ndarray, head_height: float, initial: Similarity | None = None,
                     degrees: float = RESTART_DEGREES, **options) -> ContactFit:
-    """:func:`fit_on_skin` from ``initial`` and from six starts turned by ``degrees`` (:func:`rotated_starts`):
-    the fit whose contact is best (lowest :func:`contact_loss` in the last window).
+    """:func:`fit_on_skin` from the best of ``initial`` and six starts turned by ``degrees`` (:func:`rotated_starts`):
+    the start whose fit (on RESTART_SAMPLE vertices) is plausible (:func:`plausible`) and touches best (lowest
+    :func:`contact_loss` in the last window).
 
     A thin layer on a curved face can settle tilted across it from an unlucky start (eyebrow001: 3 of 10
     rough placements 11-16 deg off, bench/accessory_registration.py); the right placement touches best."""
@@ -212,10 +219,33 @@ def fit_from_starts(surface: Surface, points: np.ndarray, head_height: float, in
                                options.pop("boundary_margin", 0.0), options.pop("smooth_skin_only", False))
     window = options.get("windows", WINDOWS)[-1]
     below = options.get("below_wider", BELOW_WIDER)
-    best, best_loss = None, np.inf
-    for start in rotated_starts(P, initial or Similarity(), degrees):
-        fit = fit_on_skin(surface, P, head_height, start, ignore_triangles=ignore, **options)
-        loss = contact_loss(surface, fit.similarity.apply(P), head_height, window, below, ignore)
-        if loss < best_loss:
-            best, best_loss = fit, loss
-    return best
+    initial = initial or Similarity()
+    keep, sub_options = _subsample(len(P), options)
+    best, best_key = initial, (True, np.inf)
+    for start in rotated_starts(P, initial, degrees):
+        fit = fit_on_skin(surface, P[keep], head_height, start, ignore_triangles=ignore, **sub_options)
+        loss = contact_loss(surface, fit.similarity.apply(P[keep]), head_height, window, below, ignore)
+        key = (not plausible(initial, fit.similarity), loss)          # plausible fits first, then by contact
+        if key < best_key:
+            best, best_key = start, key
+    return fit_on_skin(surface, P, head_height, best, ignore_triangles=ignore, **options)
+
+
+def _subsample(n: int, options: dict) -> tuple[np.ndarray, dict]:
+    """At most RESTART_SAMPLE evenly spread vertex indices, and ``options`` with anchors renumbered to them."""
+    keep = np.unique(np.linspace(0, n - 1, min(n, RESTART_SAMPLE)).astype(np.int64))
+    position = np.full(n, -1)
+    position[keep] = np.arange(len(keep))
+    anchors = []
+    for anchor in options.get("anchors", ()):
+        kept = position[anchor.vertices]
+        if np.any(kept >= 0):
+            anchors.append(replace(anchor, vertices=kept[kept >= 0]))
+    return keep, {**options, "anchors": anchors}
+
+
+def plausible(initial: Similarity, fitted: Similarity) -> bool:
+    """Whether ``fitted`` differs from ``initial`` as a rough placement could (PLAUSIBLE_DEGREES, PLAUSIBLE_SCALE)."""
+    change = initial.inverse().then(fitted)
+    degrees = np.rad2deg(Rotation.from_matrix(change.rotation).magnitude())
+    return bool(degrees <= PLAUSIBLE_DEGREES and abs(change.scale - 1.0) <= PLAUSIBLE_SCALE)

@@ -46,6 +46,29 @@ def test_eyebrows_register_to_their_mhclo_placement(makehuman_dir, heads, head):
     assert all(r[3].report["converged"] for r in runs)
 
 
+def test_brows_tilted_by_an_unlucky_start_are_fitted_again(makehuman_dir, heads):
+    """A rough placement (the fifth of seed 101) from which one contact fit settles tilted across the brow
+    ridge: the fit from seven starts keeps the one that touches best, on the brows' own placement."""
+    from emotional_avatar.accessories import Surface
+    from emotional_avatar.accessories.contact_fit import fit_on_skin
+    from emotional_avatar.accessories.registration import THIN_PROFILE
+    from emotional_avatar.deform import mesh_triangles
+
+    face, positions = heads["default"]
+    b = bench()
+    asset = read_asset(makehuman_dir / "accessories" / "eyebrow001" / "eyebrow001.mhclo")
+    truth = asset.fit.apply(positions)
+    height = np.ptp(face.vertices[:, 1])
+    rng = np.random.default_rng(101)
+    start = [b.perturbation(rng, truth.mean(axis=0), height).apply(truth) for _ in range(5)][-1]
+    profile = {k: v for k, v in THIN_PROFILE.items() if k != "restarts"}
+    single = fit_on_skin(Surface(face.vertices, mesh_triangles(face)), start, height, **profile)
+    assert np.linalg.norm(single.similarity.apply(start) - truth, axis=1).mean() > 0.01 * height
+    accessory = PolyMesh(start, asset.mesh.loop_starts, asset.mesh.loop_totals, asset.mesh.corner_verts)
+    reg = register_accessory(face, accessory, name="eyebrow001")
+    assert np.linalg.norm(reg.vertices - truth, axis=1).mean() < 0.005 * height
+
+
 @pytest.fixture(scope="module")
 def short_hair_runs(makehuman_dir, heads):
     return _runs(makehuman_dir, *heads["default"], "short02", 3, seed=5)
