@@ -8,18 +8,22 @@ so what stands off drops out while the contact layer is found. Points below the 
 four times as wide as points above it: an accessory rests on the skin, so sinking in costs more than
 standing off. Closest points on the face's open boundary (the neck cut) are ignored: what lies there
 belongs to a body the face mesh does not have; for hair, so is the neck near the cut (``boundary_margin``).
+Hair rests on the cranium, not on the ears or the face's features: with ``smooth_skin_only`` the skin
+counts only where it is smooth at the scale of a few percent of the head's height (``rough_triangles``).
+Measured (bench/accessory_registration.py --diagnose): MakeHuman's short02 otherwise sinks onto the ears, which
+tilts the whole fit (1.1 deg; 0.58 % of the head's height mean error from its own placement, 0.32 % without).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from ..geometry.similarity import Similarity
-from .closest import Surface
+from .closest import Surface, vertex_normals
 
 # Robust windows, as fractions of the head's height (measured on the MakeHuman proxies, bench/accessory_registration.py)
 WINDOWS = (0.015, 0.01, 0.006, 0.004, 0.0025)
@@ -31,6 +35,19 @@ STEP_TOLERANCE = 1e-5           # a window is done when a step moves no vertex m
 CONVERGED = 1e-3                # converged: the last SETTLE steps moved no vertex more than this (x head height)
 SETTLE = 5
 ANCHOR_WEIGHT = 0.5             # all anchors together weigh half as much as the contact layer
+# Smooth skin: the vertex normals within SMOOTH_RADIUS head heights of a vertex turn by less than
+# SMOOTH_LIMIT on average (mean of 1 - n.n'); a sphere of the head's size gives ~0.002, ears and lips > 0.1.
+# Chosen on the foreign head of bench/accessory_registration.py (short02: 0.645 % -> 0.395 % mean error from
+# its placement; flat for limits 0.03-0.1), not on the default head whose figures are reported.
+SMOOTH_RADIUS = 0.03
+SMOOTH_LIMIT = 0.03
+RESTART_DEGREES = 4.0           # restarts: a rough placement's rotation error (issue 15), about each axis
+# A fit that turns the accessory by more than this or rescales it by more than this fraction corrects more than a
+# rough placement errs (4 deg, 3 %): among restarts it is not a candidate (a brow patch shrunk to half its size
+# touches the skin better, and is wrong)
+PLAUSIBLE_DEGREES = 10.0
+PLAUSIBLE_SCALE = 0.1
+RESTART_SAMPLE = 500            # the starts are compared on at most this many of the accessory's vertices
 
 
 @dataclass
@@ -81,6 +98,17 @@ def _step(X: np.ndarray, normal: np.ndarray, r: np.ndarray, w: np.ndarray, with_
     return Similarity(scale, rot, centre - scale * rot @ centre + x[3:6])
 
 
+def rough_triangles(V: np.ndarray, F: np.ndarray, radius: float, limit: float = SMOOTH_LIMIT) -> np.ndarray:
+    """``(m,) bool``: triangles with a corner where the surface is not smooth at the scale ``radius`` (mesh
+    units): the mean of ``1 - n . n'`` over the vertices within ``radius`` (itself included) exceeds ``limit``."""
+    normals = vertex_normals(V, F)
+    pairs = cKDTree(V).query_pairs(radius, output_type="ndarray")
+    bend = 1.0 - np.einsum("ij,ij->i", normals[pairs[:, 0]], normals[pairs[:, 1]])
+    total = np.bincount(pairs.ravel(), weights=np.repeat(bend, 2), minlength=len(V))
+    count = np.bincount(pairs.ravel(), minlength=len(V)) + 1.0
+    return (total / count > limit)[F].any(axis=1)
+
+
 def near_boundary_triangles(F: np.ndarray, V: np.ndarray, distance: float) -> np.ndarray:
     """``(m,) bool``: triangles with a corner within ``distance`` of a vertex of the open boundary."""
     open_tris = open_boundary_triangles(F)
@@ -106,7 +134,7 @@ def _with_anchors(X, normal, h, w, anchors, weight, sim, P):
 def fit_on_skin(surface: Surface, points: np.ndarray, head_height: float, initial: Similarity | None = None,
                 ignore_triangles: np.ndarray | None = None, with_scale: bool = True,
                 windows=WINDOWS, below_wider: float = BELOW_WIDER, boundary_margin: float = 0.0,
-                anchors=(), anchor_weight: float = ANCHOR_WEIGHT) -> ContactFit:
+                anchors=(), anchor_weight: float = ANCHOR_WEIGHT, smooth_skin_only: bool = False) -> ContactFit:
     """Similarity putting the touching part of ``points (n, 3)`` onto ``surface``, from ``initial``.
 
     ``head_height`` sets the robust windows' size (mesh units). ``ignore_triangles (m,) bool`` marks
@@ -114,12 +142,12 @@ def fit_on_skin(surface: Surface, points: np.ndarray, head_height: float, initia
     ``boundary_margin`` head heights). ``windows`` (fractions of ``head_height``) and ``below_wider``
     set the robust windows above and below the skin. ``anchors`` (:class:`anchors.Anchor`) pin parts of
     the accessory to face landmarks along one axis, each with ``anchor_weight`` times the contact weight.
+    ``smooth_skin_only`` also ignores the skin that is not smooth (:func:`rough_triangles`): for hair and hats.
     ``converged`` is False when the last steps did not settle or too few points touch at the end.
     """
     P = np.asarray(points, dtype=np.float64)
     sim = initial or Similarity()
-    if ignore_triangles is None:
-        ignore_triangles = near_boundary_triangles(surface.F, surface.V, boundary_margin * head_height)
+    ignore_triangles = ignored_triangles(surface, head_height, ignore_triangles, boundary_margin, smooth_skin_only)
     steps, moved, w, recent = 0, np.inf, np.zeros(len(P)), []
     for number, window in enumerate(windows):
         above = window * head_height
@@ -143,3 +171,81 @@ def fit_on_skin(surface: Surface, points: np.ndarray, head_height: float, initia
     settled = moved < STEP_TOLERANCE or (len(recent) == SETTLE and max(recent) < CONVERGED)
     converged = settled and np.count_nonzero(w) >= MIN_CONTACT
     return ContactFit(sim, bool(converged), np.flatnonzero(w > 0), steps, float(moved))
+
+
+def ignored_triangles(surface: Surface, head_height: float, ignore_triangles: np.ndarray | None = None,
+                      boundary_margin: float = 0.0, smooth_skin_only: bool = False) -> np.ndarray:
+    """``(m,) bool``: the face triangles whose closest points the contact fit does not count (see fit_on_skin)."""
+    if ignore_triangles is None:
+        ignore_triangles = near_boundary_triangles(surface.F, surface.V, boundary_margin * head_height)
+    if smooth_skin_only:
+        ignore_triangles = ignore_triangles | rough_triangles(surface.V, surface.F, SMOOTH_RADIUS * head_height)
+    return ignore_triangles
+
+
+def contact_loss(surface: Surface, X: np.ndarray, head_height: float, window: float, below_wider: float,
+                 ignore_triangles: np.ndarray) -> float:
+    """Mean Tukey loss of the heights of ``X (n, 3)`` in the window ``window`` (x head height; ``below_wider``
+    times wider below the skin): 0 for a vertex on the skin, 1 beyond the window or over an ignored triangle."""
+    hit = surface.closest(X)
+    width = np.where(hit.signed_distance < 0, below_wider, 1.0) * window * head_height
+    r = np.minimum(np.abs(hit.signed_distance) / width, 1.0)
+    loss = 1.0 - (1.0 - r ** 2) ** 3
+    loss[ignore_triangles[hit.triangle]] = 1.0
+    return float(loss.mean())
+
+
+def rotated_starts(points: np.ndarray, initial: Similarity, degrees: float = RESTART_DEGREES) -> list[Similarity]:
+    """``initial``, then ``initial`` followed by a turn of +-``degrees`` about each axis through the placed centroid."""
+    centre = initial.apply(points).mean(axis=0)
+    starts = [initial]
+    for axis in np.eye(3):
+        for sign in (-1.0, 1.0):
+            rot = Rotation.from_rotvec(sign * np.deg2rad(degrees) * axis).as_matrix()
+            starts.append(initial.then(Similarity(1.0, rot, centre - rot @ centre)))
+    return starts
+
+
+def fit_from_starts(surface: Surface, points: np.ndarray, head_height: float, initial: Similarity | None = None,
+                    degrees: float = RESTART_DEGREES, **options) -> ContactFit:
+    """:func:`fit_on_skin` from the best of ``initial`` and six starts turned by ``degrees`` (:func:`rotated_starts`):
+    the start whose fit (on RESTART_SAMPLE vertices) is plausible (:func:`plausible`) and touches best (lowest
+    :func:`contact_loss` in the last window).
+
+    A thin layer on a curved face can settle tilted across it from an unlucky start (eyebrow001: 3 of 10
+    rough placements 11-16 deg off, bench/accessory_registration.py); the right placement touches best."""
+    P = np.asarray(points, dtype=np.float64)
+    ignore = ignored_triangles(surface, head_height, options.pop("ignore_triangles", None),
+                               options.pop("boundary_margin", 0.0), options.pop("smooth_skin_only", False))
+    window = options.get("windows", WINDOWS)[-1]
+    below = options.get("below_wider", BELOW_WIDER)
+    initial = initial or Similarity()
+    keep, sub_options = _subsample(len(P), options)
+    best, best_key = initial, (True, np.inf)
+    for start in rotated_starts(P, initial, degrees):
+        fit = fit_on_skin(surface, P[keep], head_height, start, ignore_triangles=ignore, **sub_options)
+        loss = contact_loss(surface, fit.similarity.apply(P[keep]), head_height, window, below, ignore)
+        key = (not plausible(initial, fit.similarity), loss)          # plausible fits first, then by contact
+        if key < best_key:
+            best, best_key = start, key
+    return fit_on_skin(surface, P, head_height, best, ignore_triangles=ignore, **options)
+
+
+def _subsample(n: int, options: dict) -> tuple[np.ndarray, dict]:
+    """At most RESTART_SAMPLE evenly spread vertex indices, and ``options`` with anchors renumbered to them."""
+    keep = np.unique(np.linspace(0, n - 1, min(n, RESTART_SAMPLE)).astype(np.int64))
+    position = np.full(n, -1)
+    position[keep] = np.arange(len(keep))
+    anchors = []
+    for anchor in options.get("anchors", ()):
+        kept = position[anchor.vertices]
+        if np.any(kept >= 0):
+            anchors.append(replace(anchor, vertices=kept[kept >= 0]))
+    return keep, {**options, "anchors": anchors}
+
+
+def plausible(initial: Similarity, fitted: Similarity) -> bool:
+    """Whether ``fitted`` differs from ``initial`` as a rough placement could (PLAUSIBLE_DEGREES, PLAUSIBLE_SCALE)."""
+    change = initial.inverse().then(fitted)
+    degrees = np.rad2deg(Rotation.from_matrix(change.rotation).magnitude())
+    return bool(degrees <= PLAUSIBLE_DEGREES and abs(change.scale - 1.0) <= PLAUSIBLE_SCALE)
