@@ -28,6 +28,7 @@ FIXED_RADIUS = 0.5          # vertices farther than this x the face height (geod
 #                             (happy) and 2.6 mm (mouth open, the jaw's corner), the cut 0.0 mm, no triangle inverts
 
 OPENING_RADIUS = 0.15       # a boundary loop within this x the face height of the lip or eye handles is an opening
+CUT_MARGIN = 0.15           # a cut is held still farther than this x the face height from every handle
 
 _basis_cache = DataCache("deformation bases")      # (rig JSON digest, mesh fingerprint) -> DeformationBasis
 
@@ -81,7 +82,8 @@ def _auto_fixed(mesh, handles: np.ndarray) -> np.ndarray:
     far = fixed_by_distance(V, triangles, handles, FIXED_RADIUS * face_height)
     eyes = [lm for eye in EYES for part in eye for lm in part]
     openings = V[handles[rows((*UPPER_INNER, *LOWER_INNER, *INNER_CORNERS, *eyes))]]
-    return np.union1d(far, open_cuts(V, triangles, openings, OPENING_RADIUS * face_height))
+    cuts = open_cuts(V, triangles, openings, OPENING_RADIUS * face_height, handles, CUT_MARGIN * face_height)
+    return np.union1d(far, cuts)
 
 
 def compute_setup(obj: bpy.types.Object, library, handle_vertices=None):

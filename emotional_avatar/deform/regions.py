@@ -46,12 +46,15 @@ def fixed_by_distance(V: np.ndarray, F: np.ndarray, handles: np.ndarray, radius:
     return np.flatnonzero(~(dist <= radius)).astype(np.int64)
 
 
-def open_cuts(V: np.ndarray, F: np.ndarray, openings: np.ndarray, radius: float) -> np.ndarray:
+def open_cuts(V: np.ndarray, F: np.ndarray, openings: np.ndarray, radius: float,
+              handles: np.ndarray | None = None, handle_margin: float = 0.0) -> np.ndarray:
     """Vertices of the mesh's open boundaries that are cuts, not openings of the face.
 
     A boundary loop is an opening (a mouth slit, an eye hole) when most of it lies within ``radius`` of
     one of the ``openings`` points (k, 3: the lip and eye handles); every other loop is where the mesh was
-    cut off a body (a neck, a mask's rim) and is held still, so the cut never moves.
+    cut off a body (a neck, a mask's rim) and is held still, so the cut never moves; except within
+    ``handle_margin`` (along the mesh) of a ``handles`` vertex: a mask cut along the jaw carries the chin's
+    handle, and a rim held still right beside a moving handle would fold.
     Returns sorted vertex indices ``(m,) int64``.
     """
     from scipy.spatial import cKDTree
@@ -64,4 +67,11 @@ def open_cuts(V: np.ndarray, F: np.ndarray, openings: np.ndarray, radius: float)
         return np.zeros(0, dtype=np.int64)
     near = cKDTree(np.asarray(openings, dtype=np.float64))
     cuts = [loop for loop in loops if np.mean(near.query(V[loop])[0] <= radius) < 0.5]
-    return np.unique(np.concatenate(cuts)).astype(np.int64) if cuts else np.zeros(0, dtype=np.int64)
+    if not cuts:
+        return np.zeros(0, dtype=np.int64)
+    cut = np.unique(np.concatenate(cuts)).astype(np.int64)
+    if handles is not None and len(handles) and handle_margin > 0:
+        dist = dijkstra(edge_graph(len(V), F, V), directed=False, indices=np.unique(handles), min_only=True,
+                        limit=handle_margin)
+        cut = cut[~(dist[cut] <= handle_margin)]
+    return cut
