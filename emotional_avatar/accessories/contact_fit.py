@@ -34,7 +34,9 @@ MIN_CONTACT = 10                # fewer contact points than this: the fit is not
 STEP_TOLERANCE = 1e-5           # a window is done when a step moves no vertex more than this (x head height)
 CONVERGED = 1e-3                # converged: the last SETTLE steps moved no vertex more than this (x head height)
 SETTLE = 5
-ANCHOR_WEIGHT = 0.5             # all anchors together weigh half as much as the contact layer
+ANCHOR_WEIGHT = 0.1             # all anchors together weigh a tenth of the contact layer: at 0.5, with the handles
+#                                 placed symmetrically (issue 14), the brows' left-right pins pulled eyebrow001 0.64%
+#                                 of the head height off (0.43% at 0.1, 0.38% unpinned; bench seed 4242, 5 runs)
 # Smooth skin: the vertex normals within SMOOTH_RADIUS head heights of a vertex turn by less than
 # SMOOTH_LIMIT on average (mean of 1 - n.n'); a sphere of the head's size gives ~0.002, ears and lips > 0.1.
 # Chosen on the foreign head of bench/accessory_registration.py (short02: 0.645 % -> 0.395 % mean error from

@@ -79,6 +79,8 @@ def test_import_refuses_a_missing_file_and_leaves_the_scene(ext, empty_scene):
 
 
 def test_register_selected_brings_rough_eyebrows_onto_their_place(ext, empty_scene):
+    """The issue's measure on three perturbations (seeds 7-9): mean under 0.5% of the head height on
+    average, worst under 2% in each (bench/accessory_registration.py runs ten)."""
     import importlib.util
 
     from testdata import ROOT
@@ -89,15 +91,19 @@ def test_register_selected_brings_rough_eyebrows_onto_their_place(ext, empty_sce
     head = _default_head()
     asset, truth = _truth("eyebrow001", head)
     height = np.ptp(_local(head)[:, 1])
-    start = bench.perturbation(np.random.default_rng(7), truth.mean(axis=0), height).apply(truth)
-    brows = _placed_object("Eyebrows", start, asset, head)
-    _select(brows, head)
-    assert bpy.ops.avatar.register_accessory('EXEC_DEFAULT') == {'FINISHED'}
-    assert brows.parent is head
-    error = np.linalg.norm(_local(brows) - truth, axis=1) / height
-    assert error.mean() < 0.005 and error.max() < 0.02
-    report = json.loads(brows["emotional_avatar_fit"])
-    assert report["converged"] is True and report["gap_worst"] >= report["gap_mean"]
+    means = []
+    for seed in (7, 8, 9):
+        start = bench.perturbation(np.random.default_rng(seed), truth.mean(axis=0), height).apply(truth)
+        brows = _placed_object("Eyebrows", start, asset, head)
+        _select(brows, head)
+        assert bpy.ops.avatar.register_accessory('EXEC_DEFAULT') == {'FINISHED'}
+        assert brows.parent is head
+        error = np.linalg.norm(_local(brows) - truth, axis=1) / height
+        assert error.max() < 0.02, (seed, error.max())
+        means.append(error.mean())
+        report = json.loads(brows["emotional_avatar_fit"])
+        assert report["converged"] is True and report["gap_worst"] >= report["gap_mean"]
+    assert np.mean(means) < 0.005, means
 
 
 def test_a_fit_that_does_not_converge_changes_nothing(ext, empty_scene):
