@@ -54,7 +54,7 @@ def build_scene(accessories: tuple[str, ...]):
 def set_expression(face, name: str, weight: float) -> None:
     """Every EA key to 0 but ``EA name`` (on the face and its accessories)."""
     for obj in (face, *face.children):
-        if obj.data.shape_keys is None:
+        if obj.type != 'MESH' or obj.data.shape_keys is None:      # the head turn's empty has no data
             continue
         for key in obj.data.shape_keys.key_blocks[1:]:
             if key.name.startswith("EA "):

@@ -133,7 +133,8 @@ def bake(video, calibration_path):
     return {"result": result, "action": action is not None, "frame_end": scene.frame_end,
             "keyed_keys": sorted({fc.data_path.split('"')[1] for fc in fcurves(keys)}),
             "keyframes": sum(len(fc.keyframe_points) for fc in fcurves(keys)),
-            "happy": happy, "head_animated": head.animation_data is not None}
+            "happy": happy, "head_animated": any(o.animation_data is not None for o in (head, *head.children)
+                                                 if o.name.startswith("EA Head Turn") or o is head)}
 
 
 def fcurves(id_data):

@@ -115,11 +115,12 @@ def our_threads() -> list[str]:
 
 
 def make_avatar(accessories: bool = False):
-    """The default avatar, set up (and with its default accessories): the active object."""
+    """The default avatar, set up (and with all four generated accessories, beard and moustache included):
+    the active object."""
     assert bpy.ops.avatar.add_default_avatar('EXEC_DEFAULT') == {'FINISHED'}
     assert bpy.ops.avatar.setup_avatar('EXEC_DEFAULT') == {'FINISHED'}
     if accessories:
-        assert bpy.ops.avatar.add_default_accessories('EXEC_DEFAULT') == {'FINISHED'}
+        assert bpy.ops.avatar.add_default_accessories('EXEC_DEFAULT', beard=True, moustache=True) == {'FINISHED'}
         head = bpy.data.objects["Avatar Head"]
         for obj in bpy.context.selected_objects:
             obj.select_set(False)

@@ -55,9 +55,9 @@ def test_demo_blend_reloads_with_the_avatar(tmp_path):
              "h = bpy.data.objects['Avatar Head']; "
              "names = set(h.data.shape_keys.key_blocks.keys()); "
              "print(len(h.data.vertices), len(names), 'emotional_avatar_rig' in h, "
-             "'EA happy' in names and 'jawOpen' in names, sum('Beard' in c.name for c in h.children))")
+             "'EA happy' in names and 'jawOpen' in names, sum('Topknot' in c.name for c in h.children))")
     reopened = subprocess.run([sys.executable, "-c", check, str(tmp_path / "avatar.blend")],
                               capture_output=True, text=True, timeout=300)
     assert reopened.returncode == 0, reopened.stderr[-2000:]
     count, keys, rigged, named, beards = reopened.stdout.split()[-5:]
-    assert int(count) > 3000 and int(keys) == 60 and rigged == "True" and named == "True" and beards == "1"
+    assert int(count) > 3000 and int(keys) == 60 and rigged == "True" and named == "True" and beards == "1"   # its topknot

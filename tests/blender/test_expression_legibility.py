@@ -42,7 +42,7 @@ def _render_class(face, folder, name, yaw):
     from emotional_avatar.landmarks import FaceTracker
 
     for obj in (face, *face.children):
-        if obj.data.shape_keys is None:
+        if obj.type != 'MESH' or obj.data.shape_keys is None:      # the head turn's empty has no data
             continue
         for key in obj.data.shape_keys.key_blocks[1:]:
             if key.name.startswith("EA "):

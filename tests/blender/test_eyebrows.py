@@ -30,7 +30,9 @@ def test_add_default_accessories_makes_eyebrows_that_move_with_the_brow_keys(ext
     for sign in (1.0, -1.0):
         brow = rest[np.sign(rest[:, 0]) == sign]
         points = np.array([p for p in marks.values() if np.sign(p[0]) == sign])
-        assert np.linalg.norm(brow.mean(axis=0)[:2] - points.mean(axis=0)[:2]) < 0.03
+        # the hairs lie along the brow ridge: 2.1 mm in from FaceMesh's brow contour and 2.2 mm above it with
+        # the handles placed on the mirror-symmetric mesh (issue 14), 3.0 mm in all
+        assert np.linalg.norm(brow.mean(axis=0)[:2] - points.mean(axis=0)[:2]) < 0.035
     left = rest[:, 0] > 0
 
     follower = follower_for(brows)

@@ -18,7 +18,7 @@ def rigged(ext):
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
     assert bpy.ops.avatar.add_default_avatar() == {'FINISHED'}
-    assert bpy.ops.avatar.add_default_accessories(moustache=False, topknot=False) == {'FINISHED'}
+    assert bpy.ops.avatar.add_default_accessories(beard=True, moustache=False, topknot=False) == {'FINISHED'}
     assert bpy.ops.avatar.setup_avatar() == {'FINISHED'}
     path = tempfile.mkdtemp() + "/turn.blend"
     bpy.ops.wm.save_as_mainfile(filepath=path)
@@ -182,7 +182,7 @@ def test_an_accessory_added_after_set_up_gets_its_hook_when_the_head_next_turns(
 
     head = _open(rigged)
     bpy.context.view_layer.objects.active = head
-    assert bpy.ops.avatar.add_default_accessories(beard=False, topknot=False, eyebrows=False) == {'FINISHED'}
+    assert bpy.ops.avatar.add_default_accessories(moustache=True, topknot=False, eyebrows=False) == {'FINISHED'}
     moustache = bpy.data.objects["Avatar Head Moustache"]
     assert moustache.modifiers.get(MODIFIER) is None
     LiveAvatar(head, DriveSettings())                                         # live mode or a bake starts

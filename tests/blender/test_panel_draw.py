@@ -37,7 +37,7 @@ def test_panels_follow_the_avatar_from_plain_mesh_to_set_up(ext, empty_scene, pa
     main = draw(bpy.types.VIEW3D_PT_emotional_avatar)
     assert "52 face units" in main.labels() and "Not set up" in main.labels()
     assert bpy.ops.avatar.setup_avatar() == {'FINISHED'}
-    assert bpy.ops.avatar.add_default_accessories() == {'FINISHED'}
+    assert bpy.ops.avatar.add_default_accessories(beard=True, moustache=True) == {'FINISHED'}
     bpy.context.view_layer.objects.active = bpy.data.objects["Avatar Head Beard"]   # an accessory active
     out = _draw_all(panels)
     assert "100 handles" in out["VIEW3D_PT_emotional_avatar"].labels()

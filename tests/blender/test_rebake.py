@@ -29,7 +29,7 @@ def _paths(id_data):
 def set_up(ext, empty_scene):
     assert bpy.ops.avatar.add_default_avatar() == {'FINISHED'}
     assert bpy.ops.avatar.setup_avatar() == {'FINISHED'}
-    assert bpy.ops.avatar.add_default_accessories(beard=False, topknot=False, eyebrows=False) == {'FINISHED'}
+    assert bpy.ops.avatar.add_default_accessories(moustache=True, topknot=False, eyebrows=False) == {'FINISHED'}
     return bpy.data.objects["Avatar Head"]
 
 
