@@ -132,7 +132,7 @@ def _carry_face_units(bench, face, names) -> None:
 def pose(face, values: dict) -> None:
     """Set face keys and the same keys on its accessories."""
     for obj in [face, *face.children]:
-        keys = obj.data.shape_keys
+        keys = obj.data.shape_keys if obj.type == 'MESH' else None
         if keys is None:
             continue
         for name, value in values.items():

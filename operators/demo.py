@@ -84,7 +84,8 @@ def run_demo(out_dir: Path, engine: str = "cycles", samples: int = 24, resolutio
     head = default_scene(accessories)
     if templates:
         apply_default_templates(head)
-    log(f"avatar set up ({time.perf_counter() - start:.1f} s): {len(head.children)} parts, "
+    parts = [c for c in head.children if c.type == 'MESH']         # eyes and accessories (not the head turn)
+    log(f"avatar set up ({time.perf_counter() - start:.1f} s): {len(parts)} parts, "
         f"{len(head.data.shape_keys.key_blocks) - 1} shape keys{', templates' if templates else ''}")
     scene = bpy.context.scene
     report = None

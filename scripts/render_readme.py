@@ -40,7 +40,7 @@ def main() -> int:
     preview.add_camera_and_lights(scene, head)
     preview.configure_render(scene, args.engine, (args.size, args.size), args.samples)
     tiles = []
-    objects = [head] + [c for c in head.children if c.data.shape_keys]
+    objects = [head] + [c for c in head.children if c.type == 'MESH' and c.data.shape_keys]
     for expression in ("neutral", "happy", "angry", "surprised", "sad"):
         for obj in objects:
             for key in obj.data.shape_keys.key_blocks:
