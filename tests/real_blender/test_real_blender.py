@@ -59,8 +59,9 @@ def test_avatar_setup_accessories_and_templates(session):
     avatar = session["steps"]["avatar"]
     assert all(t["result"] == ["FINISHED"] for t in avatar["timings"].values()), avatar["timings"]
     assert avatar["rigged"] and set(FACE_KEYS) <= set(avatar["keys"])
-    assert {"Avatar Head Beard", "Avatar Head Moustache", "Avatar Head Topknot", "Avatar Head Eyebrows"} <= set(
-        avatar["objects"])
+    objects = set(avatar["objects"])          # Add Default Accessories' defaults: no beard, no moustache
+    assert {"Avatar Head Topknot", "Avatar Head Eyebrows", "EA Head Turn"} <= objects
+    assert not {"Avatar Head Beard", "Avatar Head Moustache"} & objects
 
 
 def test_live_mode_runs_through_the_real_timer_and_stops_clean(session):
