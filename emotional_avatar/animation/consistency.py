@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..handles.refine import MIRROR_PAIRS, face_axes, mirror_plane, rows
+from ..handles.refine import MIRROR_PAIRS, face_axes, rows
 from .displacements import DisplacementSet
 
 #: lip contours in order round the mouth (FaceMesh landmarks), closed loops
@@ -55,10 +55,9 @@ def neighbour_deviation(dset: DisplacementSet) -> dict[int, float]:
 
 def mirror_deviation(dset: DisplacementSet) -> dict[tuple[int, int], float]:
     """For each mirrored pair, how far the left motion is from the right one's mirror image, at the peak."""
-    lateral, _, height = face_axes(dset.neutral)
-    normal, _ = mirror_plane(dset.neutral, lateral, dset.neutral, height, iterations=0)
+    lateral, _, _ = face_axes(dset.neutral)          # the mirror plane's normal
     peak, scale = dset.peak, _scale(dset.frames)
-    flip = np.eye(3) - 2.0 * np.outer(normal, normal)
+    flip = np.eye(3) - 2.0 * np.outer(lateral, lateral)
     return {(r, l): float(np.linalg.norm(peak[rows([l])[0]] - flip @ peak[rows([r])[0]]) / scale)
             for r, l in MIRROR_PAIRS}
 

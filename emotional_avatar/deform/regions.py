@@ -24,6 +24,15 @@ def edge_graph(n: int, F: np.ndarray, V: np.ndarray | None = None) -> sp.csr_mat
     return g
 
 
+def edge_list_graph(n: int, edges: np.ndarray, V: np.ndarray | None = None) -> sp.csr_matrix:
+    """Symmetric vertex adjacency ``(n, n)`` of an edge list ``(e, 2)``; lengths as weights when ``V`` is given."""
+    edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    i, j = edges[:, 0], edges[:, 1]
+    w = np.ones(len(i)) if V is None else np.maximum(np.linalg.norm(V[i] - V[j], axis=1), 1e-300)
+    g = sp.coo_matrix((w, (i, j)), shape=(n, n)).tocsr()
+    return g.maximum(g.T)
+
+
 def components(n: int, F: np.ndarray) -> np.ndarray:
     """Connected-component label ``(n,) int64`` of each vertex; a loose vertex is a component of its own."""
     _, labels = connected_components(edge_graph(n, F), directed=False)

@@ -25,7 +25,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components, dijkstra
 
-from ..deform.regions import edge_graph
+from ..deform.regions import edge_graph, edge_list_graph
 
 #: the mouth region: the inner-lip points' box grown by this fraction of the face height
 BOX_MARGIN = 0.12
@@ -80,12 +80,12 @@ def _arcs(V, edges: np.ndarray, lateral: np.ndarray, up: np.ndarray):
     s = V[members] @ lateral
     right, left = int(members[np.argmin(s)]), int(members[np.argmax(s)])
     corners = np.array([right, left])
-    graph = edge_graph(len(V), np.column_stack([edges, edges[:, 1]]), V)
+    graph = edge_list_graph(len(V), edges, V)
     first = _path(graph, right, left)
     if first is None:
         return None
     cut = np.isin(edges, first[1:-1]).any(axis=1)
-    second = _path(edge_graph(len(V), np.column_stack([edges[~cut], edges[~cut][:, 1]]), V), right, left)
+    second = _path(edge_list_graph(len(V), edges[~cut], V), right, left)
     if second is not None and len(second) >= 3 and len(first) >= 3:
         return first, second, corners
     t = (s - s.min()) / max(np.ptp(s), 1e-12)
@@ -136,7 +136,7 @@ def find_opening(V: np.ndarray, F: np.ndarray, frame_points: np.ndarray, lateral
     edges, on_boundary = _contour_edges(V, F, front, in_box)
     if len(edges) == 0:
         return None
-    _, labels = connected_components(edge_graph(len(V), np.column_stack([edges, edges[:, 1]])), directed=False)
+    _, labels = connected_components(edge_list_graph(len(V), edges), directed=False)
     centre = frame_points.mean(axis=0)
     width = np.ptp(frame_points @ lateral) if width is None else width
     best = None

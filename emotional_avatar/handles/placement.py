@@ -5,13 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..errors import AvatarError
 from .camera import PinholeCamera
 from .layout import HANDLE_LANDMARKS
 from .raycast import raycast
-from .refine import refine_handles
+from .refine import choose_vertices, refine_handles
 
 #: refuse the placement when more handle rays than this miss the mesh (the face was not really found)
 MAX_MISS_FRACTION = 0.1
@@ -81,14 +80,4 @@ def snap_unique(points: np.ndarray, vertices: np.ndarray) -> np.ndarray:
 
     Also the manual correction path: handle markers the user moved are re-snapped with it.
     """
-    tree = cKDTree(vertices)
-    dist, cand = tree.query(points, k=SNAP_CANDIDATES)
-    chosen = np.full(len(points), -1, dtype=np.int64)
-    taken: set[int] = set()
-    for k in np.argsort(dist[:, 0]):
-        free = [c for c in cand[k] if c not in taken]
-        if not free:
-            raise AvatarError("the mesh is too coarse around the face for 100 distinct handle vertices")
-        chosen[k] = free[0]
-        taken.add(free[0])
-    return chosen
+    return choose_vertices(np.asarray(points, dtype=np.float64), vertices, {}, candidates=SNAP_CANDIDATES)

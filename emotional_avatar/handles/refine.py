@@ -178,7 +178,7 @@ def symmetric_targets(hits: np.ndarray, lateral: np.ndarray, offset: float) -> n
 
 
 def choose_vertices(targets: np.ndarray, V: np.ndarray, allowed: dict[int, np.ndarray],
-                    mirror_of: np.ndarray | None = None, candidates_per_point: int = 8) -> np.ndarray:
+                    mirror_of: np.ndarray | None = None, candidates: int = 32) -> np.ndarray:
     """A distinct vertex per target, nearest first, within ``allowed[row]`` where given.
 
     With ``mirror_of`` (each vertex's mirror image), the pairs are chosen together: the left handle's
@@ -200,7 +200,7 @@ def choose_vertices(targets: np.ndarray, V: np.ndarray, allowed: dict[int, np.nd
         if pool is not None:
             near = pool[np.argsort(np.linalg.norm(V[pool] - targets[row], axis=1))]
         else:
-            near = tree.query(targets[row], k=min(candidates_per_point * 4, len(V)))[1]
+            near = np.atleast_1d(tree.query(targets[row], k=min(candidates, len(V)))[1])
         pick = next((int(v) for v in near if v not in taken
                      and (row not in partner or int(mirror_of[v]) not in taken and mirror_of[v] != v)), None)
         if pick is None:
