@@ -1,4 +1,4 @@
-"""The README's performance block is exactly what bench/readme_table.py makes from bench/results.json."""
+"""The README's generated blocks are exactly what bench/readme_table.py makes from bench/results.json."""
 
 import sys
 from pathlib import Path
@@ -12,12 +12,21 @@ import readme_table  # noqa: E402
 import run_all  # noqa: E402
 
 
-def test_readme_block_equals_the_generated_one():
+def test_every_readme_block_equals_the_generated_one():
     results = readme_table.load()
     readme = readme_table.README.read_text()
-    assert readme.count(readme_table.BEGIN) == 1 and readme.count(readme_table.END) == 1
-    assert readme_table.current_block(readme) == readme_table.block(results), \
-        "README.md's performance block is stale: run python bench/readme_table.py"
+    names = readme_table.names_in(readme)
+    assert sorted(names) == sorted(readme_table.blocks()), "each renderer's block appears in README.md, once"
+    for name in names:
+        assert readme.count(readme_table.begin_marker(name)) == 1 and readme.count(readme_table.end_marker(name)) == 1
+    assert not readme_table.stale(readme, results), "README.md's blocks are stale: run python bench/readme_table.py"
+
+
+def test_a_block_whose_figure_is_missing_says_so_instead_of_keeping_a_number():
+    results = readme_table.load()
+    results["benchmarks"]["speed"]["figures"].pop("calibrated_ms")
+    text = readme_table.render("performance", results)
+    assert "not in this run (speed.calibrated_ms missing)" in text
 
 
 def test_each_row_names_the_run_all_command_of_its_benchmark():
