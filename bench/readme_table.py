@@ -217,23 +217,47 @@ def end_marker(name: str) -> str:
     return f"<!-- bench:{name}:end -->"
 
 
-def blocks() -> dict:
-    """Every block's renderer by name: the performance block here, and each ``bench/sections/*.py``'s BLOCKS."""
+def inline_begin(name: str) -> str:
+    return f"<!-- bench:{name} -->"
+
+
+def inline_end(name: str) -> str:
+    return f"<!-- /bench:{name} -->"
+
+
+def _modules():
     import importlib
 
-    found = {"performance": performance}
     for path in sorted(SECTIONS.glob("*.py")):
-        if path.stem in ("__init__", "format"):
-            continue
-        module = importlib.import_module(f"sections.{path.stem}")
-        clash = set(found) & set(module.BLOCKS)
+        if path.stem not in ("__init__", "format"):
+            yield path, importlib.import_module(f"sections.{path.stem}")
+
+
+def blocks() -> dict:
+    """Every block's renderer by name: the performance block here, and each ``bench/sections/*.py``'s BLOCKS."""
+    found = {"performance": performance}
+    for path, module in _modules():
+        clash = set(found) & set(getattr(module, "BLOCKS", {}))
         assert not clash, f"block names {clash} defined twice (bench/sections/{path.name})"
-        found.update(module.BLOCKS)
+        found.update(getattr(module, "BLOCKS", {}))
+    return found
+
+
+def inlines() -> dict:
+    """Every inline figure's renderer by name (``INLINE = {name: function(results) -> str}`` in a section module):
+    a figure inside a sentence, held in the README as ``<!-- bench:NAME -->text<!-- /bench:NAME -->``."""
+    found = {}
+    for path, module in _modules():
+        clash = (set(found) | set(blocks())) & set(getattr(module, "INLINE", {}))
+        assert not clash, f"inline names {clash} defined twice (bench/sections/{path.name})"
+        found.update(getattr(module, "INLINE", {}))
     return found
 
 
 def render(name: str, results: dict) -> str:
-    """Block ``name`` with its markers, as the README should hold it."""
+    """Block (or inline figure) ``name`` with its markers, as the README should hold it."""
+    if name in inlines():
+        return inline_begin(name) + inlines()[name](results) + inline_end(name)
     return "\n".join([begin_marker(name), *blocks()[name](results), end_marker(name)])
 
 
@@ -243,15 +267,17 @@ def block(results: dict) -> str:
 
 
 def names_in(text: str) -> list[str]:
-    """The blocks the README holds, in order."""
+    """The blocks and inline figures the README holds, in order."""
     import re
 
-    return re.findall(r"<!-- bench:([\w-]+):begin", text)
+    return re.findall(r"<!-- bench:([\w.-]+)(?::begin| -->)", text)
 
 
 def current(text: str, name: str) -> str:
-    start = text.index(begin_marker(name))
-    return text[start:text.index(end_marker(name), start) + len(end_marker(name))]
+    begin, end = (inline_begin(name), inline_end(name)) if f"<!-- bench:{name} -->" in text else \
+        (begin_marker(name), end_marker(name))
+    start = text.index(begin)
+    return text[start:text.index(end, start) + len(end)]
 
 
 def current_block(text: str) -> str:
@@ -260,7 +286,7 @@ def current_block(text: str) -> str:
 
 def rewrite(text: str, results: dict) -> str:
     """``text`` with every block it holds generated anew; a name no module renders is an error."""
-    known = blocks()
+    known = blocks() | inlines()
     for name in names_in(text):
         if name not in known:
             raise KeyError(f"README block {name!r} has no renderer in bench/readme_table.py or bench/sections/")

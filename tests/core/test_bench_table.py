@@ -16,9 +16,12 @@ def test_every_readme_block_equals_the_generated_one():
     results = readme_table.load()
     readme = readme_table.README.read_text()
     names = readme_table.names_in(readme)
-    assert sorted(names) == sorted(readme_table.blocks()), "each renderer's block appears in README.md, once"
-    for name in names:
+    assert sorted(names) == sorted(readme_table.blocks() | readme_table.inlines()), \
+        "each renderer's block or inline figure appears in README.md, once"
+    for name in readme_table.blocks():
         assert readme.count(readme_table.begin_marker(name)) == 1 and readme.count(readme_table.end_marker(name)) == 1
+    for name in readme_table.inlines():
+        assert readme.count(readme_table.inline_begin(name)) == 1 and readme.count(readme_table.inline_end(name)) == 1
     assert not readme_table.stale(readme, results), "README.md's blocks are stale: run python bench/readme_table.py"
 
 
