@@ -2,7 +2,7 @@
 
     .venv/blender45/bin/python bench/animation_speed.py [--video PATH] [--repeats N] [--no-bake]
 
-The default avatar with its four default accessories (beard, moustache, topknot, eyebrows), set up, in the
+The default avatar with Add Default Accessories' defaults (topknot and eyebrows today), set up, in the
 bpy module (one core when run by bench/run_all.py). The sample video is analysed once; then, per frame
 (median / p95), as a user's frame costs:
 - driver.step: analysis result -> smoothed weights, detail coefficients, live handles, head rotation;
@@ -35,7 +35,7 @@ def stats(samples):
 
 
 def avatar_with_accessories():
-    """The default avatar, its four default accessories and its set-up, in an empty scene; returns the head."""
+    """The default avatar, its default accessories and its set-up, in an empty scene; returns the head and them."""
     import bpy
 
     from emotional_avatar.animation.defaults import expression_library
@@ -97,8 +97,9 @@ def main() -> int:
     live = drive.LiveAvatar(head, DriveSettings(mirror_mix=0.5))
     live.driver.set_user_neutral(analyzer.neutral.landmarks)
     times = frame_times(live, analyses, args.repeats)
-    what = (f"default avatar ({len(head.data.vertices)} vertices) + {len(accessories)} accessories "
-            f"({sum(len(c.data.vertices) for c in accessories)} vertices), mirror mix 0.5, the 472 analysed frames "
+    worn = (f"default avatar ({len(head.data.vertices)} vertices) + {len(accessories)} accessories "
+            f"({', '.join(c.name for c in accessories)}: {sum(len(c.data.vertices) for c in accessories)} vertices)")
+    what = (f"{worn}, mirror mix 0.5, the 472 analysed frames "
             f"of the sample x {args.repeats}, bpy {__import__('bpy').app.version_string} module")
     for key, label in (("step", "driver.step (weights, detail, live handles, head rotation)"),
                        ("apply", "apply: key values, live key on face and accessories, pose, templates"),
@@ -107,12 +108,12 @@ def main() -> int:
         print(f"{label:<80} {stats(times[key])}")
         figures.samples(f"{key}_ms", np.array(times[key]) * 1e3, "ms", f"{label}; {what}")
     if not args.no_bake:
-        bake(drive, head, args.video)
+        bake(drive, head, args.video, worn)
     sys.stdout.flush()
     os._exit(0)                          # the bpy module may hang in its static destructors at exit
 
 
-def bake(drive, head, video: str) -> None:
+def bake(drive, head, video: str, accessories: str) -> None:
     """The synchronous bake of the video, mirror 0 and 0.5: frames per second, stages."""
     import bpy
 
@@ -128,7 +129,7 @@ def bake(drive, head, video: str) -> None:
               f"frames/s (target >= 60); {stages}")
         figures.value(f"bake_fps_mirror{mirror:g}", report.fps, "frames/s", f"synchronous bake of the 640x360 sample "
                       f"({report.frames} frames), uncalibrated, mirror mix {mirror:g}: decode, analysis, driver, "
-                      "keyframes written; default avatar + 4 accessories")
+                      f"keyframes written; {accessories}")
 
 
 if __name__ == "__main__":

@@ -90,8 +90,8 @@ class Table:
              "tested on large",
              ("avatar_sessions",), lambda: f"{runs(f('avatar_sessions', 'seed0_alternate'), digits=3)}; "
                                            f"{runs(f('avatar_sessions', 'seed0_small_to_large_turns'), digits=3)}"),
-            ("per frame in the bpy module, default avatar + 4 accessories, one core: driver step + apply + "
-             "depsgraph evaluation of the face and every accessory", ("animation",),
+            ("per frame in the bpy module, the default avatar and its default accessories, one core: driver step + "
+             "apply + depsgraph evaluation of the face and every accessory", ("animation",),
              lambda: f"{timing(f('animation', 'frame_ms'))}, of which the depsgraph "
                      f"{runs(f('animation', 'depsgraph_ms'))} ms median"),
             ("bake of the 640x360 sample (472 frames: decode, analysis, driver, keys), uncalibrated, one core",
@@ -256,9 +256,15 @@ def inlines() -> dict:
 
 def render(name: str, results: dict) -> str:
     """Block (or inline figure) ``name`` with its markers, as the README should hold it."""
-    if name in inlines():
-        return inline_begin(name) + inlines()[name](results) + inline_end(name)
-    return "\n".join([begin_marker(name), *blocks()[name](results), end_marker(name)])
+    inline = name in inlines()
+    try:
+        body = inlines()[name](results) if inline else "\n".join(blocks()[name](results))
+    except Missing as exc:            # say so rather than keep an old number
+        bench = exc.args[0].split(".")[0]
+        body = f"(not in this run: {exc.args[0]} missing; `bench/run_all.py --only {bench}` measures it)"
+    if inline:
+        return inline_begin(name) + body + inline_end(name)
+    return "\n".join([begin_marker(name), body, end_marker(name)])
 
 
 def block(results: dict) -> str:

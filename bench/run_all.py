@@ -90,6 +90,8 @@ BENCHMARKS = (
               "this shared machine: `bench/avatar_sessions.py --seed 0` by hand)"),
     Benchmark("real_blender", "real_blender.py", repeats=1, one_core=False,
               note="figures of the last real-Blender scenario run (build/real_blender/report.json)"),
+    Benchmark("test_run", "test_run.py", repeats=1, one_core=False,
+              note="durations of the last scripts/test.sh run (build/test_run.json, written by it)"),
     # being written by other engineers: picked up once their scripts exist
     Benchmark("accessory_registration", "accessory_registration.py", repeats=1, one_core=False,
               note="accessory registration (another engineer's)"),

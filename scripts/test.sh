@@ -7,19 +7,23 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 start=$(date +%s)
+fresh=$([ -d .venv/blender45 ] && echo false || echo true)     # a first run also makes the venvs
 bash scripts/setup.sh blender45 blender53
 echo "== building the extension (linux-x64)"
 .venv/blender45/bin/python scripts/build_extension.py --platform linux-x64
 echo "== test oracle (tests/oracle: npm ci when node_modules is absent or the lock changed)"
 bash tests/oracle/install.sh || echo "== oracle set-up failed: tests/core/test_expression_net_oracle.py will fail"
-echo "== set-up took $(( $(date +%s) - start )) s"
+setup_s=$(( $(date +%s) - start ))
+echo "== set-up took $setup_s s"
+declare -A took=()
 
 status=0
 for env in blender45 blender53; do
   echo "== tests on $env ($(.venv/$env/bin/python -c 'import bpy; print("Blender", bpy.app.version_string)'))"
   t0=$(date +%s)
   .venv/$env/bin/python -m pytest tests --ignore=tests/real_blender "$@" || status=$?
-  echo "== $env suite took $(( $(date +%s) - t0 )) s"
+  took[$env]=$(( $(date +%s) - t0 ))
+  echo "== $env suite took ${took[$env]} s"
 done
 
 if [ "${EA_REAL_BLENDER:-1}" = 0 ]; then
@@ -28,6 +32,13 @@ else
   echo "== real-Blender scenario (Debian Blender 4.3 under Xvfb, the built zip, its own wheels only)"
   t0=$(date +%s)
   .venv/blender45/bin/python -m pytest tests/real_blender "$@" || status=$?
-  echo "== real-Blender scenario took $(( $(date +%s) - t0 )) s (screenshots: build/real_blender)"
+  took[real_blender]=$(( $(date +%s) - t0 ))
+  echo "== real-Blender scenario took ${took[real_blender]} s (screenshots: build/real_blender)"
 fi
+# the durations of this run, for bench/test_run.py (the README quotes the last run's, not hand-typed ones)
+mkdir -p build
+printf '{"date_utc": "%s", "commit": "%s", "fresh_venvs": %s, "exit_status": %d, "cpus": %d, "setup_s": %d, "blender45_s": %s, "blender53_s": %s, "real_blender_s": %s, "total_s": %d}\n' \
+  "$(date -u '+%Y-%m-%d %H:%M UTC')" "$(git rev-parse --short=10 HEAD 2>/dev/null || echo unknown)" "$fresh" "$status" \
+  "$(nproc)" "$setup_s" "${took[blender45]:-null}" "${took[blender53]:-null}" "${took[real_blender]:-null}" \
+  "$(( $(date +%s) - start ))" > build/test_run.json
 exit $status
