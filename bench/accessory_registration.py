@@ -17,6 +17,8 @@ error comes from: how far the fit moves away from the truth (split into scale, r
 apart the registrations from the different perturbations end (``spread``: 0 means the error does not depend
 on the start but is where the fit's objective has its minimum), and, at the truth and at the fit, the
 share of the proxy's vertices under the skin and within 0.1 % of the head's height of it.
+
+The printed figures are also handed to run_all (``bench/figures.py``; deterministic for a seed, run once).
 """
 
 from __future__ import annotations
@@ -31,6 +33,9 @@ from scipy.spatial.transform import Rotation
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "bench"))
+
+import figures  # noqa: E402
 
 from emotional_avatar.accessories import Similarity, register_accessory  # noqa: E402
 from emotional_avatar.accessories.makehuman import base_positions, read_asset  # noqa: E402
@@ -314,12 +319,23 @@ def main() -> None:
         for row in import_rows(*made[head], base):
             print(f"import on the {head} head: {row['proxy']:11s} {row['placement']:12s} mean {row['mean']:.5f}% "
                   f"worst {row['worst']:.5f}% of head height", flush=True)
+            what = (f"{row['proxy']}.mhclo imported on the {head} head (placement: {row['placement']}): distance of "
+                    "its vertices from the .mhclo placement")
+            figures.value(f"import_{head}_{row['proxy']}_mean_pct", row["mean"], "% head height", f"{what}, mean")
+            figures.value(f"import_{head}_{row['proxy']}_worst_pct", row["worst"], "% head height", f"{what}, worst")
     avatar = load_default_avatar()
     face = avatar.head
     rigid = rigid_rows(face, avatar.eye_centres, default_keys())
     print(f"rigid glasses on the default head through {rigid['keys']} keys: {rigid['contacts']} contact points, "
           f"worst distance change {rigid['shape']:.2e}, worst contact-to-skin {rigid['pad']:.5f} "
           f"({100 * rigid['pad'] / head_height(face.vertices):.3f}% of head height)", flush=True)
+    what = f"code-built glasses bound rigidly on the default head, posed by each of its {rigid['keys']} keys"
+    figures.value("glasses_keys", rigid["keys"], "keys", f"{what}: keys (52 face units and the EA expression keys)")
+    figures.value("glasses_contacts", rigid["contacts"], "vertices", f"{what}: contact points (pads, temple tips)")
+    figures.value("glasses_distance_change", rigid["shape"], "dm", f"{what}: worst change of any vertex-to-vertex "
+                  "distance (0: rigid)")
+    figures.value("glasses_contact_to_skin_pct", 100 * rigid["pad"] / head_height(face.vertices), "% head height",
+                  f"{what}: worst distance of a contact point from the posed skin")
     if args.runs == 0:
         return
     for head in args.heads.split(","):
@@ -332,6 +348,21 @@ def main() -> None:
                   f"{s['mean']:.2f} worst {s['worst']:.2f} (worst run {s['worst_of_worst']:.2f})  converged "
                   f"{s['converged']}/{s['runs']}  gap {s['gap_mean']:.3f}/{s['gap_worst']:.3f}  penetration "
                   f"{s['penetration']:.3f}  spread {s['spread']:.4f}  {s['seconds']:.1f} s", flush=True)
+            what = (f"{name} on the {head} head from {s['runs']} rough placements (4 deg, scale 1 +- 3 %, shift 2 % of "
+                    f"the head's height; seed {args.seed}), registered without ST points; % of the head's height")
+            for key, label in (("start", "mean distance of the start from the .mhclo truth, averaged over the runs"),
+                               ("similarity_mean", "mean distance after the similarity fit alone, averaged"),
+                               ("mean", "mean distance of the registered vertices from the truth, averaged"),
+                               ("worst", "worst vertex distance from the truth, averaged over the runs"),
+                               ("worst_of_worst", "worst vertex distance in any run"),
+                               ("gap_mean", "the fit report's mean gap of the contact layer, averaged"),
+                               ("penetration", "the fit report's penetration, averaged"),
+                               ("spread", "largest mean distance of a run's fit from the first run's")):
+                figures.value(f"{head}_{name}_{key}_pct", s[key], "% head height", f"{what}: {label}")
+            figures.value(f"{head}_{name}_converged", s["converged"], "runs", f"{what}: runs reported converged, "
+                          f"of {s['runs']}")
+            figures.value(f"{head}_{name}_seconds", s["seconds"], "s", f"{what}: mean wall time of one "
+                          "register_accessory, not pinned")
         if args.diagnose:
             for d in diagnose_rows(face, positions, args.proxies.split(",")):
                 print(f"  {d['proxy']:11s} from its truth: registered mean {d['mean']:.2f} worst {d['worst']:.2f}  "

@@ -75,11 +75,19 @@ BENCHMARKS = (
               note="face-visibility confidence on the two videos, and its per-frame cost"),
     Benchmark("photos", "photos.py", repeats=1, one_core=False, note="person-independent expression on photos"),
     Benchmark("videos", "videos.py", repeats=1, one_core=False, note="per-user expression on the two videos"),
-    Benchmark("jitter", "jitter.py", repeats=1, one_core=False, note="landmark jitter and One Euro lag"),
-    Benchmark("robustness", "robustness.py", repeats=1, one_core=False, note="faces found under stress"),
-    Benchmark("templates", "templates.py", repeats=1, one_core=False, note="emotional-template alignment"),
+    Benchmark("jitter", "jitter.py", repeats=1, one_core=False,
+              note="landmark jitter on the still segment (two crops, one crop) and One Euro lag on the smile onset"),
+    Benchmark("robustness", "robustness.py", repeats=1, one_core=False,
+              note="faces found under stress: a hand over the face, small, grey, tiny and rolled faces, noise"),
+    Benchmark("templates", "templates.py", repeats=1, one_core=False,
+              note="emotional-template alignment: dot landing, agreement across unwraps (its seconds not pinned)"),
     Benchmark("accessory_truth", "accessory_truth.py", repeats=1, one_core=False,
-              note="accessory registration against MakeHuman's own fit"),
+              note="MakeHuman accessories registered with ST points and following face units, against their "
+                   ".mhclo fit"),
+    Benchmark("accessory_registration", "accessory_registration.py", ("--runs", "10", "--seed", "4242"),
+              ("--runs", "2", "--seed", "4242"), repeats=1, one_core=False, timeout=1800,
+              note="MakeHuman proxies registered from rough placements (issue 15, seed 4242), the .mhclo import, "
+                   "rigid glasses"),
     Benchmark("accessories", "accessories_speed.py", ("--reps", "2"), ("--reps", "1"), repeats=1, one_core=False,
               note="Add Default Accessories, one BLAS thread against default threads (not pinned: it compares them)"),
     Benchmark("live_latency", "live_latency.py", ("--seconds", "30"), ("--seconds", "10"), repeats=1, one_core=False,
@@ -91,8 +99,6 @@ BENCHMARKS = (
     Benchmark("real_blender", "real_blender.py", repeats=1, one_core=False,
               note="figures of the last real-Blender scenario run (build/real_blender/report.json)"),
     # being written by other engineers: picked up once their scripts exist
-    Benchmark("accessory_registration", "accessory_registration.py", repeats=1, one_core=False,
-              note="accessory registration (another engineer's)"),
     Benchmark("recognition_photos", "recognition_photos.py", repeats=1, one_core=False,
               note="recognition (another engineer's)"),
 )
