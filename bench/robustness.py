@@ -112,12 +112,11 @@ def main():
     figures.value("roll_presence_min", min(r.presence for r in rolled), "", f"{roll}: the lowest presence")
 
     rng = np.random.default_rng(0)
-    for name, image in (("noise", rng.integers(0, 256, (480, 640, 3), dtype=np.uint8)),
-                        ("blank", np.zeros((480, 640, 3), np.uint8))):
+    for name, text, image in (("noise", "uniform random noise", rng.integers(0, 256, (480, 640, 3), dtype=np.uint8)),
+                              ("blank", "black", np.zeros((480, 640, 3), np.uint8))):
         r = tracker.process_image(image)
         print(f"{name}: found {r.face_found}, detections {r.n_faces}")
-        figures.value(f"{name}_faces", r.n_faces, "faces", f"a 640x480 {'uniform random noise' if name == 'noise' else 'black'}"
-                      " frame: faces reported by process_image")
+        figures.value(f"{name}_faces", r.n_faces, "faces", f"a 640x480 {text} frame: faces reported by process_image")
 
 
 if __name__ == "__main__":
