@@ -83,6 +83,12 @@ class SceneSettings(bpy.types.PropertyGroup):
     landmark_filter: BoolProperty(name="Landmark Filter", default=True,
                                   description="One Euro filter on the landmarks (less jitter, a little lag)")
     head_rotation: BoolProperty(name="Head Rotation", default=True)
+    adapt_neutral: BoolProperty(
+        name="Adapt Neutral", default=False,
+        description="For a calibration made in another session or light: live mode and bake re-estimate your "
+                    "neutral face slowly from the frames the calibration calls neutral, within a small bound, "
+                    "so a relaxed face is not read as sad or angry. Needs a calibration (ignored without one); "
+                    "set before Start Live")
     show_preview: BoolProperty(name="Camera Preview", default=True,
                                description="Update the 'EA Camera Preview' image (5 per second)")
     # live status (written by the live operator)
@@ -94,6 +100,8 @@ class SceneSettings(bpy.types.PropertyGroup):
     live_label: StringProperty(name="Expression", default="")
     live_probabilities: FloatVectorProperty(name="Probabilities", size=5, min=0.0, max=1.0)
     live_message: StringProperty(name="Message", default="")
+    live_neutral_adapted: IntProperty(name="Neutral Adapted", default=-1,
+                                      description="Frames that have adapted the neutral so far (-1: not adapting)")
     # calibration
     calibration_path: StringProperty(name="Calibration", subtype='FILE_PATH', options=RELATIVE,
                                      description="Per-user calibration JSON used by live mode and bake")

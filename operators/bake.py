@@ -39,6 +39,7 @@ class BakeRun:
         self.done = 0
         self.total = max(int(getattr(source, "frame_count", 0) or 0), 1)
         self.report = None                # the analysed BakeReport, when the worker succeeded
+        self.analyzer = None              # the worker's ExpressionAnalyzer, once made
         self.error: BaseException | None = None
         self.timer = None
         self.operator = None              # the modal operator instance, while its handler exists
@@ -57,7 +58,7 @@ class BakeRun:
                 if self.cancel.is_set():
                     break
                 job()
-            analyzer = self.make_analyzer()
+            analyzer = self.analyzer = self.make_analyzer()
             self.report = analyse_video(self.driver, self.source, analyzer, self.cancel, self._progress)
         except BaseException as exc:  # noqa: BLE001 - handed to the main thread
             self.error = exc
@@ -150,9 +151,13 @@ def stop_bake(message: str = "", at_exit: bool = False) -> BakeRun | None:
     return run
 
 
-def baked_text(report) -> str:
-    """The report line of a finished bake (the same from both paths)."""
-    return f"Baked {report.frames} frames ({report.faces} with a face) at {report.fps:.0f} frames/s"
+def baked_text(report, analyzer=None) -> str:
+    """The report line of a finished bake (the same from both paths); with the neutral adapted, on how many frames."""
+    text = f"Baked {report.frames} frames ({report.faces} with a face) at {report.fps:.0f} frames/s"
+    if getattr(analyzer, "adapt_neutral", False):
+        adaptation = analyzer.adaptation          # None until the first face
+        text += f"; the neutral adapted on {adaptation.frames if adaptation is not None else 0} frames"
+    return text
 
 
 class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
@@ -170,6 +175,10 @@ class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
     mirror_mix: FloatProperty(name="Mirror Mix", default=0.0, min=0.0, max=1.0)
     smoothing: FloatProperty(name="Smoothing", default=0.5, min=0.0, max=0.99)
     head_rotation: BoolProperty(name="Head Rotation", default=True)
+    adapt_neutral: BoolProperty(name="Adapt Neutral", default=False,
+                                description="Re-estimate the calibration's neutral slowly from frames it calls "
+                                            "neutral (a calibration from another session or light); ignored "
+                                            "without a calibration")
     run_modal: BoolProperty(name="Modal", default=False, options={'HIDDEN', 'SKIP_SAVE'},
                             description="Bake in the background of the UI as invoke does (for scripts and "
                                         "tests without a window)")
@@ -197,11 +206,12 @@ class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
             raise InvalidInputError("no video to bake: choose one in the Bake panel or pass filepath")
         classifier = load(bpy.path.abspath(self.calibration)) if self.calibration else None
         crop_shifts = landmark_crop_shifts()
+        adapt = self.adapt_neutral and classifier is not None     # it adapts a calibration's neutral
 
         def make_analyzer():               # loads the models: on the worker in the modal path
             from ..emotional_avatar.expression.analyzer import ExpressionAnalyzer
 
-            return ExpressionAnalyzer(classifier=classifier, crop_shifts=crop_shifts)
+            return ExpressionAnalyzer(classifier=classifier, crop_shifts=crop_shifts, adapt_neutral=adapt)
         settings = DriveSettings(gain=self.gain, mirror_mix=self.mirror_mix, smoothing=self.smoothing,
                                  head_rotation=self.head_rotation)
         return open_source(bpy.path.abspath(self.filepath)), make_analyzer, settings
@@ -217,11 +227,12 @@ class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
         wm = context.window_manager
         wm.progress_begin(0, 100)
         try:
-            report = bake_video(context.active_object, source, make_analyzer(), settings, self.frame_start,
+            analyzer = make_analyzer()
+            report = bake_video(context.active_object, source, analyzer, settings, self.frame_start,
                                 progress=lambda done, total: wm.progress_update(int(100 * done / total)))
         finally:
             wm.progress_end()
-        self.report({'INFO'}, baked_text(report))
+        self.report({'INFO'}, baked_text(report, analyzer))
         return {'FINISHED'}
 
     def invoke(self, context, event):
@@ -278,7 +289,7 @@ class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
             raise AvatarError(f"the scene '{run.scene_name}' the bake started in is gone: nothing was written")
         report = write_bake(obj, LiveAvatar(obj, run.settings), run.report, run.frame_start, scene)
         report.seconds = time.perf_counter() - run.started
-        text = baked_text(report)
+        text = baked_text(report, run.analyzer)
         settings = run.panel_settings()
         if settings is not None:
             settings.bake_message = text

@@ -91,10 +91,17 @@ def source_factory(settings, paced: bool = True):
     return make_video
 
 
+def adapts_neutral(settings) -> bool:
+    """Whether live mode adapts the neutral: "Adapt Neutral" on and a calibration (it adapts the calibration's
+    neutral; the person-independent network has none to adapt)."""
+    return bool(settings.adapt_neutral and settings.calibration_path)
+
+
 def analyzer_factory(settings):
     """A callable building the ExpressionAnalyzer (loads the calibration and the models; worker thread)."""
     path = bpy.path.abspath(settings.calibration_path) if settings.calibration_path else ""
     use_filter = settings.landmark_filter
+    adapt = adapts_neutral(settings)
     crop_shifts = landmark_crop_shifts()          # read here: bpy only on the main thread
 
     def make():
@@ -104,7 +111,7 @@ def analyzer_factory(settings):
 
         classifier = load(path) if path else None
         return ExpressionAnalyzer(classifier=classifier, smoothing=OneEuroFilter() if use_filter else None,
-                                  crop_shifts=crop_shifts)
+                                  crop_shifts=crop_shifts, adapt_neutral=adapt)
     return make
 
 
@@ -171,6 +178,7 @@ def start_live(context, obj) -> LiveRun:
     run.redraws = RedrawTimer()
     session.start()
     settings.live_running = True
+    settings.live_neutral_adapted = 0 if adapts_neutral(settings) else -1
     settings.live_message = "starting the camera..."
     return run
 
@@ -237,6 +245,8 @@ def _publish(run: LiveRun, settings, result) -> None:
         if result.drive.face_found and result.analysis.low_confidence:
             settings.live_label += " (face partly hidden: holding)"
         settings.live_probabilities = tuple(float(v) for v in analysis.filtered)
+        # the worker's count, carried by its result (the analyzer itself is the worker's)
+        settings.live_neutral_adapted = -1 if analysis.adapted is None else analysis.adapted
         settings.live_message = ""
     for window in bpy.context.window_manager.windows:        # the panel and the preview, not the viewport:
         for area in window.screen.areas:                      # the mesh's depsgraph update redraws that

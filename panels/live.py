@@ -1,4 +1,5 @@
-"""Live mode: start/stop, fps and latency, the recognised expression with per-class bars, the controls."""
+"""Live mode: start/stop, fps and latency, the recognised expression with per-class bars, how many frames
+have adapted the neutral (with "Adapt Neutral"), the controls."""
 
 import bpy
 
@@ -32,6 +33,8 @@ class VIEW3D_PT_emotional_avatar_live(SidebarPanel, bpy.types.Panel):
             row.label(text=f"{settings.live_latency_ms:.0f} ms latency")
             _draw_redraw_cost(layout, settings)
             layout.label(text=f"Expression: {settings.live_label or '...'}", icon='USER')
+            if settings.live_neutral_adapted >= 0:
+                layout.label(text=f"Neutral adapted on {settings.live_neutral_adapted} frames", icon='MOD_SMOOTH')
             col = layout.column(align=True)
             for i, name in enumerate(CLASS_NAMES):
                 col.prop(settings, "live_probabilities", index=i, text=name, slider=True)
@@ -50,3 +53,7 @@ class VIEW3D_PT_emotional_avatar_live(SidebarPanel, bpy.types.Panel):
         col.prop(settings, "smoothing", slider=True)
         col.prop(settings, "landmark_filter")
         col.prop(settings, "head_rotation")
+        adapt = col.row()
+        # meaningful with a calibration only, and read when live mode or a bake starts
+        adapt.enabled = bool(settings.calibration_path) and not settings.live_running
+        adapt.prop(settings, "adapt_neutral")

@@ -21,6 +21,9 @@ def add_arguments(parser):
                         "its accessories and templates; the default)")
     parser.add_argument("--object", help="the avatar object in --blend (default: the only set-up one)")
     parser.add_argument("--calibration", type=Path, help="per-user calibration JSON from 'calibrate'")
+    parser.add_argument("--adapt-neutral", action="store_true",
+                        help="with --calibration: re-estimate its neutral slowly from frames it calls neutral "
+                        "(a calibration from another session, light or day)")
     parser.add_argument("--gain", type=float, default=1.0, help="emotion intensity (default 1)")
     parser.add_argument("--mirror-mix", type=float, default=0.0,
                         help="0 = emphasised expressions, 1 = mirror the user's own motion (default 0)")
@@ -47,6 +50,8 @@ def run(args) -> int:
     number(args.smoothing, "--smoothing", 0.0, 1.0, high_open=True)
     number(args.key_tolerance, "--key-tolerance", 0.0)
     integer(args.frame_start, "--frame-start", -MAX_FRAME, MAX_FRAME)
+    if args.adapt_neutral and not args.calibration:
+        raise InvalidInputError("--adapt-neutral adapts a calibration's neutral: give --calibration too")
     if args.out.suffix != ".blend":
         raise InvalidInputError("--out must be a .blend file")
     blend = None if args.blend == "default" else Path(args.blend)
@@ -58,7 +63,8 @@ def run(args) -> int:
         jobs = import_blender_module("operators.jobs")
         jobs.run_bake(args.video, args.out, blend, args.object, args.calibration, settings, args.frame_start,
                       accessories=not args.no_accessories, templates=not args.no_templates,
-                      preview=args.render_preview, log=console.line, progress=console.progress)
+                      preview=args.render_preview, log=console.line, progress=console.progress,
+                      adapt_neutral=args.adapt_neutral)
         console.line("wrote:")
         console.files(p for p in (args.out, args.render_preview) if p is not None)
     return 0

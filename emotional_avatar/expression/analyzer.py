@@ -46,6 +46,7 @@ class FrameAnalysis:
     label: str | None
     appearance: np.ndarray | None = None
     visibility: float | None = None
+    adapted: int | None = None
 
     @property
     def low_confidence(self) -> bool:
@@ -136,7 +137,7 @@ class ExpressionAnalyzer:
                         else self.temporal.update(None)[0])
             # no label without a face (or before the neutral is known): say so rather than repeat the last one
             return FrameAnalysis(time, index, landmarks is not None, landmarks, None, None, None, None, None,
-                                 filtered, None, visibility=seen)
+                                 filtered, None, visibility=seen, adapted=self._adapted())
         values, fit = features(landmarks, self.neutral)
         rotation = head_rotation(fit)
         appearance = None
@@ -151,7 +152,14 @@ class ExpressionAnalyzer:
         else:
             filtered, label = self.temporal.update(probabilities, 1.0 if seen is None else seen)
         return FrameAnalysis(time, index, True, landmarks, values, to_quaternion(rotation), euler, probabilities,
-                             CLASSES[int(probabilities.argmax())], filtered, CLASSES[label], appearance, seen)
+                             CLASSES[int(probabilities.argmax())], filtered, CLASSES[label], appearance, seen,
+                             self._adapted())
+
+    def _adapted(self) -> int | None:
+        """Frames that have moved the running neutral so far (None: no adaptation)."""
+        if not self.adapt_neutral:
+            return None
+        return self.adaptation.frames if self.adaptation is not None else 0
 
     def _adapt(self, landmarks: np.ndarray, probabilities: np.ndarray) -> None:
         """Feed the running neutral; the next frame is measured against it."""
