@@ -14,7 +14,8 @@ detection each, no tracking, no filter). Protocol:
 Per class recall and the confusion matrix are printed for each row that counts.
 
 Run from the project root: ``python bench/recognition_photos.py`` (landmarks cached in
-build/recognition_photos.npz; ``--fresh`` re-detects).
+build/recognition_photos.npz; ``--fresh`` re-detects). Under ``bench/run_all.py --only recognition_photos``
+the figures go to bench/results.json (keys below, ``bench/figures.py``) and the README's Recognition table.
 """
 
 from __future__ import annotations
@@ -24,10 +25,35 @@ import time
 
 import numpy as np
 
+import figures
 from common import ROOT, one_thread, report
 from photos import load_photos
 
 CACHE = ROOT / "build" / "recognition_photos.npz"
+#: the photo subsets every option is scored on: (key, what it includes)
+SUBSETS = (("dev", "the dev half of the muxspace people (even-indexed in name order; options were chosen here)"),
+           ("test", "the test half of the muxspace people (odd-indexed; never used for a choice)"),
+           ("muxspace", "all 197 muxspace in-the-wild photos of ~190 people"),
+           ("posed", "the posed photos (faceapi, pyfeat)"),
+           ("all", "every labelled photo (muxspace and posed)"))
+#: stable figure keys of the test-time options
+KEYS = {"one crop": "one_crop", "mirror": "mirror", "scales 1.0/1.1/1.2": "scales_3",
+        "mirror + scales 1.0/1.1/1.2": "mirror_scales_3", "mirror + scales 1.0/1.2": "mirror_scales_2",
+        "eye-aligned, side 2.0, centre 0.4 down": "eye_side_20", "eye-aligned, side 2.4, centre 0.5 down":
+        "eye_side_24", "eye-aligned, side 2.8, centre 0.6 down": "eye_side_28"}
+#: what every balanced accuracy here is: common.report's mean of per-class recalls, whose rows count the
+#: predicted classes only, so a photo without a face found is left out of its class's recall
+MISSED = "a photo where no face was found is left out of its class's recall"
+PROTOCOL = ("person-independent, the shipped network on the photos in stills mode (a fresh detection each); "
+            f"nothing fitted on them; {MISSED}")
+
+
+def recall(truth, predicted, c, classes) -> float:
+    """Share of the photos of class ``c`` predicted as ``c``, among those predicted as one of ``classes`` (the
+    row of common.report's confusion matrix, so the recalls average to its balanced accuracy)."""
+    truth, predicted = np.asarray(truth), np.asarray(predicted)
+    row = predicted[(truth == c) & np.isin(predicted, classes)]
+    return float(np.mean(row == c))
 
 
 def cached_photos(fresh: bool):
@@ -200,27 +226,55 @@ def main():
         predicted = np.full(len(labels), "none", dtype=object)
         predicted[found] = np.array(classes)[pool_probabilities(p[found]).argmax(axis=1)]
         scores = {}
-        for name, keep in (("dev", dev), ("test", test), ("posed", posed), ("all", np.ones(len(labels), bool))):
+        subsets = {"dev": dev, "test": test, "muxspace": mux, "posed": posed, "all": np.ones(len(labels), bool)}
+        for name, what in SUBSETS:
+            keep = subsets[name]
             scores[name] = report(f"network, {option} [{name}]", labels[keep], predicted[keep], classes)
+            figures.value(f"network_{KEYS[option]}_{name}", scores[name], "balanced accuracy",
+                          f"{PROTOCOL}; input: {option}; photos: {what}")
+        if option == "one crop":
+            for c in classes:
+                figures.value(f"network_one_crop_muxspace_recall_{c}", recall(labels[mux], predicted[mux], c, classes),
+                              "recall", f"{PROTOCOL}; input: one crop; photos: {SUBSETS[2][1]}; the {c} photos "
+                              "recognised as such")
+        # ms is printed only: unpinned on a shared machine it moves by several times from run to run (the
+        # per-pass cost of record is bench/speed.py's network_ms, pinned to one core)
         summary.append((option, scores, ms))
-    print("\nsummary (balanced accuracy; a missed face counts as wrong)")
-    print(f"{'option':<30}{'dev':>8}{'test':>8}{'posed':>8}{'all':>8}   ms/face (network only)")
+    print(f"\nsummary (balanced accuracy; {MISSED})")
+    names = [name for name, _ in SUBSETS]
+    print(f"{'option':<30}" + "".join(f"{k:>9}" for k in names) + "   ms/face (network only)")
     for option, scores, ms in summary:
-        print(f"{option:<30}" + "".join(f"{scores[k]:>8.3f}" for k in ("dev", "test", "posed", "all")) + f"   {ms:.1f}")
+        print(f"{option:<30}" + "".join(f"{scores[k]:>9.3f}" for k in names) + f"   {ms:.1f}")
     best = max(summary, key=lambda row: row[1]["dev"])[0]
     print(f"chosen on dev: {best}")
 
+    order = ("the product's ExpressionAnalyzer (analyze) on the 197 muxspace photos in a random order "
+             f"(seed 0); {MISSED}")
     for name, (said, raw) in modes(rgbs, labels, found).items():
         keep = sets == "muxspace"
-        report(f"analyze on the muxspace photos in a random order, {name}: label", labels[keep], said[keep], classes)
+        score = report(f"analyze on the muxspace photos in a random order, {name}: label", labels[keep], said[keep],
+                       classes)
         if "before" in name:
-            report(f"... the same run's raw_label", labels[keep], raw[keep], classes)
+            figures.value("analyze_sequence_label", score, "balanced accuracy",
+                          f"{order}, read as one sequence (tracked from photo to photo, temporally filtered: how a "
+                          "folder was read before issue 19): the filtered label")
+            score = report(f"... the same run's raw_label", labels[keep], raw[keep], classes)
+            figures.value("analyze_sequence_raw_label", score, "balanced accuracy",
+                          f"{order}, read as one sequence (tracked, no filter on raw_label): raw_label")
+        else:
+            figures.value("analyze_stills_label", score, "balanced accuracy",
+                          f"{order}, stills mode (each photo on its own, as analyze reads photos now): label")
 
     for option in ("one crop", best):
         predicted = stacked(by_option[option], marks, labels, subjects, sets, found)
-        for name, keep in (("muxspace, 5 subject-disjoint folds", mux), ("test half", test)):
-            report(f"reference only (fitted on the photos): network ({option}) + geometry, logistic regression, "
-                   f"{name}", labels[keep], predicted[keep], classes)
+        for name, keep, key in (("muxspace, 5 subject-disjoint folds", mux, "muxspace"), ("test half", test, "test")):
+            score = report(f"reference only (fitted on the photos): network ({option}) + geometry, logistic "
+                           f"regression, {name}", labels[keep], predicted[keep], classes)
+            figures.value(f"stacked_{KEYS[option]}_{key}", score, "balanced accuracy",
+                          f"reference, not shipped: logistic regression on the network's log-probabilities (input "
+                          f"{option}) and AU measures from a generic neutral, 5 subject-disjoint folds over the "
+                          f"muxspace people (each predicted by a model that never saw them); photos: "
+                          f"{dict(SUBSETS)[key]}")
 
 
 if __name__ == "__main__":

@@ -9,13 +9,17 @@ blocks are its takes). Test: the odd blocks of the relit video, analysed in sequ
 test on the original light (what the calibration gives within its session). sad_to_happy has no neutral
 class (its calm frames are only the reference), so the adaptation, which learns from frames called
 neutral, cannot act there; it is shown for completeness.
-Run from the project root: ``python bench/recognition_sessions.py``.
+Run from the project root: ``python bench/recognition_sessions.py``. Under ``bench/run_all.py --only
+recognition_sessions`` the figures go to bench/results.json: ``VIDEO_LIGHT_adapt_off``/``_on`` (balanced
+accuracy) and ``VIDEO_LIGHT_adapted_frames`` (VIDEO smile_neutral or sad_to_happy, LIGHT same_light or
+another_light).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+import figures
 from common import SHARED, VIDEOS, one_thread, report, segment_labels, track_video
 from recognition_videos import REFERENCE, blocks
 
@@ -63,6 +67,17 @@ def main():
                 name = f"{light_name}, neutral adaptation {'on' if adapt else 'off'}"
                 score = report(f"{video}: calibrated as recorded, tested on the odd blocks, {name} "
                                f"({adapted} frames adapted)", labels[test], said[test], classes)
+                key = f"{video.split('_640')[0]}_{light_name.replace(' ', '_')}"
+                what = (f"per user on {video}: calibrated (UserClassifier) on the even 12-frame blocks as recorded, "
+                        "tested on the odd blocks "
+                        + ("as recorded (the same light)" if light is not relit else
+                           "under another light (relit: darker, more contrast, warm, a side light)") +
+                        ", the product's ExpressionAnalyzer in sequence, raw per-frame label; neutral adaptation "
+                        + ("on" if adapt else "off"))
+                figures.value(f"{key}_adapt_{'on' if adapt else 'off'}", score, "balanced accuracy", what)
+                if adapt:
+                    figures.value(f"{key}_adapted_frames", adapted, "frames",
+                                  f"{what}: frames of the whole video that adapted the neutral")
                 rows.append((video, name, score))
     print("\nsummary (balanced accuracy, raw per frame, odd blocks)")
     for video, name, score in rows:

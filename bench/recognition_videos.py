@@ -17,6 +17,9 @@ sad_to_happy has no neutral stretch: its calm frames 228-247 are the neutral *re
 measured against them), not a class. Run from the project root: ``python bench/recognition_videos.py``.
 ``--stills``: every frame is read as a photo (a fresh detection each, as ``analyze`` and ``calibrate`` read
 folders of images): the per-user figures of the photo path, on photos of one person.
+Under ``bench/run_all.py`` (benchmarks recognition_videos and recognition_videos_stills) the figures go to
+bench/results.json: ``VIDEO_network_raw``, ``VIDEO_SPLIT_report`` and ``VIDEO_SPLIT_heldout`` (VIDEO
+smile_neutral or sad_to_happy; SPLIT blocks, halves, small_0 ... small_4).
 """
 
 from __future__ import annotations
@@ -25,9 +28,15 @@ import argparse
 
 import numpy as np
 
+import figures
 from common import VIDEOS, one_thread, report, segment_labels, track_video
 
 BLOCK = 12
+#: what each split is, for the figures
+SPLITS = {"blocks": "alternate 12-frame blocks of each class, calibration / test (the blocks are the takes)",
+          "halves": "the first half of each class calibrates (two consecutive takes), the second half tests",
+          **{f"small_{k}": f"a wizard-sized calibration, draw {k}: two takes of 6 frames per class at random "
+                           "places in the first half, tested on the second half" for k in range(5)}}
 REFERENCE = {VIDEOS[1]: slice(228, 248)}
 
 
@@ -106,6 +115,12 @@ def main():
         valid = labels != "transition"
         by_net = np.array(classes)[NetworkClassifier().predict_proba(None, net[valid]).argmax(axis=1)]
         pi = report(f"person-independent network, raw per frame [{video}]", labels[valid], by_net, classes)
+        short = video.split("_640")[0]
+        read = ("every frame read as a photo (a fresh detection each)" if args.stills
+                else "tracked frame to frame, as analyze reads a video")
+        figures.value(f"{short}_network_raw", pi, "balanced accuracy",
+                      f"person-independent network (nothing fitted) on every labelled frame of {video}, raw per "
+                      f"frame, {read}; transitions and frames without a face left out")
         rows.append((video, "person-independent network", float("nan"), pi))
         reference = marks[REFERENCE[video]] if video in REFERENCE else None
         for name, split in (("blocks", blocks), ("halves", halves), *((f"small {k}", small(k)) for k in range(5))):
@@ -119,6 +134,13 @@ def main():
             said = np.array(classes)[clf.predict_proba(X[test], head_pose=pose[test]).argmax(axis=1)]
             held = report(f"held-out test of the saved model (C={clf.C:g}) [{video}, {name}]", labels[test], said,
                           classes)
+            key, what = f"{short}_{name.replace(' ', '_')}", SPLITS[name.replace(" ", "_")]
+            protocol = f"per user on {video} (one person), {read}; split: {what}"
+            figures.value(f"{key}_report", cal.balanced_accuracy, "balanced accuracy",
+                          f"{protocol}; the calibration's own report (validate_landmarks: folds across its takes, "
+                          "everything refitted per fold)")
+            figures.value(f"{key}_heldout", held, "balanced accuracy",
+                          f"{protocol}; the saved model (UserClassifier) on the test frames it never saw")
             rows.append((video, name, cal.balanced_accuracy, held))
     print(f"\nsummary: balanced accuracy, per user (calibration report vs held-out test)"
           f"{', every frame read as a photo' if args.stills else ''}")

@@ -90,11 +90,19 @@ BENCHMARKS = (
               "this shared machine: `bench/avatar_sessions.py --seed 0` by hand)"),
     Benchmark("real_blender", "real_blender.py", repeats=1, one_core=False,
               note="figures of the last real-Blender scenario run (build/real_blender/report.json)"),
+    Benchmark("recognition_photos", "recognition_photos.py", repeats=1, one_core=False, timeout=1800,
+              note="person-independent recognition on the labelled photos, stills mode, leave-subjects-out: "
+              "test-time options chosen on the dev half, reported on the test half; network + geometry reference"),
+    Benchmark("recognition_videos", "recognition_videos.py", repeats=1, one_core=False, timeout=1800,
+              note="per-user calibration on the two videos: the calibration's report against a held-out test, "
+              "seven splits each; the person-independent network raw per frame"),
+    Benchmark("recognition_videos_stills", "recognition_videos.py", ("--stills",), repeats=1, one_core=False,
+              timeout=1800, note="as recognition_videos, every frame read as a photo (a fresh detection each)"),
+    Benchmark("recognition_sessions", "recognition_sessions.py", repeats=1, one_core=False, timeout=1800,
+              note="cross-session stand-in: calibrated as recorded, tested relit, neutral adaptation off / on"),
     # being written by other engineers: picked up once their scripts exist
     Benchmark("accessory_registration", "accessory_registration.py", repeats=1, one_core=False,
               note="accessory registration (another engineer's)"),
-    Benchmark("recognition_photos", "recognition_photos.py", repeats=1, one_core=False,
-              note="recognition (another engineer's)"),
 )
 # Registered but left out of a run without --only (too long for every run; listed in RESULTS.md as such).
 NOT_BY_DEFAULT = {"avatar_renders": "avatar_renders.py", "live_memory": "live_memory.py"}
