@@ -63,17 +63,21 @@ def track_video(video: str, tracker=None, appearance=None, visibility=None):
 
 
 def report(title: str, truth, predicted, classes) -> float:
-    """Print per-class recall and the confusion matrix (rows true, columns predicted); return balanced accuracy."""
+    """Print per-class recall and the confusion matrix (rows true, columns predicted); return balanced accuracy.
+
+    An item predicted as none of ``classes`` (no face found) counts as wrong: it is in its class's row, in the
+    "no answer" column, and in the recall's denominator, as a user sees it (no label is no right label)."""
     truth, predicted = np.asarray(truth), np.asarray(predicted)
     present = [c for c in classes if np.any(truth == c)]
     print(f"\n{title}  (n={len(truth)})")
-    print(" " * 12 + "".join(f"{c[:9]:>10}" for c in classes) + "    recall")
+    print(" " * 12 + "".join(f"{c[:9]:>10}" for c in classes) + " no answer    recall")
     recalls = []
     for c in present:
         row = [int(np.sum((truth == c) & (predicted == p))) for p in classes]
-        recall = row[classes.index(c)] / max(sum(row), 1)
+        unanswered = int(np.sum(truth == c)) - sum(row)
+        recall = row[classes.index(c)] / int(np.sum(truth == c))
         recalls.append(recall)
-        print(f"{c:<12}" + "".join(f"{v:>10d}" for v in row) + f"    {recall:.3f}")
+        print(f"{c:<12}" + "".join(f"{v:>10d}" for v in row) + f"{unanswered:>10d}    {recall:.3f}")
     balanced = float(np.mean(recalls))
     print(f"accuracy {np.mean(truth == predicted):.3f}   balanced accuracy {balanced:.3f}")
     return balanced

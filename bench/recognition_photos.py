@@ -41,19 +41,18 @@ KEYS = {"one crop": "one_crop", "mirror": "mirror", "scales 1.0/1.1/1.2": "scale
         "mirror + scales 1.0/1.1/1.2": "mirror_scales_3", "mirror + scales 1.0/1.2": "mirror_scales_2",
         "eye-aligned, side 2.0, centre 0.4 down": "eye_side_20", "eye-aligned, side 2.4, centre 0.5 down":
         "eye_side_24", "eye-aligned, side 2.8, centre 0.6 down": "eye_side_28"}
-#: what every balanced accuracy here is: common.report's mean of per-class recalls, whose rows count the
-#: predicted classes only, so a photo without a face found is left out of its class's recall
-MISSED = "a photo where no face was found is left out of its class's recall"
+#: what every balanced accuracy here is: common.report's mean of per-class recalls, where a photo without a
+#: face found counts as wrong (no label is no right label)
+MISSED = "a photo where no face was found counts as wrong"
 PROTOCOL = ("person-independent, the shipped network on the photos in stills mode (a fresh detection each); "
             f"nothing fitted on them; {MISSED}")
 
 
 def recall(truth, predicted, c, classes) -> float:
-    """Share of the photos of class ``c`` predicted as ``c``, among those predicted as one of ``classes`` (the
-    row of common.report's confusion matrix, so the recalls average to its balanced accuracy)."""
+    """Share of the photos of class ``c`` predicted as ``c`` (a photo with no face found counts as wrong, as in
+    common.report, so the recalls average to its balanced accuracy)."""
     truth, predicted = np.asarray(truth), np.asarray(predicted)
-    row = predicted[(truth == c) & np.isin(predicted, classes)]
-    return float(np.mean(row == c))
+    return float(np.mean(predicted[truth == c] == c))
 
 
 def cached_photos(fresh: bool):
