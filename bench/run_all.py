@@ -341,15 +341,33 @@ def compare(a_path: Path, b_path: Path) -> int:
         for key, fa in bench.get("figures", {}).items():
             fb = other.get(key)
             if fb is None:
-                print(f"  {key:<44} only in A")
+                print(f"  {name + '.' + key:<56} only in A")
                 continue
             inside = fa["median_low"] <= fb["median"] <= fa["median_high"]
             near = abs(fb["median"] - fa["median"]) <= 0.05 * abs(fa["median"])
             outside += not (inside or near)
             verdict = "within A's runs" if inside else ("within 5%" if near else "OUTSIDE")
-            print(f"  {key:<44} A {number(fa['median'])} ({number(fa['median_low'])}-{number(fa['median_high'])}) "
+            print(f"  {name + '.' + key:<56} A {number(fa['median'])} ({number(fa['median_low'])}-{number(fa['median_high'])}) "
                   f"B {number(fb['median'])} {fa['unit']:<4} {verdict}")
     print(f"{outside} figure(s) outside both A's spread and 5%")
+    return outside
+
+
+def compare_to_markdown(a_path: Path, b_path: Path, markdown: Path | None) -> int:
+    """:func:`compare`, its printout also written as ``markdown`` (when given) with the command that made it."""
+    import contextlib
+    import io
+
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        outside = compare(a_path, b_path)
+    print(printed.getvalue(), end="")
+    if markdown:
+        markdown.write_text(
+            "# Reproduction: a second run against the first\n\n"
+            f"Made by `bench/run_all.py --compare {a_path} {b_path} --markdown {markdown}` (do not edit by hand): "
+            "each figure of run B against run A's stated spread, on the same machine.\n\n"
+            f"```\n{printed.getvalue()}```\n")
     return outside
 
 
@@ -392,9 +410,11 @@ def main(argv=None) -> int:
     parser.add_argument("--no-readme", action="store_true", help="do not rewrite the README's table")
     parser.add_argument("--list", action="store_true")
     parser.add_argument("--compare", nargs=2, type=Path, metavar=("A", "B"))
+    parser.add_argument("--markdown", type=Path, help="with --compare: also write the comparison there "
+                        "(bench/REPRODUCTION.md)")
     args = parser.parse_args(argv)
     if args.compare:
-        return 1 if compare(*args.compare) else 0
+        return 1 if compare_to_markdown(*args.compare, args.markdown) else 0
     args.out = args.out or (QUICK_JSON if args.quick else RESULTS_JSON)
     benches = selected(args.only)
     if args.list:
