@@ -54,7 +54,7 @@ class Table:
 
     def setup_heads(self) -> list[str]:
         figures = self.r["benchmarks"].get("setup", {}).get("figures", {})
-        return [k for k in ("default", "remeshed", "subdivided", "reshaped") if f"{k}_vertices" in figures]
+        return [k.removesuffix("_vertices") for k in figures if k.endswith("_vertices")]
 
     def setup_text(self) -> str:
         parts = []
@@ -97,7 +97,8 @@ class Table:
             ("bake of the 640x360 sample (472 frames: decode, analysis, driver, keys), uncalibrated, one core",
              ("animation",), lambda: f"{runs(f('animation', 'bake_fps_mirror0'), digits=0)} video frames/s"),
             ("Avatar Set-up (face render, landmarks, 100 handles ray-cast, basis, keys), one core, on the default "
-             "head and heads made from it by code (`bench/setup_speed.py`)", ("setup",), self.setup_text),
+             "head, heads made from it by `bench/setup_speed.py` and the foreign heads of `tests/heads/foreign.py`",
+             ("setup",), self.setup_text),
             ("face-visibility confidence (hand over the face), 640x360: hand frames flagged / free frames "
              "flagged (crying-laughing video); cost per frame, one core", ("occlusion",),
              lambda: f"{100 * f('occlusion', 'hand_frames_flagged')['median']:.1f}% / "

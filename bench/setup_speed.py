@@ -13,7 +13,10 @@ foreign head has none):
   thin shell, on which no face was found: measured, not used);
 - subdivided: Decimate (collapse, 0.5), Subdivision Surface until it passes 70k vertices, then Decimate
   (collapse) down to about 70k;
-- reshaped: other proportions (wider at the brow than the jaw, shallower, taller; non-affine).
+- reshaped: other proportions (wider at the brow than the jaw, shallower, taller; non-affine);
+- foreign_*: the foreign heads of the legibility issue (tests/heads/foreign.py: voxel-remeshed with a closed
+  mouth, dense, reshaped in metres with Z up, a slit mouth with loose eyes and teeth, centimetres with Y up, a
+  face-only mask), built before the clock starts.
 A head whose set-up fails is reported with the error, not timed.
 """
 
@@ -33,7 +36,8 @@ sys.path.insert(0, str(ROOT / "bench"))
 
 import figures  # noqa: E402
 
-HEADS = ("default", "remeshed", "subdivided", "reshaped")
+FOREIGN = ("remeshed", "dense", "reshaped", "slit", "centimetres", "mask")     # tests/heads/foreign.py HEAD_NAMES
+HEADS = ("default", "remeshed", "subdivided", "reshaped", *(f"foreign_{name}" for name in FOREIGN))
 TARGET_VERTICES = 70_000
 REMESH_VERTICES = 6_000
 
@@ -69,6 +73,12 @@ def make_head(kind: str):
     import bpy
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
+    if kind.startswith("foreign_"):
+        sys.path.insert(0, str(ROOT / "tests"))
+        from heads.foreign import HEAD_NAMES, build_head
+
+        assert set(FOREIGN) == set(HEAD_NAMES), f"tests/heads/foreign.py has the heads {HEAD_NAMES}"
+        return build_head(kind.removeprefix("foreign_"))
     bpy.ops.avatar.add_default_avatar('EXEC_DEFAULT')
     head = bpy.context.active_object
     if kind == "default":
@@ -93,8 +103,9 @@ def time_setup(kind: str) -> tuple[int, float | None, str]:
     import bpy
 
     head = make_head(kind)
+    for obj in bpy.context.view_layer.objects:
+        obj.select_set(obj == head)
     bpy.context.view_layer.objects.active = head
-    head.select_set(True)
     n = len(head.data.vertices)
     t0 = time.perf_counter()
     try:
