@@ -13,6 +13,11 @@ on the person's video frame and on a frontal render of the baked avatar at that 
 how often the two classes agree, against the agreement of always answering the person's most common class,
 and the person's and the avatar's class per frame. Templates are off unless ``--templates`` (paint is for
 people, and the network was not made to read kumadori). A contact sheet goes to ``--out``.
+
+Run by ``bench/run_all.py --only bake_transfer`` it hands its figures over (bench/figures.py), per video
+(``smile_neutral``, ``sad_to_happy``): ``{video}_agree``, ``{video}_judged`` (frames with the person's face
+found), ``{video}_majority`` (the agreement of always answering the person's commonest class),
+``{video}_video_frames`` (the clip's length); and ``all_agree`` / ``all_judged`` / ``all_majority``.
 """
 
 from __future__ import annotations
@@ -25,6 +30,10 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "bench"))
+
+import figures  # noqa: E402
+
 VIDEOS = ("smile_neutral_640x360.mp4", "sad_to_happy_640x360.mp4")
 
 
@@ -109,7 +118,8 @@ def main(argv=None) -> int:
             raise SystemExit(f"missing sample video {video}: ../shared must be beside the checkout")
         out = args.out / video.stem
         out.mkdir(parents=True, exist_ok=True)
-        indices = np.linspace(0, frame_count(video) - 1, args.frames).round().astype(int).tolist()
+        frames = frame_count(video)
+        indices = np.linspace(0, frames - 1, args.frames).round().astype(int).tolist()
         obj = jobs.default_scene(accessories=True)
         if args.templates:
             jobs.apply_default_templates(obj)
@@ -125,9 +135,25 @@ def main(argv=None) -> int:
               f"= {agree / max(len(judged), 1):.2f} (always '{CLASSES[common]}': {base}/{len(judged)})")
         print("  person: " + " ".join(CLASSES[c][:3] if c is not None else "---" for c in person))
         print("  avatar: " + " ".join(CLASSES[c][:3] if c is not None else "---" for c in avatar))
+        short = video.stem.removesuffix("_640x360")
+        what = (f"{video.name} ({frames} frames), {args.frames} frames spread over it: the default bake (operators/"
+                "jobs.py: the default avatar and accessories, set up, default settings but the head turn off, "
+                f"templates {'on' if args.templates else 'off'}), the person's frame and a frontal {args.engine} "
+                f"render of the baked avatar at {args.size} px each judged by the project's network "
+                "(FaceExpressionNet, five classes)")
+        figures.value(f"{short}_agree", agree, "frames", f"frames whose two classes agree, {what}")
+        figures.value(f"{short}_judged", len(judged), "frames", f"frames with the person's face found, {what}")
+        figures.value(f"{short}_majority", base, "frames", f"frames where always answering the person's commonest "
+                      f"class ('{CLASSES[common]}') agrees, {what}")
+        figures.value(f"{short}_video_frames", frames, "frames", f"frames in {video.name}")
         sheet = [np.hstack([cv2.resize(p, (int(p.shape[1] * 256 / p.shape[0]), 256)), cv2.resize(r, (256, 256))])
                  for p, r in zip(people, renders)][::max(1, args.frames // 6)]
         cv2.imwrite(str(out / "sheet.png"), np.vstack(sheet)[:, :, ::-1])
+    both = (f"both sample videos, {args.frames} frames each, the default bake with the head turn off, {args.engine} "
+            f"{args.size} px, templates {'on' if args.templates else 'off'}; the network judges person and avatar")
+    figures.value("all_agree", total_agree, "frames", f"frames whose two classes agree, {both}")
+    figures.value("all_judged", total_n, "frames", f"frames with the person's face found, {both}")
+    figures.value("all_majority", total_base, "frames", f"frames where the person's commonest class agrees, {both}")
     print(f"all videos: {total_agree}/{total_n} = {total_agree / max(total_n, 1):.2f} agree "
           f"(the majority-class answer: {total_base / max(total_n, 1):.2f}); engine {args.engine}, {args.size} px, "
           f"templates {'on' if args.templates else 'off'}")

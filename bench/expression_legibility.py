@@ -17,6 +17,12 @@ Each render goes through the camera-frame pipeline: ``FaceTracker.process_image`
 2. the geometry rules (``PrototypeClassifier``) against the frontal Workbench neutral render.
 Printed: per key and weight, the share of renders each judge reads as the key's class, and the mean
 P(class). Close-ups of the mouth and brows at full resolution go to ``--out``.
+
+Run by ``bench/run_all.py --only expression_legibility`` it hands its figures over (bench/figures.py), per
+engine, key and weight: ``{engine}_{key}_{weight}_hits`` / ``_renders`` (the network's reads, over the yaws),
+``rules_{engine}_{key}_{weight}_hits``; per render ``{engine}_{key}_{weight}_{yaw}_read`` (the network's top
+class); over both engines ``p_net_{key}_{weight}`` / ``p_rules_{key}_{weight}``; and ``net_full_hits`` /
+``net_full_renders`` (every key at full weight, and neutral).
 """
 
 from __future__ import annotations
@@ -30,6 +36,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import figures  # noqa: E402
 
 EXPRESSION_KEYS = ("neutral", "happy", "angry", "surprised", "sad")
 
@@ -78,6 +87,47 @@ def close_up(rgb: np.ndarray, landmarks: np.ndarray) -> np.ndarray:
     pad = int(0.08 * (x1 - x0))
     h, w = rgb.shape[:2]
     return rgb[max(y0 - pad, 0):min(y1 + pad, h), max(x0 - pad, 0):min(x1 + pad, w)]
+
+
+def hand_over(rows, accessories, args, engines, weights, yaws, classes) -> None:
+    """The figures to run_all (bench/figures.py); a render without a face found counts as a miss."""
+    setting = (f"the default avatar after Avatar Set-up, accessories {', '.join(accessories) or 'none'}, "
+               f"{args.size} px")
+    judged = "judged by the project's network (FaceTracker, then face-api.js's FaceExpressionNet, five classes)"
+    listing = f"(classes: {', '.join(classes)}; -1: no face found)"
+    full = max(weights)
+    for name in EXPRESSION_KEYS:
+        k = classes.index(name)
+        for weight in ([0.0] if name == "neutral" else weights):
+            key = f"'EA {name}' at {weight:.1f}" if name != "neutral" else "every EA key at 0 (neutral)"
+            for engine in engines:
+                mine = [r for r in rows if r[0] == engine and r[1] == name and r[2] == weight]
+                where = f"{key}, {engine}, yaws {', '.join(f'{y:+.0f}' for y in yaws)} degrees, {setting}"
+                hits = lambda j: sum(r[j] is not None and int(np.argmax(r[j])) == k for r in mine)   # noqa: E731
+                figures.value(f"{engine}_{name}_{weight:.1f}_hits", hits(4), "renders",
+                              f"renders read as the key's class, {where}; {judged}")
+                figures.value(f"{engine}_{name}_{weight:.1f}_renders", len(mine), "renders", f"renders of {where}")
+                figures.value(f"rules_{engine}_{name}_{weight:.1f}_hits", hits(5), "renders",
+                              f"renders read as the key's class, {where}; judged by the geometry rules "
+                              "(PrototypeClassifier) against the frontal Workbench neutral render")
+                for r in mine:
+                    figures.value(f"{engine}_{name}_{weight:.1f}_{r[3]:+.0f}_read",
+                                  -1 if r[4] is None else int(np.argmax(r[4])), "class",
+                                  f"the network's top class of one render: {key}, {engine}, yaw {r[3]:+.0f} degrees, "
+                                  f"{setting} {listing}")
+            found = [r for r in rows if r[1] == name and r[2] == weight and r[4] is not None]
+            both = f"{key}, {' + '.join(engines)}, yaws {', '.join(f'{y:+.0f}' for y in yaws)} degrees, {setting}"
+            if found:
+                figures.value(f"p_net_{name}_{weight:.1f}", float(np.mean([r[4][k] for r in found])), "probability",
+                              f"mean P(the key's class) over the renders with a face found, {both}; {judged}")
+                figures.value(f"p_rules_{name}_{weight:.1f}", float(np.mean([r[5][k] for r in found])), "probability",
+                              f"mean P(the key's class) by the geometry rules, {both}")
+    at_full = [r for r in rows if r[2] == full or r[1] == "neutral"]
+    hits = sum(r[4] is not None and int(np.argmax(r[4])) == classes.index(r[1]) for r in at_full)
+    every = (f"every EA key at {full:.1f} and neutral, {' + '.join(engines)}, yaws "
+             f"{', '.join(f'{y:+.0f}' for y in yaws)} degrees, {setting}")
+    figures.value("net_full_hits", hits, "renders", f"renders read as their key, {every}; {judged}")
+    figures.value("net_full_renders", len(at_full), "renders", f"renders of {every}")
 
 
 def main(argv=None) -> int:
@@ -165,6 +215,7 @@ def main(argv=None) -> int:
             p_rules = np.mean([r[5][k] for r in found]) if found else float("nan")
             print(f"{name:<10} {weight:>6.1f} {net_hits:>4}/{len(mine):<5} {p_net:>6.2f} {rule_hits:>6}/{len(mine):<5} "
                   f"{p_rules:>8.2f}   {tops}")
+    hand_over(rows, names, args, engines, weights, yaws, CLASSES)
     for judge, (hit, n) in totals.items():
         print(f"{judge}: {hit}/{n} = {hit / max(n, 1):.2f} of renders at full weight (and neutral) read as their key")
     return 0

@@ -90,6 +90,15 @@ BENCHMARKS = (
               "this shared machine: `bench/avatar_sessions.py --seed 0` by hand)"),
     Benchmark("real_blender", "real_blender.py", repeats=1, one_core=False,
               note="figures of the last real-Blender scenario run (build/real_blender/report.json)"),
+    Benchmark("expression_legibility", "expression_legibility.py", repeats=1, one_core=False, timeout=3600,
+              note="the EA keys on the default avatar (topknot, eyebrows), 512 px, yaws -15/0/+15, Workbench + "
+              "Cycles, at 0.5 and 1.0, judged by the project's network and the geometry rules"),
+    Benchmark("bake_transfer", "bake_transfer.py", repeats=1, one_core=False, timeout=2400,
+              note="the default bake (head turn off) on the two videos: the person's and the avatar's class "
+              "agree, 24 frames a video, Workbench 512 px"),
+    Benchmark("foreign_heads", "foreign_heads.py", repeats=1, one_core=False, timeout=2400,
+              note="Avatar Set-up and every EA key at 1.0 on the default head and six heads made by code (set-up "
+              "seconds: one unpinned run on the shared machine)"),
     # being written by other engineers: picked up once their scripts exist
     Benchmark("accessory_registration", "accessory_registration.py", repeats=1, one_core=False,
               note="accessory registration (another engineer's)"),
