@@ -110,6 +110,15 @@ BENCHMARKS = (
               timeout=1800, note="as recognition_videos, every frame read as a photo (a fresh detection each)"),
     Benchmark("recognition_sessions", "recognition_sessions.py", repeats=1, one_core=False, timeout=1800,
               note="cross-session stand-in: calibrated as recorded, tested relit, neutral adaptation off / on"),
+    Benchmark("expression_legibility", "expression_legibility.py", repeats=1, one_core=False, timeout=3600,
+              note="the EA keys on the default avatar (topknot, eyebrows), 512 px, yaws -15/0/+15, Workbench + "
+              "Cycles, at 0.5 and 1.0, judged by the project's network and the geometry rules"),
+    Benchmark("bake_transfer", "bake_transfer.py", repeats=1, one_core=False, timeout=2400,
+              note="the default bake (head turn off) on the two videos: the person's and the avatar's class "
+              "agree, 24 frames a video, Workbench 512 px"),
+    Benchmark("foreign_heads", "foreign_heads.py", repeats=1, one_core=False, timeout=2400,
+              note="Avatar Set-up and every EA key at 1.0 on the default head and six heads made by code (set-up "
+              "seconds: one unpinned run on the shared machine)"),
 )
 # Registered but left out of a run without --only (too long for every run; listed in RESULTS.md as such).
 NOT_BY_DEFAULT = {"avatar_renders": "avatar_renders.py", "live_memory": "live_memory.py"}
