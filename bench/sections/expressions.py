@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import re
 
-from .format import Missing, figure, has, missing_line, num, value
+from .format import Missing, figure, has, missing_line, num, runs, value
 
 LEGIBILITY, BAKE, HEADS = "expression_legibility", "bake_transfer", "foreign_heads"
 KEYS = ("neutral", "happy", "angry", "surprised", "sad")
@@ -135,6 +135,15 @@ def _inverted(results: dict, head: str) -> str:
     return ", ".join(f"{n:.0f} ({k.replace('_', ' ')})" for n, k in sorted(per_key, key=lambda x: -x[0]) if n)
 
 
+def setup_time(results: dict, head: str) -> str:
+    """Avatar Set-up's time on ``head``: the pinned, repeated figure of the setup benchmark where it has the head,
+    else foreign_heads' own unpinned single run (marked so)."""
+    key = "default_seconds" if head == "default" else f"foreign_{head}_seconds"
+    if has(results, "setup", key):
+        return f"{runs(figure(results, 'setup', key))} s"
+    return f"{value(results, HEADS, f'{head}_setup_s'):.1f} s (unpinned)"
+
+
 def head_row(results: dict, head: str) -> str:
     f = lambda k: value(results, HEADS, f"{head}_{k}")      # noqa: E731
     masked = f("back_vertices") == 0                      # a mask: its neck cut is the rim, it has no back
@@ -144,7 +153,7 @@ def head_row(results: dict, head: str) -> str:
     cross = f("lips_cross")
     cross_text = "no" if not cross else f"yes ({cross:.0f} keys)"
     back_text = "—" if masked else f"{f('back_mm'):.2f} mm"
-    return (f"| {HEAD_ROWS[head]} | {f('vertices'):,.0f} | {f('setup_s'):.1f} s | {100 * f('fixed'):.0f}% "
+    return (f"| {HEAD_ROWS[head]} | {f('vertices'):,.0f} | {setup_time(results, head)} | {100 * f('fixed'):.0f}% "
             f"| {_inverted(results, head)} | {num(f('mouth_stretch'))} | {cross_text} | {neck_text} | {back_text} |")
 
 
