@@ -89,6 +89,7 @@ def _auto_fixed(mesh, handles: np.ndarray) -> np.ndarray:
 def compute_setup(obj: bpy.types.Object, library, handle_vertices=None):
     """Everything set-up writes, computed without touching ``obj``: (rig, basis, key offsets, fixed)."""
     from .handles import place_avatar_handles
+    from .mouth_cut import mouth_bag
 
     if obj is None or obj.type != 'MESH':
         raise AvatarError("select the avatar's face mesh first")
@@ -98,7 +99,12 @@ def compute_setup(obj: bpy.types.Object, library, handle_vertices=None):
     fixed = _group_vertices(obj, FIXED_GROUP)
     if fixed is None:
         fixed = _auto_fixed(mesh, handle_vertices)
-    rig = AvatarRig.create(mesh, handle_vertices, np.setdiff1d(fixed, handle_vertices))
+    bag = mouth_bag(obj, mesh.n_vertices)           # a mouth set-up cut open: its bag follows the lips
+    followers, weights = (None, None) if bag is None else bag[:2]
+    if bag is not None:
+        fixed = np.setdiff1d(fixed, bag[2])          # the lips and the bag are never held still
+    rig = AvatarRig.create(mesh, handle_vertices, np.setdiff1d(fixed, handle_vertices),
+                           followers=followers, follower_weights=weights)
     basis = rig.fit_basis(mesh)
     offsets = shape_key_offsets(basis, avatar_patterns(library, rig.handle_positions(mesh)))
     return rig, basis, offsets, mesh

@@ -25,6 +25,24 @@ class AVATAR_OT_setup_avatar(ActiveMeshPoll, AvatarOperator):
         name="Displacement Sets", subtype='FILE_PATH',
         description="Expressions recorded with 'python -m emotional_avatar record' (JSON); "
                     "empty: the defaults that ship with the extension")
+    open_closed_mouth: BoolProperty(
+        name="Open a Closed Mouth", default=True,
+        description="Where the lips are one surface (a scan, a remeshed head), cut them apart along their "
+                    "line and add a dark mouth bag behind them, so the mouth can open cleanly")
+
+    def _open_mouth(self, obj):
+        """(handle vertices or None, the cut or None, the snapshot to restore or None): with the option on,
+        the handles are placed here and a closed mouth is cut open before the basis is fitted."""
+        if not self.open_closed_mouth or obj is None or obj.type != 'MESH':
+            return None, None, None
+        from .handles import place_avatar_handles
+        from .mouth_cut import cut_closed_mouth, plan_cut
+
+        placement = place_avatar_handles(obj)
+        cut = plan_cut(obj, placement)
+        if cut is None:
+            return placement.vertices, None, None
+        return cut.handles, cut, cut_closed_mouth(obj, cut)
 
     def run(self, context):
         from ..emotional_avatar.animation.defaults import expression_library
@@ -38,14 +56,27 @@ class AVATAR_OT_setup_avatar(ActiveMeshPoll, AvatarOperator):
             sets_path = bpy.path.abspath(self.displacement_sets) if self.displacement_sets else ""
             library = expression_library(sets_path or None)
             wm.progress_update(1)
-            rig, basis, offsets, mesh = compute_setup(obj, library)
-            wm.progress_update(2)
-            renamed = write_setup(obj, rig, basis, offsets, mesh)
+            handles, cut, snapshot = self._open_mouth(obj)
+            try:
+                rig, basis, offsets, mesh = compute_setup(obj, library, handle_vertices=handles)
+                wm.progress_update(2)
+                renamed = write_setup(obj, rig, basis, offsets, mesh)
+            except Exception:
+                if snapshot is not None:            # the mesh as it was, uncut
+                    from .mouth_cut import restore
+
+                    restore(obj, *snapshot)
+                raise
+            if snapshot is not None:
+                snapshot[0].free()
             obj[SETS_PROP] = sets_path
         finally:
             wm.progress_end()
         for message in (*renamed, *library.problems):
             self.report({'WARNING'}, message)
+        if cut is not None:
+            self.report({'INFO'}, f"The mouth was closed: its lips were cut apart along {len(cut.line) - 1} edges "
+                                  f"and a mouth bag added behind them ({cut.added} vertices added)")
         self.report({'INFO'}, f"Set up '{obj.name}': {len(rig.handle_vertices)} handles, "
                               f"{len(rig.fixed_vertices)} fixed vertices, {len(offsets)} expression keys")
         return {'FINISHED'}

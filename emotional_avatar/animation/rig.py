@@ -58,12 +58,21 @@ class AvatarRig:
     pivot: np.ndarray = field(default_factory=lambda: np.zeros(3))   # head rotation centre (neck)
     ks: float = 0.1
     kb: float = 1.0
+    #: (k, 3) vertex, first and second leader; and (k,) weights: vertices that move as a blend of two
+    #: others (a mouth bag added by Avatar Set-up follows its lips; see DeformationBasis.fit)
+    followers: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), dtype=np.int64))
+    follower_weights: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @classmethod
-    def create(cls, mesh: PolyMesh, handle_vertices, fixed_vertices, ks=0.1, kb=1.0) -> "AvatarRig":
+    def create(cls, mesh: PolyMesh, handle_vertices, fixed_vertices, ks=0.1, kb=1.0,
+               followers=None, follower_weights=None) -> "AvatarRig":
         pivot = neck_pivot(mesh.vertices)
-        return cls(np.asarray(handle_vertices, dtype=np.int64), np.asarray(fixed_vertices, dtype=np.int64),
-                   mesh.n_vertices, fingerprint(mesh), pivot, float(ks), float(kb))
+        rig = cls(np.asarray(handle_vertices, dtype=np.int64), np.asarray(fixed_vertices, dtype=np.int64),
+                  mesh.n_vertices, fingerprint(mesh), pivot, float(ks), float(kb))
+        if followers is not None and len(followers):
+            rig.followers = np.asarray(followers, dtype=np.int64).reshape(-1, 3)
+            rig.follower_weights = np.asarray(follower_weights, dtype=np.float64).reshape(-1)
+        return rig
 
     def check(self, mesh: PolyMesh) -> None:
         """Raise MeshChangedError when ``mesh`` is not the mesh this rig was made for."""
@@ -76,18 +85,25 @@ class AvatarRig:
     def fit_basis(self, mesh: PolyMesh) -> DeformationBasis:
         """The thin-shell basis of this rig on ``mesh`` (checked first)."""
         self.check(mesh)
-        return DeformationBasis(ks=self.ks, kb=self.kb).fit(mesh, self.handle_vertices, self.fixed_vertices)
+        followers = None
+        if len(self.followers):
+            followers = (self.followers[:, 0], self.followers[:, 1:], self.follower_weights)
+        return DeformationBasis(ks=self.ks, kb=self.kb).fit(mesh, self.handle_vertices, self.fixed_vertices,
+                                                            followers=followers)
 
     def handle_positions(self, mesh: PolyMesh) -> np.ndarray:
         return mesh.vertices[self.handle_vertices]
 
     # -- storage ----------------------------------------------------------------------------
     def to_json(self) -> str:
-        return json.dumps({"format": FORMAT, "version": VERSION,
-                           "handle_vertices": self.handle_vertices.tolist(),
-                           "fixed_vertices": self.fixed_vertices.tolist(),
-                           "n_vertices": self.n_vertices, "mesh_fingerprint": self.mesh_fingerprint,
-                           "pivot": self.pivot.tolist(), "ks": self.ks, "kb": self.kb})
+        doc = {"format": FORMAT, "version": VERSION,
+               "handle_vertices": self.handle_vertices.tolist(),
+               "fixed_vertices": self.fixed_vertices.tolist(),
+               "n_vertices": self.n_vertices, "mesh_fingerprint": self.mesh_fingerprint,
+               "pivot": self.pivot.tolist(), "ks": self.ks, "kb": self.kb}
+        if len(self.followers):                 # only rigs with a mouth bag carry them
+            doc["followers"] = [[*map(int, f), float(w)] for f, w in zip(self.followers, self.follower_weights)]
+        return json.dumps(doc)
 
     @classmethod
     def from_json(cls, text: str) -> "AvatarRig":
@@ -120,4 +136,12 @@ class AvatarRig:
                   float(ks), float(kb))
         if len(np.unique(handles)) != len(handles):
             raise InvalidInputError("avatar set-up data lists a handle twice: run Avatar Set-up again")
+        followers = doc.get("followers", [])
+        if not (isinstance(followers, list) and all(
+                isinstance(f, list) and len(f) == 4 and all(type(i) is int and 0 <= i < n for i in f[:3])
+                and type(f[3]) in (int, float) and 0 <= f[3] <= 1 for f in followers)):
+            raise InvalidInputError("avatar set-up data has invalid followers: run Avatar Set-up again")
+        if followers:
+            rig.followers = np.array([f[:3] for f in followers], dtype=np.int64)
+            rig.follower_weights = np.array([f[3] for f in followers], dtype=np.float64)
         return rig

@@ -78,7 +78,7 @@ class DeformationBasis:
 
     # -- set-up ---------------------------------------------------------------------------------
     def fit(self, mesh: PolyMesh | tuple[np.ndarray, np.ndarray], handles, fixed=None,
-            fixed_radius: float | None = None) -> "DeformationBasis":
+            fixed_radius: float | None = None, followers=None) -> "DeformationBasis":
         """Factorise and compute the basis.
 
         Parameters
@@ -88,6 +88,10 @@ class DeformationBasis:
         fixed : optional vertex indices held still (e.g. a vertex group).
         fixed_radius : optionally also hold still every vertex farther than this (geodesic) from
             all handles.
+        followers : optionally ``(vertices (k,), leaders (k, 2), weights (k,))``: each of these vertices
+            moves as the blend ``(1 - w) * first leader + w * second leader`` (a mouth bag made by
+            ``mesh.closed_mouth`` follows its lips so, and never folds); they still take part in the
+            shell's energy for the other vertices. Followers are free vertices; leaders are not followers.
         """
         if not (self.ks >= 0 and self.kb >= 0 and self.ks + self.kb > 0):
             raise InvalidInputError("ks and kb must be non-negative and not both zero")
@@ -137,6 +141,8 @@ class DeformationBasis:
         row_of[self.stored_rows_] = np.arange(len(self.stored_rows_))
         B[row_of[free]] = block
         B[row_of[handles], np.arange(len(handles))] = 1.0      # handles reproduced exactly
+        if followers is not None:
+            _follow(B, row_of, *followers, n=n, free=free)
         self.matrix_ = B
         return self
 
@@ -175,6 +181,21 @@ class DeformationBasis:
         full = np.zeros((self.n_vertices_, len(self.handles_)), dtype=np.float32)
         full[self.stored_rows_] = self.matrix_
         return full
+
+
+def _follow(B: np.ndarray, row_of: np.ndarray, vertices, leaders, weights, n: int, free: np.ndarray) -> None:
+    """Overwrite the follower rows of ``B`` with the blends of their leaders' rows (see ``fit``)."""
+    vertices = _indices(vertices, n, "follower")
+    leaders = _indices(np.asarray(leaders).reshape(-1), n, "leader").reshape(-1, 2)
+    weights = np.asarray(weights, dtype=np.float64).reshape(-1)
+    if not (len(vertices) == len(leaders) == len(weights)) or np.isin(leaders, vertices).any():
+        raise InvalidInputError("followers need one pair of leaders and one weight each, and leaders that are "
+                                "not followers")
+    if not np.isin(vertices, free).all():
+        raise InvalidInputError("a follower vertex is a handle or held still")
+    lead = [np.where(row_of[leaders[:, k], None] >= 0, B[np.maximum(row_of[leaders[:, k]], 0)], 0.0)
+            for k in range(2)]
+    B[row_of[vertices]] = ((1.0 - weights)[:, None] * lead[0] + weights[:, None] * lead[1]).astype(B.dtype)
 
 
 def _vertices_and_triangles(mesh) -> tuple[np.ndarray, np.ndarray]:

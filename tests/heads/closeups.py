@@ -1,7 +1,9 @@
 """Close-up renders of a set-up head's mouth at rest and at each EA key, to look at.
 
-Workbench (studio light, one skin colour), orthographic, square, framed on the mouth in the face's own
-frame (so a centimetre Y-up head is framed as the default one). One PNG per key, and a sheet of them all.
+Workbench (studio light), orthographic, square, framed on the mouth in the face's own frame (so a
+centimetre Y-up head is framed as the default one). One PNG per key, and a sheet of them all. The skin is
+one colour; a material the head carries shows in its viewport colour (the dark mouth bag Avatar Set-up
+adds to a closed mouth), so what an opened mouth shows is seen as a user sees it.
 """
 
 from __future__ import annotations
@@ -38,11 +40,14 @@ def _camera(head: HeadSetup, scene: bpy.types.Scene) -> bpy.types.Object:
     return cam
 
 
+SKIN = (0.8, 0.6, 0.5)
+
+
 def _configure(scene: bpy.types.Scene) -> None:
     scene.render.engine = 'BLENDER_WORKBENCH'
     scene.display.shading.light = 'STUDIO'
-    scene.display.shading.color_type = 'SINGLE'
-    scene.display.shading.single_color = (0.8, 0.6, 0.5)
+    scene.display.shading.color_type = 'MATERIAL'
+    scene.display.shading.single_color = SKIN
     scene.display.shading.show_cavity = False
     scene.render.resolution_x = scene.render.resolution_y = CLOSEUP_PX
     scene.render.resolution_percentage = 100
@@ -52,6 +57,30 @@ def _configure(scene: bpy.types.Scene) -> None:
 def _show_only(obj: bpy.types.Object, name: str | None) -> None:
     for key in obj.data.shape_keys.key_blocks[1:]:
         key.value = 1.0 if key.name == name else 0.0
+
+
+def _skin_in_empty_slots(obj: bpy.types.Object) -> list[int]:
+    """Fill ``obj``'s empty material slots (or give it one) with a skin-coloured material; returns the
+    slots filled (-1: the slot was added) for ``_empty_again``."""
+    mat = bpy.data.materials.get("EA close-up skin") or bpy.data.materials.new("EA close-up skin")
+    mat.diffuse_color = (*SKIN, 1.0)
+    mats = obj.data.materials
+    if len(mats) == 0:
+        mats.append(mat)
+        return [-1]
+    filled = [k for k, m in enumerate(mats) if m is None]
+    for k in filled:
+        mats[k] = mat
+    return filled
+
+
+def _empty_again(obj: bpy.types.Object, filled: list[int]) -> None:
+    mats = obj.data.materials
+    if filled == [-1]:
+        mats.pop()
+        return
+    for k in filled:
+        mats[k] = None
 
 
 def render_closeups(head: HeadSetup, folder: Path) -> list[Path]:
@@ -64,6 +93,7 @@ def render_closeups(head: HeadSetup, folder: Path) -> list[Path]:
     _configure(scene)
     scene.camera = _camera(head, scene)
     paths = []
+    filled = _skin_in_empty_slots(head.obj)
     try:
         for name in (None, *EXPRESSION_KEYS):
             _show_only(head.obj, name)
@@ -72,6 +102,7 @@ def render_closeups(head: HeadSetup, folder: Path) -> list[Path]:
             bpy.ops.render.render(write_still=True)
             paths.append(path)
     finally:
+        _empty_again(head.obj, filled)
         _show_only(head.obj, None)
         cam = scene.camera
         scene.camera = None
