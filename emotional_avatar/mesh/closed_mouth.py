@@ -46,7 +46,9 @@ CLOSED_PATH_WIDTH = 0.3
 GROOVE_WEIGHT = 2.0
 #: ... times (1 + (distance from the polyline through the corners and the pairs' middles / this x the mouth
 #: width) squared): the line keeps to the lips and does not zigzag
-STRAY_WIDTH = 0.04
+STRAY_WIDTH = 0.06
+#: the line goes on this many edges past each inner corner handle (where the lips still meet)
+CORNER_EDGES = 2
 #: the bag: depth into the head and half height at the middle of the mouth, in mouth widths
 BAG_DEPTH = 0.8
 BAG_HEIGHT = 0.15
@@ -182,25 +184,6 @@ def is_closed_mouth(mesh: PolyMesh, handle_of: dict[int, int]) -> bool:
 
 # -- 2. the lip line ------------------------------------------------------------------------------------
 
-def _stations(V, handle_of, right, boundary, corners) -> list[int]:
-    """One distinct vertex per inner-lip pair, nearest the point between its two handles (right to left)."""
-    mids = np.array([(V[handle_of[u]] + V[handle_of[lo]]) / 2 for u, lo in INNER_PAIRS])
-    order = np.argsort(mids @ right)
-    taken = set(corners)
-    chosen = [0] * len(INNER_PAIRS)
-    for k in order:
-        d = np.linalg.norm(V - mids[k], axis=1)
-        d[boundary] = np.inf
-        for v in np.argsort(d)[:64]:
-            if int(v) not in taken:
-                chosen[k] = int(v)
-                taken.add(int(v))
-                break
-        else:
-            raise AvatarError("the mesh is too coarse at the lips to cut them apart")
-    return [chosen[k] for k in order]
-
-
 def _distance_to_polyline(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
     """Each point's distance (n,) to the nearest segment of ``polyline`` (k, 3)."""
     best = np.full(len(points), np.inf)
@@ -212,8 +195,9 @@ def _distance_to_polyline(points: np.ndarray, polyline: np.ndarray) -> np.ndarra
 
 
 def lip_line(mesh: PolyMesh, handle_of: dict[int, int]) -> np.ndarray:
-    """The lips' line as mesh vertices, from the inner corner 78 to 308 through a vertex between each
-    inner-lip pair, each stretch the cheapest path with groove vertices cheaper (``GROOVE_WEIGHT``)."""
+    """The lips' line as mesh vertices, from the inner corner 78 to 308: the cheapest path, groove vertices
+    cheaper (``GROOVE_WEIGHT``) and the way kept near the polyline through the corners and the middle of
+    each inner-lip pair (``STRAY_WIDTH``)."""
     V = mesh.vertices
     edges, _ = _polygon_edges(mesh)
     T = mesh.triangulate()[0]
@@ -227,22 +211,39 @@ def lip_line(mesh: PolyMesh, handle_of: dict[int, int]) -> np.ndarray:
     _, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
     boundary = np.zeros(len(V), dtype=bool)
     boundary[key[(counts[inverse.ravel()] == 1)].ravel()] = True
-    waypoints = [corners[0], *_stations(V, handle_of, right, boundary, corners), corners[1]]
-    stray = _distance_to_polyline(V, V[waypoints]) / (STRAY_WIDTH * np.linalg.norm(V[corners[1]] - V[corners[0]]))
+    mids = np.array([(V[handle_of[u]] + V[handle_of[lo]]) / 2 for u, lo in INNER_PAIRS])
+    guide = np.concatenate([V[corners[:1]], mids[np.argsort(mids @ right)], V[corners[1:]]])
+    stray = _distance_to_polyline(V, guide) / (STRAY_WIDTH * np.linalg.norm(V[corners[1]] - V[corners[0]]))
     cost = length * np.exp(-GROOVE_WEIGHT * (groove[edges[:, 0]] + groove[edges[:, 1]]) / 2)
     cost *= 1.0 + ((stray[edges[:, 0]] + stray[edges[:, 1]]) / 2) ** 2
-    graph = _graph(len(V), edges, cost)
-    line = [waypoints[0]]
     banned = boundary.copy()
-    banned[waypoints] = True
-    for start, end in zip(waypoints[:-1], waypoints[1:]):
-        banned[[start, end]] = False
-        piece = _path(graph, start, end, banned)
-        if piece is None:
-            raise AvatarError("no path along the lips from one corner of the mouth to the other")
-        line.extend(piece[1:])
-        banned[piece] = True
-        banned[waypoints] = True
+    banned[corners] = False
+    line = _path(_graph(len(V), edges, cost), corners[0], corners[1], banned)
+    if line is None or len(line) < len(INNER_PAIRS) + 2:
+        raise AvatarError("no path along the lips from one corner of the mouth to the other")
+    return _extend(np.array(line, dtype=np.int64), V, edges, cost, boundary, CORNER_EDGES)
+
+
+def _extend(line: np.ndarray, V: np.ndarray, edges: np.ndarray, cost: np.ndarray, boundary: np.ndarray,
+            steps: int) -> np.ndarray:
+    """The line continued ``steps`` edges past each end, each the cheapest edge going on outwards (within
+    60 degrees of the last edge's direction): the lips part up to the handles at the corners, and the
+    skin beyond them, where they meet, is not torn by the opening."""
+    neighbours: dict[int, list[tuple[int, float]]] = {}
+    for (a, b), c in zip(edges, cost):
+        neighbours.setdefault(int(a), []).append((int(b), float(c)))
+        neighbours.setdefault(int(b), []).append((int(a), float(c)))
+    line = list(line)
+    for _ in range(steps):
+        for end in (0, -1):
+            tip, before = line[end], line[1] if end == 0 else line[-2]
+            ahead = V[tip] - V[before]
+            ahead /= max(np.linalg.norm(ahead), 1e-300)
+            options = [(c, x) for x, c in neighbours.get(tip, []) if x not in line and not boundary[x]
+                       and (V[x] - V[tip]) @ ahead > 0.5 * np.linalg.norm(V[x] - V[tip])]
+            if options:
+                nxt = min(options)[1]
+                line.insert(0, nxt) if end == 0 else line.append(nxt)
     return np.array(line, dtype=np.int64)
 
 
