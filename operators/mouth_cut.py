@@ -157,3 +157,15 @@ def mouth_bag(obj: bpy.types.Object, n_vertices: int) -> tuple[np.ndarray, np.nd
     if len(followers) == 0 or followers.max() >= n_vertices or lips.max(initial=0) >= n_vertices:
         return None
     return followers, rows[:, 3], np.union1d(lips, followers[:, 0])
+
+
+def handles_on_mouth_cut(obj: bpy.types.Object, mesh, handles: np.ndarray) -> np.ndarray:
+    """``handles`` moved each onto its own lip of the mouth set-up cut on ``obj`` (see the core's
+    ``handles_on_cut_mouth``); unchanged when ``obj`` has no cut."""
+    from ..emotional_avatar.handles import HANDLE_LANDMARKS
+    from ..emotional_avatar.mesh.closed_mouth import handles_on_cut_mouth
+
+    doc = json.loads(obj[MOUTH_CUT_PROP])
+    bag = np.array([f[0] for f in doc["followers"]], dtype=np.int64)
+    return handles_on_cut_mouth(mesh.vertices, handles, HANDLE_LANDMARKS, np.array(doc["lip_line"]),
+                                np.array(doc["lower_edge"]), bag)

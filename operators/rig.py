@@ -89,17 +89,19 @@ def _auto_fixed(mesh, handles: np.ndarray) -> np.ndarray:
 def compute_setup(obj: bpy.types.Object, library, handle_vertices=None):
     """Everything set-up writes, computed without touching ``obj``: (rig, basis, key offsets, fixed)."""
     from .handles import place_avatar_handles
-    from .mouth_cut import mouth_bag
+    from .mouth_cut import handles_on_mouth_cut, mouth_bag
 
     if obj is None or obj.type != 'MESH':
         raise AvatarError("select the avatar's face mesh first")
     mesh = polymesh_from_mesh(obj.data)
     if handle_vertices is None:
         handle_vertices = place_avatar_handles(obj).vertices
+    bag = mouth_bag(obj, mesh.n_vertices)           # a mouth set-up cut open: its bag follows the lips
+    if bag is not None:                              # handles found again: each on its own lip, none on the bag
+        handle_vertices = handles_on_mouth_cut(obj, mesh, handle_vertices)
     fixed = _group_vertices(obj, FIXED_GROUP)
     if fixed is None:
         fixed = _auto_fixed(mesh, handle_vertices)
-    bag = mouth_bag(obj, mesh.n_vertices)           # a mouth set-up cut open: its bag follows the lips
     followers, weights = (None, None) if bag is None else bag[:2]
     if bag is not None:
         fixed = np.setdiff1d(fixed, bag[2])          # the lips and the bag are never held still

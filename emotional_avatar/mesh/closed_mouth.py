@@ -156,29 +156,26 @@ def mouth_frame(V: np.ndarray, handle_of: dict[int, int]) -> tuple[np.ndarray, n
 
 # -- 1. detect ------------------------------------------------------------------------------------------
 
-def lip_path_ratios(mesh: PolyMesh, handle_of: dict[int, int]) -> np.ndarray:
-    """Per inner-lip pair: the surface path (mesh edges) from the upper to the lower handle over their
-    straight distance (inf where the two are one point or not connected)."""
+def lip_paths(mesh: PolyMesh, handle_of: dict[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Per inner-lip pair: the surface path (along mesh edges) from the upper to the lower handle, and
+    their straight distance (inf path where the two are not connected)."""
     V = mesh.vertices
     edges, _ = _polygon_edges(mesh)
     graph = _graph(len(V), edges, np.linalg.norm(V[edges[:, 0]] - V[edges[:, 1]], axis=1))
     uppers = [handle_of[u] for u, _ in INNER_PAIRS]
+    lowers = [handle_of[lo] for _, lo in INNER_PAIRS]
     dist = dijkstra(graph, directed=False, indices=uppers)
-    out = []
-    for k, (_, lower) in enumerate(INNER_PAIRS):
-        straight = np.linalg.norm(V[uppers[k]] - V[handle_of[lower]])
-        out.append(dist[k, handle_of[lower]] / straight if straight > 0 else np.inf)
-    return np.array(out)
+    path = dist[np.arange(len(uppers)), lowers]
+    return path, np.linalg.norm(V[uppers] - V[lowers], axis=1)
 
 
 def is_closed_mouth(mesh: PolyMesh, handle_of: dict[int, int]) -> bool:
-    """Whether the lips are one surface: most inner-lip pairs joined by a path about as short as their
-    distance (and short against the mouth's width)."""
+    """Whether the lips are one surface: most inner-lip pairs joined by a surface path about as short as
+    their distance (``CLOSED_PATH_RATIO``) and short against the mouth's width (``CLOSED_PATH_WIDTH``)."""
     V = mesh.vertices
     width = np.linalg.norm(V[handle_of[61]] - V[handle_of[291]])
-    ratios = lip_path_ratios(mesh, handle_of)
-    straight = np.array([np.linalg.norm(V[handle_of[u]] - V[handle_of[lo]]) for u, lo in INNER_PAIRS])
-    joined = (ratios < CLOSED_PATH_RATIO) & (ratios * straight < CLOSED_PATH_WIDTH * width)
+    path, straight = lip_paths(mesh, handle_of)
+    joined = (path <= CLOSED_PATH_RATIO * straight) & (path < CLOSED_PATH_WIDTH * width)
     return bool(joined.sum() >= 3)
 
 
@@ -472,3 +469,45 @@ def open_closed_mouth(mesh: PolyMesh, handles: np.ndarray, landmarks: np.ndarray
     followers = np.stack([bag_vertices, line[1:-1][columns], copies[columns]], axis=1)
     return MouthCut(new, mesh.n_vertices, line, copies, below, bag_vertices, bag_polygons, moved, float(scale),
                     followers, np.tile(share, len(copies)))
+
+
+def handles_on_cut_mouth(V: np.ndarray, handles: np.ndarray, landmarks: np.ndarray, line: np.ndarray,
+                         lower_edge: np.ndarray, bag: np.ndarray) -> np.ndarray:
+    """Handles placed again on a mouth cut before (set-up run again, handles re-snapped), each on its own lip.
+
+    ``line`` and ``lower_edge`` are the cut's (``MouthCut.line``, ``MouthCut.lower_copy``), ``bag`` its
+    bag vertices. Each inner-lip pair goes to the line vertex nearest its middle, the upper handle on the
+    upper edge and the lower one on its copy; any other handle on the bag goes to the nearest vertex off
+    it, and one on the wrong copy of a lip vertex to the right one.
+    """
+    V = np.asarray(V, dtype=np.float64)
+    handles = np.asarray(handles, dtype=np.int64).copy()
+    row = {int(lm): k for k, lm in enumerate(np.asarray(landmarks).tolist())}
+    interior = np.asarray(line, dtype=np.int64)[1:-1]
+    lower_edge = np.asarray(lower_edge, dtype=np.int64)
+    copy_of = dict(zip(interior.tolist(), lower_edge.tolist()))
+    original_of = {c: o for o, c in copy_of.items()}
+    pairs = [k for pair in INNER_PAIRS for k in pair]
+    used: set[int] = set()
+    for u, lo in INNER_PAIRS:
+        middle = (V[handles[row[u]]] + V[handles[row[lo]]]) / 2
+        pick = next(int(interior[j]) for j in np.argsort(np.linalg.norm(V[interior] - middle, axis=1))
+                    if int(interior[j]) not in used)
+        used.add(pick)
+        handles[row[u]], handles[row[lo]] = pick, copy_of[pick]
+    off_bag = np.setdiff1d(np.arange(len(V)), bag)
+    for lm, k in row.items():
+        if lm in pairs:
+            continue
+        v = int(handles[k])
+        if lm in LOWER_LIP and v in copy_of:
+            handles[k] = copy_of[v]
+        elif lm not in LOWER_LIP and v in original_of:
+            handles[k] = original_of[v]
+        elif np.isin(v, bag):
+            taken = set(handles.tolist())
+            order = off_bag[np.argsort(np.linalg.norm(V[off_bag] - V[v], axis=1))]
+            handles[k] = next(int(w) for w in order if int(w) not in taken)
+    if len(np.unique(handles)) != len(handles):
+        raise AvatarError("two handles on one vertex of the cut lips: move the handle markers apart")
+    return handles

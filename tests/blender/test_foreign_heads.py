@@ -24,6 +24,7 @@ import bpy
 
 from heads.foreign import HEAD_NAMES, build_head, unit_metres
 from heads.measure import EXPRESSION_KEYS, HeadSetup, KeyMeasures, measure_key, set_up, stray_lip_handles
+from emotional_avatar.handles import HANDLE_LANDMARKS
 from testdata import ROOT
 
 OUT = ROOT / "build" / "foreign_heads"
@@ -82,7 +83,9 @@ def test_the_heads_are_foreign(heads):
     counts = {name: len(r.head.rest) for name, r in heads.items()}
     remeshed = heads["remeshed"].head
     assert counts["remeshed"] not in (4328, counts["dense"]) and len(boundary_loops(remeshed.triangles)) == 1
-    assert _lip_path_ratio(remeshed) < 3 < _lip_path_ratio(heads["centimetres"].head)   # closed vs open mouth
+    # closed vs open mouth: set-up found the remeshed lips joined (and cut them: now their handles are two
+    # copies of one point), the centimetre head's apart
+    assert _cut_info(remeshed.obj) is not None and 3 < _lip_path_ratio(heads["centimetres"].head)
     assert 60_000 < counts["dense"] < 80_000
     slit = heads["slit"].head
     assert len(np.unique(components(len(slit.rest), slit.triangles))) >= 6    # skin, 2 eyes, 2 rows of teeth, tongue
@@ -109,8 +112,9 @@ def test_set_up_finds_the_face(heads, name):
 # -- the issue's bounds ------------------------------------------------------------------------------------
 
 #: what is not met yet, each a strict expected failure (it fails the day it passes, to be made a plain test)
-CLOSED_MOUTH = pytest.mark.xfail(strict=True, reason="a closed-mouth mesh (remeshed): the lips are one surface, "
-                                 "and opening it without cutting the mesh folds and stretches it (issue 14, unmet)")
+REMESHED_EYE = pytest.mark.xfail(strict=True, reason="the remeshed head's eyes are closed over by the voxels: "
+                                 "'EA angry' folds 4 triangles at its right eye's upper lid (its mouth, cut open by "
+                                 "set-up, folds none; issue 14, unmet)")
 MASK_MOUTH = pytest.mark.xfail(strict=True, reason="the mask, its mouth bag cut off behind the lips: the cut held "
                                "still folds 4 triangles when the mouth opens wide (issue 14, unmet)")
 
@@ -119,7 +123,7 @@ def _marked(marks: dict):
     return [pytest.param(n, marks=marks[n]) if n in marks else n for n in HEAD_NAMES]
 
 
-@pytest.mark.parametrize("name", _marked({"remeshed": CLOSED_MOUTH, "mask": MASK_MOUTH}))
+@pytest.mark.parametrize("name", _marked({"remeshed": REMESHED_EYE, "mask": MASK_MOUTH}))
 def test_no_inverted_triangle(heads, name):
     bad = _failures(heads[name], lambda m: m.inverted and f"{m.inverted} ({m.inverted_mouth} around the mouth)")
     assert not bad, f"{name}: inverted triangles per key {bad}"
@@ -145,9 +149,58 @@ def test_the_neck_cut_stays_still(heads, name):
     assert not bad, f"{name}: neck cut motion (mm) over {NECK_MM} mm {bad}"
 
 
+def test_no_inverted_triangle_around_the_mouth(heads):
+    """The remeshed head's closed mouth, cut open by set-up, folds nothing in any key (before the cut:
+    36 triangles in 'EA detail mouth open', 12 in 'EA surprised')."""
+    bad = _failures(heads["remeshed"], lambda m: m.inverted_mouth)
+    assert not bad, f"remeshed: inverted triangles around the mouth per key {bad}"
+
+
+# -- a closed mouth is cut open (operators/mouth_cut.py, emotional_avatar/mesh/closed_mouth.py) --------------
+
+def _blender(name):
+    from emotional_avatar.cli.blender_layer import import_blender_module
+
+    return import_blender_module(name)
+
+
+def _cut_info(obj):
+    import json
+
+    text = obj.get(_blender("operators.mouth_cut").MOUTH_CUT_PROP)
+    return None if text is None else json.loads(text)
+
+
+@pytest.mark.parametrize("name", HEAD_NAMES)
+def test_only_a_closed_mouth_is_cut(heads, name):
+    """Set-up cuts the remeshed head's lips (one surface) and no other head's (their mouths are open)."""
+    assert (_cut_info(heads[name].head.obj) is not None) == (name == "remeshed")
+
+
+def test_the_cut_mouth_has_two_lips_and_a_dark_bag(heads):
+    from emotional_avatar.deform.quality import LOWER_INNER_LIP, UPPER_INNER_LIP
+
+    head = heads["remeshed"].head
+    info = _cut_info(head.obj)
+    line, lower = set(info["lip_line"]), set(info["lower_edge"])
+    assert all(head.handle_of[k] in line for k in UPPER_INNER_LIP)
+    assert all(head.handle_of[k] in lower for k in LOWER_INNER_LIP)
+    rig = _blender("operators.rig").read_rig(head.obj)
+    bag = np.array([f[0] for f in info["followers"]])
+    assert len(bag) == info["bag_vertices"] and not np.isin(rig.fixed_vertices, [*bag, *line, *lower]).any()
+    mesh = head.obj.data
+    index = np.empty(len(mesh.polygons), dtype=np.int32)
+    mesh.polygons.foreach_get("material_index", index)
+    dark = [k for k, m in enumerate(mesh.materials) if m is not None and m.name.startswith("Avatar Mouth")]
+    assert len(dark) == 1 and max(m.diffuse_color[0] for m in mesh.materials if m is not None) < 0.1
+    in_bag = np.array([all(v in set(bag.tolist()) | line | lower for v in p.vertices) for p in mesh.polygons])
+    assert in_bag.sum() > 0 and (index[in_bag] == dark[0]).all() and (index[~in_bag] != dark[0]).all()
+    assert len(head.back) and not np.isin(head.neck, bag).any()
+
+
 # -- bounds from the base mesh's own face units (see the module docstring) -------------------------------
 
-@pytest.mark.parametrize("name", _marked({"remeshed": CLOSED_MOUTH}))
+@pytest.mark.parametrize("name", HEAD_NAMES)
 def test_the_mouth_does_not_tear(heads, name):
     bad = _failures(heads[name], lambda m: round(m.mouth_stretch, 2) if m.mouth_stretch > MOUTH_STRETCH else None)
     assert not bad, f"{name}: worst edge stretch around the mouth over {MOUTH_STRETCH} {bad}"
@@ -170,3 +223,84 @@ def test_closeups_show_the_mouth(heads, name):
     assert rest[150:234, 150:234].std() > 3             # the mouth is in the frame, shaded, not background
     opened = keyed[EXPRESSION_KEYS.index("EA detail mouth open")]
     assert np.abs(opened - rest).mean() > 1.0           # and it visibly moves
+
+
+# -- set-up on a fresh remeshed head (last: these reset the scene the heads above live in) ------------
+
+def _fresh_remeshed():
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    obj = build_head("remeshed")
+    for other in bpy.context.view_layer.objects:
+        other.select_set(False)
+    bpy.context.view_layer.objects.active = obj
+    obj.select_set(True)
+    return obj
+
+
+def test_the_cut_keeps_the_users_shape_keys_groups_and_uvs(ext):
+    """A user's shape key, vertex group and UV layer survive the cut: the copies of the lip vertices carry
+    their originals' key offsets and weights, the bag sits at rest in every key and in no group. Set-up
+    run again cuts nothing more."""
+    obj = _fresh_remeshed()
+    n = len(obj.data.vertices)
+    obj.shape_key_add(name="Basis", from_mix=False)
+    user = obj.shape_key_add(name="User shift", from_mix=False)
+    co = np.empty(n * 3, dtype=np.float32)
+    user.points.foreach_get("co", co)
+    shift = np.zeros((n, 3), dtype=np.float32)
+    shift[:, 0] = np.linspace(0.0, 0.01, n)                        # a different offset per vertex
+    user.points.foreach_set("co", (co.reshape(-1, 3) + shift).ravel())
+    group = obj.vertex_groups.new(name="User group")
+    weights = np.linspace(0.1, 0.9, n)
+    for v in range(n):
+        group.add([v], float(weights[v]), 'REPLACE')
+    obj.data.uv_layers.new(name="UVMap")
+    assert bpy.ops.avatar.setup_avatar() == {'FINISHED'}
+    info = _cut_info(obj)
+    assert info is not None and len(obj.data.vertices) == n + info["added_vertices"]
+    offsets = _blender("operators.rig").face_key_offsets(obj)["User shift"]
+    originals, copies = np.array(info["lip_line"][1:-1]), np.array(info["lower_edge"])
+    assert len(originals) == len(copies)
+    assert np.allclose(offsets[:n], shift, atol=1e-6)
+    assert np.allclose(offsets[copies], shift[originals], atol=1e-6)
+    bag = np.array([f[0] for f in info["followers"]])
+    assert np.abs(offsets[bag]).max() < 1e-6
+    gi = obj.vertex_groups["User group"].index
+    weight_of = lambda v: next((g.weight for g in obj.data.vertices[int(v)].groups if g.group == gi), None)  # noqa: E731
+    assert all(abs(weight_of(c) - weights[o]) < 1e-6 for c, o in zip(copies, originals))
+    assert all(weight_of(b) is None for b in bag)
+    assert len(obj.data.uv_layers["UVMap"].data) == len(obj.data.loops)
+    mesh = _blender("operators.meshes").polymesh_from_mesh(obj.data)
+    from emotional_avatar.mesh.closed_mouth import _polygon_edges
+
+    edges, _ = _polygon_edges(mesh)
+    assert len(np.unique(edges, axis=0)) == len(edges)            # wound alike, manifold after the cut
+
+    count = len(obj.data.vertices)
+    assert bpy.ops.avatar.setup_avatar() == {'FINISHED'}         # again: the mouth is open now
+    assert len(obj.data.vertices) == count
+    handles = dict(zip(HANDLE_LANDMARKS.tolist(), _blender("operators.rig").read_rig(obj).handle_vertices.tolist()))
+    assert all(handles[k] in set(info["lip_line"]) for k in (81, 82, 13, 312, 311))
+    assert all(handles[k] in set(copies.tolist()) for k in (178, 87, 14, 317, 402))
+    assert not set(handles.values()) & set(bag.tolist())
+
+
+def test_the_option_off_leaves_a_closed_mouth_closed(ext):
+    obj = _fresh_remeshed()
+    n = len(obj.data.vertices)
+    assert bpy.ops.avatar.setup_avatar(open_closed_mouth=False) == {'FINISHED'}
+    assert len(obj.data.vertices) == n and _cut_info(obj) is None
+
+
+def test_a_failed_set_up_leaves_the_mesh_uncut(ext, monkeypatch):
+    obj = _fresh_remeshed()
+    n, polygons = len(obj.data.vertices), len(obj.data.polygons)
+    rig = _blender("operators.rig")
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("the basis failed")
+    monkeypatch.setattr(rig, "compute_setup", broken)
+    with pytest.raises(RuntimeError, match="the basis failed"):
+        bpy.ops.avatar.setup_avatar()
+    assert (len(obj.data.vertices), len(obj.data.polygons)) == (n, polygons)
+    assert _cut_info(obj) is None and len(obj.data.materials) == 0
