@@ -7,15 +7,21 @@ upper one through the skin that joins them, and that skin folds and stretches (o
 
 1. **Detect** (``is_closed_mouth``): the upper and lower inner-lip handles are joined by a short surface
    path (about their straight distance); on an open mouth the path goes round a corner of the mouth.
-2. **The lip line** (``lip_line``): a path of mesh edges from one inner mouth corner (FaceMesh 78) to the other
-   (308) through the point between each pair of upper/lower inner-lip handles, preferring the groove
-   where the lips meet (concave vertices cost less).
+2. **The lip line** (``lip_line``): a path of mesh edges from one inner mouth corner (FaceMesh 78) to the
+   other (308), kept near the points between the paired upper/lower inner-lip handles, preferring the
+   groove where the lips meet (concave vertices cost less), and carried on ``CORNER_EDGES`` edges past
+   each corner handle (without them the skin where the lips still meet stretched 4.5 times as the
+   remeshed head's mouth opened; with them 2.9).
 3. **Split** (``open_closed_mouth``): every vertex inside the line is duplicated; the polygons below the
-   line take the copies; the corners stay joined. The lip line's edges become two edges, upper and lower.
+   line take the copies; the line's ends stay joined. The lip line's edges become two edges, upper and lower.
 4. **A mouth bag**: rows of new vertices step into the head from the upper and from the lower edge and
    meet at the back, a lens-shaped pocket as deep as ``BAG_DEPTH`` mouth widths at the middle and none at
-   the corners. The mesh stays closed (no new boundary), so an opened mouth shows the bag, not the inside
+   the ends. The mesh stays closed (no new boundary), so an opened mouth shows the bag, not the inside
    of the head's shell. The bag shrinks until none of its edges passes through the skin.
+5. **The bag follows its lips** (``MouthCut.followers``): each bag vertex moves as a fixed blend of its
+   column's upper and lower edge (``DeformationBasis.fit(followers=...)``). Left to the thin-shell basis,
+   the bag lagged behind the lower lip and its first row folded over (26 triangles in "EA detail mouth
+   open" on the remeshed head); blended, none folds.
 
 Plain functions over arrays (no Blender). Old vertex indices are kept; the copies and then the bag's
 vertices are appended, so the Blender layer can build the same mesh with bmesh and keep every
@@ -37,7 +43,7 @@ from .polymesh import PolyMesh
 INNER_PAIRS = ((81, 178), (82, 87), (13, 14), (312, 317), (311, 402))
 INNER_CORNERS = (78, 308)
 LOWER_LIP = (178, 87, 14, 317, 402, 146, 91, 181, 84, 17, 314, 405, 321, 375)
-#: the mouth is closed when a pair's surface path is shorter than this many times its straight distance
+#: the mouth is closed when a pair's surface path is at most this many times its straight distance
 #: (across joined lips ~1; round a corner of an open mouth, 5 and more)
 CLOSED_PATH_RATIO = 3.0
 #: ... and, on lips that touch at rest, shorter than this fraction of the mouth width
@@ -78,11 +84,6 @@ class MouthCut:
     scale: float                   # the bag's size as a fraction of its full size
     followers: np.ndarray          # (b, 3) each bag vertex, the upper and the lower edge vertex of its column
     follower_weights: np.ndarray   # (b,) how much of the lower edge's motion it takes (the seam 0.5)
-
-    @property
-    def old_to_new(self) -> np.ndarray:
-        """(n_old,) each old vertex's index in the new mesh (itself: the copies are extra)."""
-        return np.arange(self.n_old)
 
     @property
     def added(self) -> int:
@@ -267,7 +268,7 @@ def _sides(mesh: PolyMesh, line: np.ndarray, up: np.ndarray) -> tuple[np.ndarray
 
 
 def _lower_fan(mesh: PolyMesh, vertex: int, before: int, after: int, seed: int, stop: int,
-               corner_poly: np.ndarray, polys_of: dict[int, list[int]]) -> list[int]:
+               polys_of: dict[int, list[int]]) -> list[int]:
     """The polygons round ``vertex`` on the lower side: from ``seed`` across the edges (vertex, x), x not
     the line's neighbours ``before`` and ``after``; ``stop`` (the lower polygon of the line's previous edge)
     must be reached, and nothing past the line."""
@@ -314,7 +315,7 @@ def split_along(mesh: PolyMesh, line: np.ndarray, up: np.ndarray):
     below: set[int] = set()
     for k, v in enumerate(interior, start=1):
         fan = _lower_fan(mesh, int(v), int(line[k - 1]), int(line[k + 1]), int(lower[k]), int(lower[k - 1]),
-                         corner_poly, polys_of)
+                         polys_of)
         if set(fan) & {int(upper[k]), int(upper[k - 1])}:
             raise AvatarError("the lips' line does not part the surface around it")
         below.update(fan)
@@ -443,25 +444,9 @@ def open_closed_mouth(mesh: PolyMesh, handles: np.ndarray, landmarks: np.ndarray
         uvs = np.concatenate([mesh.corner_uvs, np.array([column_uv[int(v)] for p in bag for v in p])])
     new = PolyMesh(vertices, starts, totals, corner_verts, uvs)
 
-    moved = handles.copy()
-    stations = [v for v in line[1:-1]]
-    lower_of = dict(zip([int(v) for v in line[1:-1]], copies.tolist()))
-    mids = np.array([(V[handle_of[u]] + V[handle_of[lo]]) / 2 for u, lo in INNER_PAIRS])
-    rows_of = {int(lm): k for k, lm in enumerate(np.asarray(landmarks).tolist())}
-    used: set[int] = set()
-    for k, (u, lo) in enumerate(INNER_PAIRS):          # each pair onto the line vertex nearest its middle
-        d = np.linalg.norm(V[stations] - mids[k], axis=1)
-        pick = next(int(stations[j]) for j in np.argsort(d) if int(stations[j]) not in used)
-        used.add(pick)
-        moved[rows_of[u]], moved[rows_of[lo]] = pick, lower_of[pick]
-    for lm in LOWER_LIP:                               # any other lower-lip handle on the line: its copy
-        r = rows_of.get(lm)
-        if r is not None and lm not in dict(INNER_PAIRS).values() and int(handles[r]) in lower_of:
-            moved[r] = lower_of[int(handles[r])]
-    if len(np.unique(moved)) != len(moved):
-        raise AvatarError("cutting the lips would put two handles on one vertex")
     bag_vertices = np.arange(first, len(vertices))
     bag_polygons = np.arange(mesh.n_polygons, new.n_polygons)
+    moved = handles_on_cut_mouth(vertices, handles, landmarks, line, copies, bag_vertices)
     # the bag moves as a blend of its column's two lip edges: deeper rows take more of the other lip
     t = np.arange(1, rows + 1) / (rows + 1)
     share = np.concatenate([t / 2, 1 - t / 2, [0.5]])
@@ -509,5 +494,5 @@ def handles_on_cut_mouth(V: np.ndarray, handles: np.ndarray, landmarks: np.ndarr
             order = off_bag[np.argsort(np.linalg.norm(V[off_bag] - V[v], axis=1))]
             handles[k] = next(int(w) for w in order if int(w) not in taken)
     if len(np.unique(handles)) != len(handles):
-        raise AvatarError("two handles on one vertex of the cut lips: move the handle markers apart")
+        raise AvatarError("two handles would sit on one vertex of the cut lips (move the handle markers apart)")
     return handles
