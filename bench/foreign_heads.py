@@ -107,7 +107,10 @@ def main(argv=None) -> int:
     parser.add_argument("--heads", default="", help="comma-separated subset of the heads (default: all, the "
                         "default head first); 'default' is the default head itself, for reference")
     parser.add_argument("--renders", default="", help="also write mouth close-ups into this folder")
+    parser.add_argument("--sheet", type=Path, help="with --renders: the heads' close-up rows stacked into this PNG, "
+                        "each labelled with its head (the README's docs/foreign_heads.png)")
     args = parser.parse_args(argv)
+    sheets = []
 
     import bpy
     from emotional_avatar.cli.blender_layer import register_extension
@@ -141,7 +144,26 @@ def main(argv=None) -> int:
             start = time.perf_counter()
             paths = render_closeups(head, Path(args.renders) / name)
             print(f"{name:<12} {len(paths) - 1} close-ups in {time.perf_counter() - start:.1f} s: {paths[-1]}")
+            sheets.append((name, paths[-1]))
+    if args.sheet and sheets:
+        stack_sheets(sheets, args.sheet)
+        print(f"wrote {args.sheet}")
     return 0
+
+
+def stack_sheets(sheets: list, out: Path) -> None:
+    """The heads' close-up rows one under another, each with its head's name in its top-left corner."""
+    import cv2
+    import numpy as np
+
+    rows = []
+    for name, path in sheets:
+        row = cv2.imread(str(path))
+        cv2.putText(row, name, (12, 34), cv2.FONT_HERSHEY_SIMPLEX, 1.0, (255, 255, 255), 2, cv2.LINE_AA)
+        rows.append(row)
+    width = min(r.shape[1] for r in rows)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(out), np.vstack([cv2.resize(r, (width, r.shape[0] * width // r.shape[1])) for r in rows]))
 
 
 if __name__ == "__main__":

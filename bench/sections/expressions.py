@@ -163,6 +163,18 @@ def heads_table(results: dict) -> list[str]:
             "|---|---|---|---|---|---|---|---|---|", *(head_row(results, h) for h in HEAD_ROWS)]
 
 
+def remeshed_mouth(results: dict) -> str:
+    """What the closed-mouth head does once Avatar Set-up has cut it: folds around the mouth and elsewhere."""
+    f = lambda k: value(results, HEADS, f"remeshed_{k}")      # noqa: E731
+    mouth = max(f(f"{k}_inverted_mouth") for k in HEAD_KEYS)
+    elsewhere = [(f(f"{k}_inverted") - f(f"{k}_inverted_mouth"), k) for k in HEAD_KEYS]
+    elsewhere = [f"{n:.0f} in {k.replace('_', ' ')}" for n, k in elsewhere if n]
+    text = (f"no key folds a triangle around the mouth ({mouth:.0f}), the mouth stretches at most "
+            f"{num(f('mouth_stretch'))}" if not mouth else
+            f"the keys fold up to {mouth:.0f} triangles around the mouth, stretch up to {num(f('mouth_stretch'))}")
+    return text + (f"; elsewhere on the face: {', '.join(elsewhere)}" if elsewhere else "")
+
+
 def _guard(bench: str, make):
     def render(results: dict) -> list[str]:
         try:
@@ -189,6 +201,6 @@ INLINE = {
     "expressions_full_weight": _inline(LEGIBILITY, full_weight),
     "expressions_half_weight": _inline(LEGIBILITY, half_weight),
     "expressions_jaw_stretch": _inline(HEADS, lambda r: num(value(r, HEADS, "artists_jawOpen_mouth_stretch"))),
-    "expressions_remeshed_folds": _inline(HEADS, lambda r: f"{value(r, HEADS, 'remeshed_mouth_open_inverted'):.0f}"),
+    "expressions_remeshed_mouth": _inline(HEADS, remeshed_mouth),
     "expressions_mask_folds": _inline(HEADS, lambda r: f"{value(r, HEADS, 'mask_mouth_open_inverted'):.0f}"),
 }
