@@ -152,7 +152,8 @@ def main(argv=None) -> int:
 
 
 def stack_sheets(sheets: list, out: Path) -> None:
-    """The heads' close-up rows one under another, each with its head's name in its top-left corner."""
+    """The heads' close-up rows one under another, each with its head's name in its top-left corner, at half
+    size (a README image; the full-size close-ups stay beside the rows' sheets)."""
     import cv2
     import numpy as np
 
@@ -163,7 +164,9 @@ def stack_sheets(sheets: list, out: Path) -> None:
         rows.append(row)
     width = min(r.shape[1] for r in rows)
     out.parent.mkdir(parents=True, exist_ok=True)
-    cv2.imwrite(str(out), np.vstack([cv2.resize(r, (width, r.shape[0] * width // r.shape[1])) for r in rows]))
+    sheet = np.vstack([cv2.resize(r, (width, r.shape[0] * width // r.shape[1])) for r in rows])
+    half = cv2.resize(sheet, (sheet.shape[1] // 2, sheet.shape[0] // 2), interpolation=cv2.INTER_AREA)
+    cv2.imwrite(str(out), half, [cv2.IMWRITE_PNG_COMPRESSION, 9])
 
 
 if __name__ == "__main__":
