@@ -39,6 +39,7 @@ BENCH = ROOT / "bench"
 RESULTS_MD = BENCH / "RESULTS.md"
 RESULTS_JSON = BENCH / "results.json"
 QUICK_JSON = ROOT / "build" / "bench_quick" / "results.json"
+TIME_UNITS = ("s", "ms")
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS",
                     "VECLIB_MAXIMUM_THREADS")
 
@@ -339,7 +340,7 @@ def bench_markdown(name: str, b: dict) -> list[str]:
 def compare(a_path: Path, b_path: Path) -> int:
     """Print each figure of run B against run A's stated spread; return how many fall outside it."""
     a, b = (json.loads(Path(p).read_text()) for p in (a_path, b_path))
-    outside = 0
+    outside = unpinned = 0
     for label, r in (("A", a), ("B", b)):
         m = r["machine"]
         print(f"{label}: {m['date_utc']}, commit {m['git_commit']}, {r['seconds'] / 60:.1f} min, load average "
@@ -352,13 +353,18 @@ def compare(a_path: Path, b_path: Path) -> int:
             if fb is None:
                 print(f"  {name + '.' + key:<56} only in A")
                 continue
+            if not bench.get("one_core", True) and fa["unit"] in TIME_UNITS:
+                print(f"  {name + '.' + key:<56} A {number(fa['median'])} B {number(fb['median'])} {fa['unit']:<4} "
+                      "not compared: a timing of one unpinned run (no stated spread; the README quotes none)")
+                unpinned += 1
+                continue
             inside = fa["median_low"] <= fb["median"] <= fa["median_high"]
             near = abs(fb["median"] - fa["median"]) <= 0.05 * abs(fa["median"])
             outside += not (inside or near)
             verdict = "within A's runs" if inside else ("within 5%" if near else "OUTSIDE")
             print(f"  {name + '.' + key:<56} A {number(fa['median'])} ({number(fa['median_low'])}-{number(fa['median_high'])}) "
                   f"B {number(fb['median'])} {fa['unit']:<4} {verdict}")
-    print(f"{outside} figure(s) outside both A's spread and 5%")
+    print(f"{outside} figure(s) outside both A's spread and 5%; {unpinned} unpinned one-run timing(s) not compared")
     return outside
 
 

@@ -21,7 +21,6 @@ def templates_figures(results: dict) -> list[str]:
     """The templates section's paragraph of figures (bench/templates.py)."""
     try:
         v = lambda key: figure(results, "templates", key)["median"]   # noqa: E731  (run once: the value)
-        align = [v(f"{layout}_align_s") for layout in LAYOUTS]
         median = [v(f"{layout}_dot_median_px") for layout in LAYOUTS]
         p90 = [v(f"{layout}_dot_p90_px") for layout in LAYOUTS]
         unwrap = [v(f"cylindrical_{name}_iou") for name in DRAWINGS]
@@ -33,8 +32,8 @@ def templates_figures(results: dict) -> list[str]:
     agrees = "agrees less" if moved < min(unwrap) else "agrees about as well"
     return textwrap.wrap(
         f"Figures ({command(results, 'templates')}, which runs `bench/templates.py`; the default head, the same head "
-        "unwrapped cylindrically, and a reshaped head — wider brow, shallower, cylindrical UVs): aligning one "
-        f"template takes {span(align)} s (wall time of one run, not pinned, on the shared machine); dots drawn on "
+        "unwrapped cylindrically, and a reshaped head — wider brow, shallower, cylindrical UVs): aligning a "
+        "template is set-up work, done once (its wall time, one unpinned run, is in `bench/RESULTS.md`); dots drawn on "
         f"the feature points land a median {span(median)} px (90th percentile {span(p90, 1)} px) from their "
         "handles' UVs on the three heads; on the re-unwrapped head the same template paints the same face vertices "
         f"(painted-vertex IoU {span(unwrap)} over the four built-in templates), and headless Cycles renders of both "
