@@ -3,7 +3,8 @@
 Run with the project's bpy environment from the project root:
 
     .venv/blender45/bin/python bench/expression_legibility.py [--accessories default|none|beard,eyebrows]
-        [--size 512] [--samples 16] [--out build/legibility] [--weights 0.5,1.0] [--yaws -15,0,15]
+        [--size 512] [--samples 16] [--out build/legibility] [--weights 0.5,1.0] [--yaws=-15,0,15]
+        [--keys neutral,happy,angry,surprised,sad] [--sheet docs/expressions_closeup.png]
 
 What a user gets: the default avatar (Add Default Avatar), Avatar Set-up (the shipped displacement sets
 through the basis B, the keys "EA happy" ...), the accessories (Add Default Accessories), the head turned
@@ -89,6 +90,17 @@ def close_up(rgb: np.ndarray, landmarks: np.ndarray) -> np.ndarray:
     return rgb[max(y0 - pad, 0):min(y1 + pad, h), max(x0 - pad, 0):min(x1 + pad, w)]
 
 
+def write_sheet(path: Path, close_ups: list[Path], height: int = 360) -> None:
+    """The close-ups side by side, each scaled to ``height`` pixels (a missing one: no face was found)."""
+    import cv2
+
+    images = [cv2.imread(str(p)) for p in close_ups if p.exists()]
+    row = [cv2.resize(im, (round(im.shape[1] * height / im.shape[0]), height), interpolation=cv2.INTER_AREA)
+           for im in images]
+    cv2.imwrite(str(path), np.hstack(row))
+    print(f"wrote {path} ({len(row)} close-ups)")
+
+
 def hand_over(rows, accessories, args, engines, weights, yaws, classes) -> None:
     """The figures to run_all (bench/figures.py); a render without a face found counts as a miss."""
     setting = (f"the default avatar after Avatar Set-up, accessories {', '.join(accessories) or 'none'}, "
@@ -96,7 +108,7 @@ def hand_over(rows, accessories, args, engines, weights, yaws, classes) -> None:
     judged = "judged by the project's network (FaceTracker, then face-api.js's FaceExpressionNet, five classes)"
     listing = f"(classes: {', '.join(classes)}; -1: no face found)"
     full = max(weights)
-    for name in EXPRESSION_KEYS:
+    for name in (n for n in EXPRESSION_KEYS if any(r[1] == n for r in rows)):
         k = classes.index(name)
         for weight in ([0.0] if name == "neutral" else weights):
             key = f"'EA {name}' at {weight:.1f}" if name != "neutral" else "every EA key at 0 (neutral)"
@@ -139,8 +151,13 @@ def main(argv=None) -> int:
     parser.add_argument("--weights", default="0.5,1.0")
     parser.add_argument("--yaws", default="-15,0,15")
     parser.add_argument("--engines", default="workbench,cycles")
+    parser.add_argument("--keys", default=",".join(EXPRESSION_KEYS),
+                        help="comma list of the keys to render (neutral is the reference and always rendered)")
     parser.add_argument("--out", type=Path, default=Path("build/legibility"))
+    parser.add_argument("--sheet", type=Path, help="the first engine's frontal close-ups at the highest weight, "
+                        "side by side at 360 px high, into this PNG (the README's docs/expressions_closeup.png)")
     args = parser.parse_args(argv)
+    keys = [k for k in EXPRESSION_KEYS if k in args.keys.split(",") or k == "neutral"]
 
     import cv2
     from emotional_avatar.appearance.model import AppearanceModel
@@ -179,7 +196,7 @@ def main(argv=None) -> int:
     neutral = make_neutral(neutral_marks)
     rows = []
     for engine in engines:
-        for name in EXPRESSION_KEYS:
+        for name in keys:
             for weight in ([0.0] if name == "neutral" else weights):
                 for yaw in yaws:
                     rgb, marks, p_net = look(engine, name, weight, yaw, "r")
@@ -193,12 +210,14 @@ def main(argv=None) -> int:
                         cv2.imwrite(str(args.out / f"closeup_{engine}_{name}.png"), close_up(rgb, marks)[:, :, ::-1])
     seconds = time.perf_counter() - t0
     face.rotation_euler = base_rotation
+    if args.sheet:
+        write_sheet(args.sheet, [args.out / f"closeup_{engines[0]}_{name}.png" for name in keys])
 
     print(f"expression legibility: accessories {','.join(names) or 'none'}, {args.size} px, "
           f"engines {','.join(engines)}, yaws {yaws}; {len(rows)} renders in {seconds:.0f} s")
     print(f"{'key':<10} {'weight':>6} {'net reads':>10} {'P_net':>6} {'rules reads':>12} {'P_rules':>8}   net's top class per render")
     totals = {"net": [0, 0], "rules": [0, 0]}
-    for name in EXPRESSION_KEYS:
+    for name in keys:
         for weight in ([0.0] if name == "neutral" else weights):
             mine = [r for r in rows if r[1] == name and r[2] == weight]
             found = [r for r in mine if r[4] is not None]

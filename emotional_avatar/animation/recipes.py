@@ -18,14 +18,18 @@ RECIPES: dict[str, dict[str, tuple[float, float, float]]] = {
         "mouthUpperUpLeft": (0.3, 0.0, 0.8), "mouthUpperUpRight": (0.3, 0.0, 0.8),
         "jawOpen": (0.15, 0.0, 0.8),
     },
-    "angry": {                                  # AU4 + AU7 + AU9/10 + AU20/23: lowered, drawn brows, a snarl
-        "browDownLeft": (1.4, 0.0, 0.6), "browDownRight": (1.4, 0.0, 0.6),
-        "eyeSquintLeft": (0.5, 0.1, 0.7), "eyeSquintRight": (0.5, 0.1, 0.7),
+    # browDown 1.4 turned the brow's skin 90 degrees on a head of the same shape in centimetres (a fold); at
+    # 1.2 it keeps a 66-degree margin. Pressed lips (AU23/24) read neutral to the network: the snarl stays open.
+    # Chosen on yaws -25/-8/+8/+25 (bench/expression_legibility.py --yaws=-25,-8,8,25), not the reported set.
+    "angry": {                                  # AU4 + AU7 + AU9/10 + AU20 + AU25: lowered brows, a snarl
+        "browDownLeft": (1.2, 0.0, 0.6), "browDownRight": (1.2, 0.0, 0.6),
+        "eyeSquintLeft": (0.6, 0.1, 0.7), "eyeSquintRight": (0.6, 0.1, 0.7),
         "noseSneerLeft": (1.3, 0.2, 0.9), "noseSneerRight": (1.3, 0.2, 0.9),
         "mouthUpperUpLeft": (1.0, 0.2, 1.0), "mouthUpperUpRight": (1.0, 0.2, 1.0),
-        "mouthStretchLeft": (0.4, 0.3, 1.0), "mouthStretchRight": (0.4, 0.3, 1.0),
-        "mouthFrownLeft": (0.8, 0.3, 1.0), "mouthFrownRight": (0.8, 0.3, 1.0),
-        "jawOpen": (0.2, 0.3, 1.0),                 # a shout: the snarl opens the mouth a little
+        "mouthLowerDownLeft": (0.6, 0.3, 1.0), "mouthLowerDownRight": (0.6, 0.3, 1.0),
+        "mouthStretchLeft": (0.7, 0.3, 1.0), "mouthStretchRight": (0.7, 0.3, 1.0),
+        "mouthFrownLeft": (0.5, 0.3, 1.0), "mouthFrownRight": (0.5, 0.3, 1.0),
+        "jawOpen": (0.1, 0.3, 1.0),
     },
     "surprised": {                              # AU1 + AU2 + AU5 + AU26
         "browInnerUp": (1.0, 0.0, 0.5), "browOuterUpLeft": (1.0, 0.0, 0.5),
