@@ -197,8 +197,12 @@ def performance(results: dict) -> list[str]:
 
 
 def reruns(results: dict) -> str:
-    """A sentence naming benchmarks re-run alone after the full run, if any."""
-    done = [f"{', '.join(r['benchmarks'])} ({r['date_utc']})" for r in results.get("reruns", [])]
+    """A sentence naming benchmarks re-run alone after the full run, if any: each at its latest re-run (the
+    figures in the table are that run's)."""
+    runs = results.get("reruns", [])
+    latest = {name: i for i, r in enumerate(runs) for name in r["benchmarks"]}
+    done = [f"{', '.join(names)} ({r['date_utc']})" for i, r in enumerate(runs)
+            if (names := [n for n in r["benchmarks"] if latest[n] == i])]
     return f" Re-run alone afterwards: {'; '.join(done)}." if done else ""
 
 
