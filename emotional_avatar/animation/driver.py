@@ -63,6 +63,9 @@ class AvatarDriver:
                          for name, p in detail_patterns.items()}
         self._class_of = [CLASSES.index(e) for e in EXPRESSIONS]
         self._weights = np.zeros(len(EXPRESSIONS))
+        # the first frame with a face takes its weights as they are: smoothing is against jitter, and fading
+        # in from neutral would key a bake's first frames neutral while the person already cries
+        self._fresh = True
         self._last_details: dict[str, float] = {}     # detail key values of the last fully seen frame
         self._neutral: np.ndarray | None = None
         self._to_avatar = np.eye(3)                 # linear part of user-neutral -> avatar similarity
@@ -77,6 +80,7 @@ class AvatarDriver:
         self._to_avatar = fit.scale * fit.rotation
         self._rotation_frame = fit.rotation
         self._weights[:] = 0.0
+        self._fresh = True
 
     @property
     def has_neutral(self) -> bool:
@@ -94,7 +98,8 @@ class AvatarDriver:
         target = np.zeros(len(EXPRESSIONS))
         if found:
             target = np.clip(np.asarray(analysis.filtered)[self._class_of] * s.gain, 0.0, 1.5)
-        alpha = np.clip(s.smoothing, 0.0, 0.99)
+        alpha = 0.0 if (found and self._fresh) else np.clip(s.smoothing, 0.0, 0.99)
+        self._fresh = self._fresh and not found
         self._weights = alpha * self._weights + (1 - alpha) * target
         emphasis = 1.0 - np.clip(s.mirror_mix, 0.0, 1.0)
         values = {expression_key(e): float(emphasis * w) for e, w in zip(EXPRESSIONS, self._weights)}

@@ -50,6 +50,21 @@ def test_happy_key_follows_the_smile(smile_analyses):
     assert happy[30:45].mean() > 3 * happy[:10].mean() + 0.3
 
 
+def test_first_frame_is_not_faded_in(smile_analyses):
+    # a bake that starts on a smile keys the smile on its first frame: smoothing damps jitter, it does not
+    # fade in from neutral; from the second frame on it smooths as before
+    frames, neutral = smile_analyses
+    smooth, raw = _driver(DriveSettings(smoothing=0.5)), _driver(DriveSettings(smoothing=0.0))
+    for driver in (smooth, raw):
+        driver.set_user_neutral(neutral)
+    first = frames[35][1]
+    assert raw.step(first).values["EA happy"] > 0.5
+    assert smooth.step(first).values["EA happy"] == pytest.approx(raw.step(first).values["EA happy"])
+    blank = ExpressionAnalyzer().analyze(np.zeros((360, 640, 3), np.uint8))
+    half = smooth.step(blank).values["EA happy"]
+    assert half == pytest.approx(0.5 * raw.step(first).values["EA happy"])
+
+
 def test_live_motion_and_details(smile_analyses):
     frames, neutral = smile_analyses
     driver = _driver(DriveSettings(mirror_mix=1.0))
