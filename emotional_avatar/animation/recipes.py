@@ -20,10 +20,13 @@ RECIPES: dict[str, dict[str, tuple[float, float, float]]] = {
     },
     # browDown 1.4 turned the brow's skin 90 degrees on a head of the same shape in centimetres (a fold); at
     # 1.2 it keeps a 66-degree margin. Pressed lips (AU23/24) read neutral to the network: the snarl stays open.
+    # The outer brows rise a little so the lowered brows slant into a V, and the lids tighten (AU7): on the dev
+    # renders the network's P(angry) went 0.72 -> 0.88, 6/8 -> 7/8 read angry (a narrower, closed snarl: 5/8).
     # Chosen on yaws -25/-8/+8/+25 (bench/expression_legibility.py --yaws=-25,-8,8,25), not the reported set.
     "angry": {                                  # AU4 + AU7 + AU9/10 + AU20 + AU25: lowered brows, a snarl
         "browDownLeft": (1.2, 0.0, 0.6), "browDownRight": (1.2, 0.0, 0.6),
-        "eyeSquintLeft": (0.6, 0.1, 0.7), "eyeSquintRight": (0.6, 0.1, 0.7),
+        "browOuterUpLeft": (0.5, 0.0, 0.6), "browOuterUpRight": (0.5, 0.0, 0.6),
+        "eyeSquintLeft": (0.9, 0.1, 0.7), "eyeSquintRight": (0.9, 0.1, 0.7),
         "noseSneerLeft": (1.3, 0.2, 0.9), "noseSneerRight": (1.3, 0.2, 0.9),
         "mouthUpperUpLeft": (1.0, 0.2, 1.0), "mouthUpperUpRight": (1.0, 0.2, 1.0),
         "mouthLowerDownLeft": (0.6, 0.3, 1.0), "mouthLowerDownRight": (0.6, 0.3, 1.0),
