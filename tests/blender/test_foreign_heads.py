@@ -113,7 +113,7 @@ def test_set_up_finds_the_face(heads, name):
 
 #: what is not met yet, each a strict expected failure (it fails the day it passes, to be made a plain test)
 REMESHED_EYE = pytest.mark.xfail(strict=True, reason="the remeshed head's eyes are closed over by the voxels: "
-                                 "'EA angry' folds 4 triangles at its right eye's upper lid (its mouth, cut open by "
+                                 "'EA angry' folds 3 triangles at its right eye's upper lid (its mouth, cut open by "
                                  "set-up, folds none; issue 14, unmet)")
 MASK_MOUTH = pytest.mark.xfail(strict=True, reason="the mask, its mouth bag cut off behind the lips: the cut held "
                                "still folds 4 triangles when the mouth opens wide (issue 14, unmet)")
