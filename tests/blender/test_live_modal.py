@@ -33,7 +33,9 @@ def _video_scene(path, loop=False, preview=True):
 def test_live_modal_moves_the_face_and_esc_releases_everything(ext, empty_scene, live):
     head = make_avatar(accessories=True)
     beard = bpy.data.objects["Avatar Head Beard"]
-    settings = _video_scene(shared(SMILE))
+    # looped: live mode drops frames to stay current, and on a loaded machine the 72-frame clip ended before
+    # 50 were applied (a CI run with other jobs beside it)
+    settings = _video_scene(shared(SMILE), loop=True)
     settings.mirror_mix = 0.5                   # both paths: emotion keys and the live key
     assert bpy.ops.avatar.live('EXEC_DEFAULT') == {'RUNNING_MODAL'}
     run = live.active_run()
