@@ -98,8 +98,9 @@ class AvatarDriver:
         target = np.zeros(len(EXPRESSIONS))
         if found:
             target = np.clip(np.asarray(analysis.filtered)[self._class_of] * s.gain, 0.0, 1.5)
-        alpha = 0.0 if (found and self._fresh) else np.clip(s.smoothing, 0.0, 0.99)
-        self._fresh = self._fresh and not found
+        alpha = np.clip(s.smoothing, 0.0, 0.99)
+        if found and self._fresh:
+            alpha, self._fresh = 0.0, False
         self._weights = alpha * self._weights + (1 - alpha) * target
         emphasis = 1.0 - np.clip(s.mirror_mix, 0.0, 1.0)
         values = {expression_key(e): float(emphasis * w) for e, w in zip(EXPRESSIONS, self._weights)}

@@ -58,11 +58,12 @@ def test_first_frame_is_not_faded_in(smile_analyses):
     for driver in (smooth, raw):
         driver.set_user_neutral(neutral)
     first = frames[35][1]
-    assert raw.step(first).values["EA happy"] > 0.5
-    assert smooth.step(first).values["EA happy"] == pytest.approx(raw.step(first).values["EA happy"])
+    target = raw.step(first).values["EA happy"]
+    assert target > 0.5
+    assert smooth.step(first).values["EA happy"] == pytest.approx(target)
     blank = ExpressionAnalyzer().analyze(np.zeros((360, 640, 3), np.uint8))
     half = smooth.step(blank).values["EA happy"]
-    assert half == pytest.approx(0.5 * raw.step(first).values["EA happy"])
+    assert half == pytest.approx(0.5 * target)
 
 
 def test_live_motion_and_details(smile_analyses):
