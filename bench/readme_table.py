@@ -189,11 +189,25 @@ def performance(results: dict) -> list[str]:
              f"{m['loadavg_end'][0]:.1f} at the end; the whole run took {results['seconds'] / 60:.0f} min). A figure is the median over separate runs, with the lowest "
              "and highest run where there were several; `bench/RESULTS.md` has every figure, the versions and "
              "what each includes. \"One core\": the benchmark ran pinned to one CPU (`sched_setaffinity`), "
-             "with BLAS and OpenMP on one thread. Spreads are between the runs of one session: at another load "
-             "the same machine moves the timings further (`bench/REPRODUCTION.md` compares two sessions), so "
-             "compare a ratio, measured in one process, rather than two timings." + reruns(results), "",
+             "with BLAS and OpenMP on one thread. " + pooling(results) + reruns(results), "",
              "| what | figure | command |", "|---|---|---|", *t.main_rows(), *t.follow_rows(), "",
              *section(t.deform_table, "deform"), "", *section(t.real_blender_table, "real_blender")]
+
+
+def pooling(results: dict) -> str:
+    """What a pinned timing's spread covers: the sessions on record of the same code, or one session."""
+    pooled = [b["pooled"] for b in results["benchmarks"].values() if b.get("pooled")]
+    if not pooled:
+        return ("Spreads are between the runs of one session: at another load the same machine moves the timings "
+                "further, so compare a ratio, measured in one process, rather than two timings.")
+    sessions = sorted({p["sessions"] for p in pooled})
+    days = max(p["days"] for p in pooled)
+    count = f"{sessions[0]}" if len(sessions) == 1 else f"{sessions[0]}-{sessions[-1]}"
+    return (f"A pinned timing pools every session on record that timed the same code ({count} sessions on up to "
+            f"{days} days, {min(p['first'] for p in pooled)} to {max(p['last'] for p in pooled)}; "
+            "`bench/timing_history.json`): one sitting's spread understated the next day on this shared machine, "
+            "whose speed changes from day to day. `bench/REPRODUCTION.md` checks a later session "
+            "against these spreads. A ratio, measured in one process, moves less than a timing.")
 
 
 def reruns(results: dict) -> str:

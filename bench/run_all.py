@@ -11,7 +11,9 @@ claims say one core, the child gets OMP/OPENBLAS/MKL/NUMEXPR_NUM_THREADS=1 in it
 numpy loads), ``os.sched_setaffinity`` to one CPU and a threadpoolctl limit of one thread. Benchmarks hand
 their figures over through ``bench/figures.py`` (one JSON line each); per-frame samples become a median and
 a p95 per run, and over the runs the median of those, with the lowest and highest run as the spread.
-Then bench/readme_table.py rewrites the README's table from results.json.
+A pinned benchmark's figures are then pooled with every earlier session on record that timed the same
+code (``bench/timing_history.py``, ``bench/timing_history.json``): one sitting's spread understates what the
+next day on this shared machine does. Then bench/readme_table.py rewrites the README's table from results.json.
 
 A benchmark whose script is not in the tree (yet) is skipped with a note; add a row to BENCHMARKS to
 register a new one (``python`` names the environment: ``blender45`` or ``blender53`` under .venv).
@@ -230,9 +232,12 @@ def run_benchmark(bench: Benchmark, quick: bool, cpu: int, logs: Path) -> dict:
             metas += [x["meta"] for x in rows if "meta" in x]
             seconds.append(round(s, 1))
             codes.append(code)
-    status = "ok" if all(c == 0 for c in codes) else f"exit codes {codes}"
+    hashes = {m["code"]["hash"] for m in metas if "code" in m}
+    status = ("ok" if all(c == 0 for c in codes) and len(hashes) <= 1 else
+              f"exit codes {codes}" if any(codes) else "the code changed between runs")
     printed = printed_lines(logs / f"{bench.name}.log")
-    return {**entry, "status": status, "seconds": seconds, "pinning": metas[0] if metas else None,
+    code = next((m["code"] for m in reversed(metas) if "code" in m), None)
+    return {**entry, "status": status, "seconds": seconds, "pinning": metas[0] if metas else None, "code": code,
             "log": str((logs / f"{bench.name}.log").relative_to(ROOT)) if logs.is_relative_to(ROOT) else None,
             "figures": aggregate(runs), "printed": printed if not any(runs) or status != "ok" else []}
 
@@ -283,7 +288,11 @@ def number(x: float) -> str:
 def figure_text(f: dict) -> str:
     def part(name):
         text = f"{number(f[name])} {f['unit']}"
-        if f["runs"] > 1:
+        if f.get("sessions", 1) > 1:
+            mine = f["this_session"][name]
+            text += (f" ({f['runs']} runs in {f['sessions']} sessions: {number(f[name + '_low'])}-"
+                     f"{number(f[name + '_high'])}; this session {number(mine)})")
+        elif f["runs"] > 1:
             text += f" (runs {number(f[name + '_low'])}-{number(f[name + '_high'])})"
         return text
 
@@ -309,7 +318,9 @@ def results_markdown(results: dict) -> str:
     for env, v in m["versions"].items():
         lines.append(f"- `{env}`: " + ", ".join(f"{k} {x}" for k, x in v.items()))
     lines += ["", "Spread: each run is a separate process; a figure is the median over runs of each run's median "
-              "(or p95), and \"runs a-b\" gives the lowest and highest run.", ""]
+              "(or p95), and \"runs a-b\" gives the lowest and highest run. A pinned benchmark's figures pool every "
+              "session on record that timed the same code (`bench/timing_history.json`, listed under each "
+              "benchmark): \"N runs in S sessions: a-b\" is the lowest and highest of all those runs.", ""]
     for name, b in results["benchmarks"].items():
         lines += bench_markdown(name, b)
     if results.get("not_run"):
@@ -327,6 +338,10 @@ def bench_markdown(name: str, b: dict) -> list[str]:
     lines[-1] += (f"; {b['repeats']} run(s) of {', '.join(f'{s:.0f}' for s in b['seconds'])} s; status {b['status']}; "
                   + (f"pinned to CPU {pin.get('affinity')}, thread pools: {'; '.join(pin.get('thread_pools', []))}"
                      if b["one_core"] else f"not pinned (affinity {pin.get('affinity')})"))
+    if b.get("pooled"):
+        p = b["pooled"]
+        lines += ["", f"Pooled over {p['sessions']} session(s) on {p['days']} day(s) of the same code (hash "
+                  f"{p['code']}), {p['first']} to {p['last']}."]
     lines += ["", "| figure | value | what it includes |", "|---|---|---|"]
     for key, f in b.get("figures", {}).items():
         lines.append(f"| `{key}` | {figure_text(f)} | {f['what']} |")
@@ -345,11 +360,13 @@ def compare(a_path: Path, b_path: Path) -> int:
         m = r["machine"]
         print(f"{label}: {m['date_utc']}, commit {m['git_commit']}, {r['seconds'] / 60:.1f} min, load average "
               f"{m['loadavg_start']} at the start, {m['loadavg_end']} at the end")
-    print("verdict: B's median within the lowest-highest run of A, else within 5% of A's median, else OUTSIDE")
+    print("verdict: B's own median (its session alone) within the lowest-highest run of A (A's stated spread: "
+          "every run of every session A pooled), else within 5% of A's median, else OUTSIDE")
     for name, bench in a["benchmarks"].items():
         other = b["benchmarks"].get(name, {}).get("figures", {})
         for key, fa in bench.get("figures", {}).items():
             fb = other.get(key)
+            fb = fb and fb.get("this_session", fb)
             if fb is None:
                 print(f"  {name + '.' + key:<56} only in A")
                 continue
@@ -362,7 +379,9 @@ def compare(a_path: Path, b_path: Path) -> int:
             near = abs(fb["median"] - fa["median"]) <= 0.05 * abs(fa["median"])
             outside += not (inside or near)
             verdict = "within A's runs" if inside else ("within 5%" if near else "OUTSIDE")
-            print(f"  {name + '.' + key:<56} A {number(fa['median'])} ({number(fa['median_low'])}-{number(fa['median_high'])}) "
+            pooled = f" {fa.get('sessions', 1)}s" if fa.get("sessions", 1) > 1 else ""
+            print(f"  {name + '.' + key:<56} A {number(fa['median'])} "
+                  f"({number(fa['median_low'])}-{number(fa['median_high'])}{pooled}) "
                   f"B {number(fb['median'])} {fa['unit']:<4} {verdict}")
     print(f"{outside} figure(s) outside both A's spread and 5%; {unpinned} unpinned one-run timing(s) not compared")
     return outside
@@ -415,6 +434,17 @@ def merge_previous(results: dict, path: Path) -> dict:
     return previous
 
 
+def record_and_pool(results: dict, path: Path) -> None:
+    """Append this session's pinned figures to the timing history at ``path``, then restate them over it."""
+    import timing_history
+
+    history = timing_history.load(path)
+    for record in timing_history.session_records(results):
+        timing_history.append(history, record)
+    timing_history.save(history, path)
+    timing_history.pool(results, history)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", nargs="+", metavar="NAME", help="run these benchmarks only (see --list)")
@@ -423,6 +453,10 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, help="results.json to write, RESULTS.md beside it (default "
                         "bench/results.json; with --quick build/bench_quick/results.json, never the figures of record)")
     parser.add_argument("--no-readme", action="store_true", help="do not rewrite the README's table")
+    parser.add_argument("--no-history", action="store_true", help="do not record this session in, nor pool it with, "
+                        "bench/timing_history.json (trying a benchmark out)")
+    parser.add_argument("--history", type=Path, default=BENCH / "timing_history.json",
+                        help="the timing history to record in and pool over")
     parser.add_argument("--list", action="store_true")
     parser.add_argument("--compare", nargs=2, type=Path, metavar=("A", "B"))
     parser.add_argument("--markdown", type=Path, help="with --compare: also write the comparison there "
@@ -448,6 +482,8 @@ def main(argv=None) -> int:
     results["machine"]["loadavg_end"] = loadavg()
     results["seconds"] = round(time.perf_counter() - start, 1)
     results["not_run"] = {} if args.only else NOT_BY_DEFAULT
+    if not args.quick and not args.no_history:
+        record_and_pool(results, args.history)
     if args.only:
         results = merge_previous(results, args.out)
     args.out.write_text(json.dumps(results, indent=1) + "\n")
