@@ -12,8 +12,6 @@ import bpy
 
 from ..emotional_avatar.animation.patterns import LIVE_KEY, avatar_patterns, shape_key_offsets
 from ..emotional_avatar.animation.rig import AvatarRig
-from ..emotional_avatar.deform import fixed_by_distance
-from ..emotional_avatar.deform.regions import open_cuts
 from ..emotional_avatar.errors import AvatarError
 from .caches import DataCache
 from .head_turn import write_head_turn
@@ -22,13 +20,6 @@ from .meshes import polymesh_from_mesh
 RIG_PROP = "emotional_avatar_rig"
 KEYS_PROP = "emotional_avatar_keys"     # JSON list of the shape keys set-up made (ours to rewrite)
 FIXED_GROUP = "EA Fixed"
-FIXED_RADIUS = 0.5          # vertices farther than this x the face height (geodesic) from every handle stay still:
-#                             on the default avatar at 0.9 the back of the head moved 18.5 mm in "EA happy" and the
-#                             neck cut 7.6 mm in "EA detail mouth open"; at 0.5 the back moves at most 0.6 mm
-#                             (happy) and 2.6 mm (mouth open, the jaw's corner), the cut 0.0 mm, no triangle inverts
-
-OPENING_RADIUS = 0.15       # a boundary loop within this x the face height of the lip or eye handles is an opening
-CUT_MARGIN = 0.15           # a cut is held still farther than this x the face height from every handle
 
 _basis_cache = DataCache("deformation bases")      # (rig JSON digest, mesh fingerprint) -> DeformationBasis
 
@@ -73,17 +64,9 @@ def _group_vertices(obj: bpy.types.Object, name: str) -> np.ndarray | None:
 
 def _auto_fixed(mesh, handles: np.ndarray) -> np.ndarray:
     """Far from every handle, and the mesh's cuts (a neck, a mask's rim; not its mouth or eye openings)."""
-    from ..emotional_avatar.handles.refine import EYES, INNER_CORNERS, LOWER_INNER, UPPER_INNER, rows
+    from ..emotional_avatar.handles.fixed import auto_fixed
 
-    V = mesh.vertices
-    # forehead to chin: any axis and unit (a Z-up mesh's Y spread of the handles is the face's depth)
-    face_height = float(np.linalg.norm(V[handles[rows([10])[0]]] - V[handles[rows([152])[0]]]))
-    triangles = mesh.triangulate()[0]
-    far = fixed_by_distance(V, triangles, handles, FIXED_RADIUS * face_height)
-    eyes = [lm for eye in EYES for part in eye for lm in part]
-    openings = V[handles[rows((*UPPER_INNER, *LOWER_INNER, *INNER_CORNERS, *eyes))]]
-    cuts = open_cuts(V, triangles, openings, OPENING_RADIUS * face_height, handles, CUT_MARGIN * face_height)
-    return np.union1d(far, cuts)
+    return auto_fixed(mesh.vertices, mesh.triangulate()[0], handles)
 
 
 def compute_setup(obj: bpy.types.Object, library, handle_vertices=None):

@@ -55,15 +55,19 @@ def fixed_by_distance(V: np.ndarray, F: np.ndarray, handles: np.ndarray, radius:
     return np.flatnonzero(~(dist <= radius)).astype(np.int64)
 
 
-def open_cuts(V: np.ndarray, F: np.ndarray, openings: np.ndarray, radius: float,
-              handles: np.ndarray | None = None, handle_margin: float = 0.0) -> np.ndarray:
+def open_cuts(V: np.ndarray, F: np.ndarray, openings, radius: float,
+              handles: np.ndarray | None = None, handle_margin: float = 0.0,
+              forward: np.ndarray | None = None) -> np.ndarray:
     """Vertices of the mesh's open boundaries that are cuts, not openings of the face.
 
-    A boundary loop is an opening (a mouth slit, an eye hole) when most of it lies within ``radius`` of
-    one of the ``openings`` points (k, 3: the lip and eye handles); every other loop is where the mesh was
-    cut off a body (a neck, a mask's rim) and is held still, so the cut never moves; except within
-    ``handle_margin`` (along the mesh) of a ``handles`` vertex: a mask cut along the jaw carries the chin's
-    handle, and a rim held still right beside a moving handle would fold.
+    ``openings`` holds each opening's handle points (a list of (k, 3) arrays: the lips, each eye; one
+    (k, 3) array is one opening). A boundary loop is an opening (a mouth slit, an eye hole) when most of it
+    lies within ``radius`` of those points, or, given the face's ``forward`` axis, when it lies behind one
+    of them: seen from the front its centre is inside the opening and it is not much wider (a face mask's
+    mouth bag, cut off deep behind the lips, where the bag is 1.8 times as wide as the lips' opening). Every other loop is where the mesh was cut off a body (a neck, a
+    mask's rim) and is held still, so the cut never moves; except within ``handle_margin`` (along the mesh)
+    of a ``handles`` vertex: a mask cut along the jaw carries the chin's handle, and a rim held still right
+    beside a moving handle would fold.
     Returns sorted vertex indices ``(m,) int64``.
     """
     from scipy.spatial import cKDTree
@@ -71,11 +75,15 @@ def open_cuts(V: np.ndarray, F: np.ndarray, openings: np.ndarray, radius: float,
     from .quality import boundary_loops
 
     V = np.asarray(V, dtype=np.float64)
+    groups = [np.asarray(g, dtype=np.float64).reshape(-1, 3) for g in
+              ([openings] if isinstance(openings, np.ndarray) else openings)]
+    groups = [g for g in groups if len(g)]
     loops = boundary_loops(F)
-    if not loops or len(openings) == 0:
+    if not loops or not groups:
         return np.zeros(0, dtype=np.int64)
-    near = cKDTree(np.asarray(openings, dtype=np.float64))
-    cuts = [loop for loop in loops if np.mean(near.query(V[loop])[0] <= radius) < 0.5]
+    near = cKDTree(np.concatenate(groups))
+    cuts = [loop for loop in loops if np.mean(near.query(V[loop])[0] <= radius) < 0.5
+            and not (forward is not None and any(_behind(V[loop], g, forward) for g in groups))]
     if not cuts:
         return np.zeros(0, dtype=np.int64)
     cut = np.unique(np.concatenate(cuts)).astype(np.int64)
@@ -84,3 +92,20 @@ def open_cuts(V: np.ndarray, F: np.ndarray, openings: np.ndarray, radius: float,
                         limit=handle_margin)
         cut = cut[~(dist[cut] <= handle_margin)]
     return cut
+
+
+#: a loop behind an opening is at most this many times as wide as the opening (seen from the front)
+BEHIND_WIDTH = 2.5
+
+
+def _behind(loop: np.ndarray, opening: np.ndarray, forward: np.ndarray) -> bool:
+    """Seen along ``forward``, the loop's centre falls inside the opening (within its points' radius about
+    their centre) and the loop is at most ``BEHIND_WIDTH`` times as wide; and it lies behind the opening."""
+    forward = np.asarray(forward, dtype=np.float64) / np.linalg.norm(forward)
+    flat = lambda x: x - np.outer(x @ forward, forward)          # noqa: E731  (drop the depth)
+    centre = opening.mean(axis=0)
+    size = np.linalg.norm(flat(opening - centre), axis=1).max()
+    middle = loop.mean(axis=0)
+    width = np.linalg.norm(flat(loop - middle), axis=1).max()
+    inside = np.linalg.norm(flat((middle - centre)[None]))[()] <= size
+    return bool(size > 0 and inside and width <= BEHIND_WIDTH * size and (middle - centre) @ forward < 0)

@@ -11,7 +11,12 @@ lopsided smirk with a dark hole under the lip. Here:
    on the outer skin of their own lip. The eyelid handles go to the eye opening's arcs the same way.
 2. **Symmetry.** On a mirror-symmetric mesh (the plane is fitted to the handle pairs and checked on the
    vertices), each pair's two targets are averaged through the mirror and the pair gets mirrored vertices;
-   a midline handle lies on the plane.
+   a midline handle lies on the plane. Where the vertices do not pair up through the plane fitted by
+   pairing vertices, it is refined on the surface (``surface_mirror_plane``): a voxel remesh of a
+   symmetric head mirrors through a plane that no vertex lies on, and fitted 1.1 degrees off, its handles
+   were left unsymmetrised; FaceMesh's error on one side put two right-brow handles 4.1 mm apart against
+   7.7 mm on the left, and "EA angry" folded the skin between them. A mesh whose surface is symmetric
+   but whose vertices are not gets the averaged targets too, each on its nearest vertex.
 """
 
 from __future__ import annotations
@@ -89,6 +94,48 @@ def mirror_plane(hits: np.ndarray, lateral: np.ndarray, V: np.ndarray, face_heig
     return normal, offset
 
 
+def surface_mirror_plane(hits: np.ndarray, V: np.ndarray, F: np.ndarray, normal: np.ndarray, offset: float,
+                         face_height: float, iterations: int = 10) -> tuple[np.ndarray, float]:
+    """:func:`mirror_plane` refined by point-to-plane ICP: each reflected face vertex against the tangent
+    plane of its nearest vertex, so that vertices may slide along the surface. Pairing vertices directly
+    let the error slide instead: the remeshed head's plane stayed 1.1 degrees and 1 mm off, though its
+    vertices mirror exactly through x = 0."""
+    from ..accessories.closest import vertex_normals
+
+    start, offset0 = normal / np.linalg.norm(normal), float(offset)
+    near = np.linalg.norm(V - hits.mean(axis=0), axis=1) < 0.8 * face_height
+    face, normals = V[near], vertex_normals(V, np.asarray(F).reshape(-1, 3))[near]
+    if len(face) < 10:
+        return start, offset0
+    tree = cKDTree(face)
+    e1 = np.cross(start, [0.0, 1.0, 0.0] if abs(start[1]) < 0.9 else [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(start, e1)
+
+    def plane(x):                                   # (tilt along e1, tilt along e2, offset change)
+        normal = start + x[0] * e1 + x[1] * e2
+        return normal / np.linalg.norm(normal), offset0 + x[2]
+
+    x = np.zeros(3)
+    for _ in range(iterations):
+        distance, partner = tree.query(reflect(face, *plane(x)))
+        use = distance < 0.05 * face_height
+        if use.sum() < 10:
+            break
+        points, target, target_normal = face[use], face[partner[use]], normals[partner[use]]
+
+        def residual(y):
+            return ((reflect(points, *plane(y)) - target) * target_normal).sum(axis=1)
+
+        r0 = residual(x)
+        jacobian = np.stack([(residual(x + 1e-6 * e) - r0) / 1e-6 for e in np.eye(3)], axis=1)
+        step = np.linalg.lstsq(jacobian, -r0, rcond=None)[0]
+        x = x + step
+        if np.abs(step).max() < 1e-9 * max(face_height, 1e-12):
+            break
+    return plane(x)
+
+
 def reflect(points: np.ndarray, lateral: np.ndarray, offset: float) -> np.ndarray:
     return points - 2.0 * ((points @ lateral) - offset)[..., None] * lateral
 
@@ -96,6 +143,20 @@ def reflect(points: np.ndarray, lateral: np.ndarray, offset: float) -> np.ndarra
 def is_mirror_symmetric(V: np.ndarray, lateral: np.ndarray, offset: float, face_height: float) -> bool:
     """Whether the mesh's vertices map onto vertices through the plane (to SYMMETRY_TOLERANCE)."""
     distance, _ = cKDTree(V).query(reflect(V, lateral, offset))
+    return bool(np.mean(distance < SYMMETRY_TOLERANCE * face_height) >= SYMMETRIC_SHARE)
+
+
+def is_surface_symmetric(V: np.ndarray, F: np.ndarray, centre: np.ndarray, lateral: np.ndarray, offset: float,
+                         face_height: float) -> bool:
+    """Whether the face's surface maps onto itself through the plane (its vertices need not): the face's
+    vertices (within 0.8 face heights of ``centre``), reflected, lie within SYMMETRY_TOLERANCE of the surface."""
+    from ..accessories.closest import Surface
+
+    face = V[np.linalg.norm(V - centre, axis=1) < 0.8 * face_height]
+    if len(face) == 0:
+        return False
+    points = reflect(face, lateral, offset)
+    distance = np.linalg.norm(Surface(V, F).closest(points).point - points, axis=1)
     return bool(np.mean(distance < SYMMETRY_TOLERANCE * face_height) >= SYMMETRIC_SHARE)
 
 
@@ -226,6 +287,10 @@ def refine_handles(hits: np.ndarray, V: np.ndarray, F: np.ndarray, origins: np.n
     V = np.asarray(V, dtype=np.float64)
     lateral, up, height = face_axes(hits)
     lateral, offset = mirror_plane(hits, lateral, V, height)
+    vertex_symmetric = is_mirror_symmetric(V, lateral, offset, height)
+    if not vertex_symmetric:                  # vertices that do not pair up: let them slide on the surface
+        lateral, offset = surface_mirror_plane(hits, V, F, lateral, offset, height)
+        vertex_symmetric = is_mirror_symmetric(V, lateral, offset, height)
     up = up - (up @ lateral) * lateral
     up /= np.linalg.norm(up)
     opening = find_mouth_opening(V, F, _outer_lip_line(hits, height), lateral, up, height, origins.mean(axis=0))
@@ -233,16 +298,20 @@ def refine_handles(hits: np.ndarray, V: np.ndarray, F: np.ndarray, origins: np.n
     if opening is not None:
         hits, allowed = lip_targets(hits, V, origins, directions, opening)
     hits = eye_targets(hits, V, F, origins, directions, lateral, up, height, allowed)
-    mirror_of = None
-    if is_mirror_symmetric(V, lateral, offset, height):
+    mirror_of, shape_only = None, False
+    if vertex_symmetric:
         hits = symmetric_targets(hits, lateral, offset)
         mirror_of = cKDTree(V).query(reflect(V, lateral, offset))[1]
         on_plane = np.flatnonzero(mirror_of == np.arange(len(V)))
-        for row in rows(MIDLINE):                 # a midline handle on a vertex that is its own mirror
+        # a midline handle on a vertex that is its own mirror (a voxel remesh may have none on the plane)
+        for row in rows(MIDLINE) if len(on_plane) else ():
             pool = allowed.get(int(row), on_plane)
             pool = np.intersect1d(pool, on_plane) if len(np.intersect1d(pool, on_plane)) else pool
             allowed[int(row)] = pool
+    elif is_surface_symmetric(V, F, hits.mean(axis=0), lateral, offset, height):
+        hits, shape_only = symmetric_targets(hits, lateral, offset), True
     chosen = choose_vertices(hits, V, allowed, mirror_of)
     report = {"mouth_opening": opening is not None, "mirror_symmetric": mirror_of is not None,
+              "surface_symmetric": mirror_of is not None or shape_only,
               "opening_vertices": 0 if opening is None else len(opening.upper) + len(opening.lower) - 2}
     return chosen, report

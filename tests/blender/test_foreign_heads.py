@@ -4,7 +4,8 @@ Six heads are made by code from the default avatar (tests/heads/foreign.py): vox
 decimated and subdivided to ~70k vertices, reshaped and stored Z-up in metres, a slit mouth with loose
 eyeballs and teeth, centimetres Y-up, and a face-only mask. Each is set up through the operator once per
 module; every EA key at 1.0 alone is then measured (emotional_avatar.deform.quality) and its mouth rendered
-into build/foreign_heads/<head>/ (sheet.png: rest, then the keys in EXPRESSION_KEYS order).
+into build/foreign_heads/<head>/ (sheet.png: rest, then the keys in EXPRESSION_KEYS order; sheet_eyes.png the
+eyes and brows the same way).
 
 The issue's bounds: no inverted triangle, the lips never cross, the neck cut moves under 0.5 mm. Two more
 bounds, from what the base mesh's own artists made (its 52 ARKit face units at 1.0 on the default head):
@@ -38,6 +39,7 @@ class Result:
     head: HeadSetup
     keys: dict[str, KeyMeasures]
     closeups: list
+    eye_closeups: list
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +55,8 @@ def heads(ext):
         obj = build_head(name)
         head = set_up(obj, unit_metres(obj))
         keys = {key: measure_key(head, key) for key in EXPRESSION_KEYS}
-        results[name] = Result(head, keys, render_closeups(head, OUT / name))
+        results[name] = Result(head, keys, render_closeups(head, OUT / name),
+                               render_closeups(head, OUT / name, "eyes"))
     return results
 
 
@@ -112,21 +115,45 @@ def test_set_up_finds_the_face(heads, name):
 # -- the issue's bounds ------------------------------------------------------------------------------------
 
 #: what is not met yet, each a strict expected failure (it fails the day it passes, to be made a plain test)
-REMESHED_EYE = pytest.mark.xfail(strict=True, reason="the remeshed head's eyes are closed over by the voxels: "
-                                 "'EA angry' folds 3 triangles at its right eye's upper lid (its mouth, cut open by "
-                                 "set-up, folds none; issue 14, unmet)")
-MASK_MOUTH = pytest.mark.xfail(strict=True, reason="the mask, its mouth bag cut off behind the lips: the cut held "
-                               "still folds 4 triangles when the mouth opens wide (issue 14, unmet)")
+MASK_MOUTH = pytest.mark.xfail(strict=True, reason="the mask, its mouth bag cut off behind the lips: 'EA detail "
+                               "mouth open' at 1.0 folds 2 triangles inside the lower lip's corners, where the "
+                               "truncated bag carries them 3 mm less far than on the whole head (4 while the bag's "
+                               "cut was held still; none up to 0.9; issue 14, unmet)")
 
 
 def _marked(marks: dict):
     return [pytest.param(n, marks=marks[n]) if n in marks else n for n in HEAD_NAMES]
 
 
-@pytest.mark.parametrize("name", _marked({"remeshed": REMESHED_EYE, "mask": MASK_MOUTH}))
+@pytest.mark.parametrize("name", _marked({"mask": MASK_MOUTH}))
 def test_no_inverted_triangle(heads, name):
     bad = _failures(heads[name], lambda m: m.inverted and f"{m.inverted} ({m.inverted_mouth} around the mouth)")
     assert not bad, f"{name}: inverted triangles per key {bad}"
+
+
+#: face-oval points on the silhouette: a grazing ray moves them by centimetres for a pixel of FaceMesh error
+SILHOUETTE = (234, 454, 162, 389, 132, 361, 172, 397)
+#: every head here is symmetric (the remeshed one's vertices mirror through a plane no vertex lies on): its
+#: handle pairs mirror each other within this share of the face height (1.5 mm on the remeshed face)
+MIRROR_PAIR_SHARE = 0.01
+
+
+@pytest.mark.parametrize("name", HEAD_NAMES)
+def test_handle_pairs_mirror_each_other_on_a_symmetric_surface(heads, name):
+    """The remeshed head's mirror plane was fitted 1.1 degrees off, so its handles were not symmetrised: two
+    right-brow handles landed 4.1 mm apart (7.7 on the left), and "EA angry" folded the skin between them."""
+    from emotional_avatar.deform import quality
+    from emotional_avatar.handles.refine import MIRROR_PAIRS
+
+    head = heads[name].head
+    point = {k: head.rest[v] for k, v in head.handle_of.items()}
+    normal = quality.face_frame(point).right
+    offset = np.median([(point[r] + point[l]) @ normal / 2 for r, l in MIRROR_PAIRS])
+    height = np.linalg.norm(point[10] - point[152])
+    error = {(r, l): float(np.linalg.norm(point[r] - 2 * (point[r] @ normal - offset) * normal - point[l]) / height)
+             for r, l in MIRROR_PAIRS if r not in SILHOUETTE}
+    bad = {pair: round(e, 3) for pair, e in error.items() if e > MIRROR_PAIR_SHARE}
+    assert not bad, f"{name}: handle pairs off each other's mirror image (share of the face height) {bad}"
 
 
 @pytest.mark.parametrize("name", HEAD_NAMES)
@@ -223,6 +250,18 @@ def test_closeups_show_the_mouth(heads, name):
     assert rest[150:234, 150:234].std() > 3             # the mouth is in the frame, shaded, not background
     opened = keyed[EXPRESSION_KEYS.index("EA detail mouth open")]
     assert np.abs(opened - rest).mean() > 1.0           # and it visibly moves
+
+
+@pytest.mark.parametrize("name", HEAD_NAMES)
+def test_closeups_show_the_eyes_and_brows(heads, name):
+    """sheet_eyes.png: both eyes and brows, where "EA angry" lowers and knits the brows."""
+    import cv2
+
+    rest, *keyed, sheet = [cv2.imread(str(p)).astype(float) for p in heads[name].eye_closeups]
+    assert sheet.shape == (384, 384 * (1 + len(EXPRESSION_KEYS)), 3)
+    assert rest[100:284, 40:344].std() > 3              # the eyes are in the frame, shaded
+    angry = keyed[EXPRESSION_KEYS.index("EA angry")]
+    assert np.abs(angry - rest).mean() > 1.0
 
 
 # -- set-up on a fresh remeshed head (last: these reset the scene the heads above live in) ------------

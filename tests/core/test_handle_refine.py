@@ -66,7 +66,8 @@ def test_noisy_hits_give_mirrored_handles_on_their_own_lips(head, seed):
     assert _deep(V, hits[rows((178, 402))]).any(), "the test's rays no longer slip into the mouth: it tests nothing"
 
     chosen, report = refine_handles(hits, V, F, origins, directions)
-    assert report == {"mouth_opening": True, "mirror_symmetric": True, "opening_vertices": report["opening_vertices"]}
+    assert report == {"mouth_opening": True, "mirror_symmetric": True, "surface_symmetric": True,
+                      "opening_vertices": report["opening_vertices"]}
     assert len(np.unique(chosen)) == 100
     for right, left in MIRROR_PAIRS:                                  # the mesh's mirror is x = 0
         r, l = rows([right])[0], rows([left])[0]
@@ -92,7 +93,7 @@ def test_an_asymmetric_head_keeps_its_own_sides_and_still_gets_its_lips_right(he
     V[V[:, 0] > 0, 2] += 0.08 * V[V[:, 0] > 0, 0]              # the left cheek pushed forward
     hits, origins, directions = _noisy_hits(V, F, 3)
     chosen, report = refine_handles(hits, V, F, origins, directions)
-    assert report["mouth_opening"] and not report["mirror_symmetric"]
+    assert report["mouth_opening"] and not report["mirror_symmetric"] and not report["surface_symmetric"]
     assert not _deep(V, V[chosen[rows((*UPPER_INNER, *LOWER_INNER))]]).any()
     assert V[chosen[rows(UPPER_INNER)], 1].min() > V[chosen[rows(LOWER_INNER)], 1].max() - 1e-9
 

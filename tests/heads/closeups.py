@@ -21,17 +21,24 @@ CLOSEUP_PX = 384
 FRAME_WIDTHS = 1.8
 
 
-def _camera(head: HeadSetup, scene: bpy.types.Scene) -> bpy.types.Object:
-    """An orthographic camera in front of the mouth, looking back along the face's forward axis."""
+#: what a close-up frames: (landmarks at its centre, the two landmarks whose distance sets its width, how
+#: many of those widths it shows): the mouth, or both eyes with their brows
+REGIONS = {"mouth": ((13, 14), (61, 291), FRAME_WIDTHS), "eyes": ((33, 133, 263, 362), (33, 263), 1.5)}
+
+
+def _camera(head: HeadSetup, scene: bpy.types.Scene, region: str = "mouth") -> bpy.types.Object:
+    """An orthographic camera in front of ``region``, looking back along the face's forward axis."""
+    middle, (a, b), widths = REGIONS[region]
     world = head.obj.matrix_world
     to_world = world.to_3x3()
-    centre = world @ Vector(head.frame.origin)
+    centre = world @ Vector(head.frame.origin if region == "mouth" else
+                            np.mean([head.rest[head.handle_of[k]] for k in middle], axis=0))
     forward = (to_world @ Vector(head.frame.forward)).normalized()
     up = (to_world @ Vector(head.frame.up)).normalized()
     right = up.cross(forward)
-    width = (to_world @ Vector(head.rest[head.handle_of[61]] - head.rest[head.handle_of[291]])).length
+    width = (to_world @ Vector(head.rest[head.handle_of[a]] - head.rest[head.handle_of[b]])).length
     data = bpy.data.cameras.new("EA close-up")
-    data.type, data.ortho_scale = 'ORTHO', FRAME_WIDTHS * width
+    data.type, data.ortho_scale = 'ORTHO', widths * width
     data.clip_start, data.clip_end = 0.001, 10.0
     cam = bpy.data.objects.new("EA close-up", data)
     rotation = Matrix((right, up, forward)).transposed().to_4x4()      # camera looks down its -Z
@@ -83,21 +90,23 @@ def _empty_again(obj: bpy.types.Object, filled: list[int]) -> None:
         mats[k] = None
 
 
-def render_closeups(head: HeadSetup, folder: Path) -> list[Path]:
-    """Render the mouth at rest and at each expression key at 1.0 into ``folder``; returns the PNGs
-    (the last one is ``sheet.png``, all of them side by side, labelled in the file names' order)."""
+def render_closeups(head: HeadSetup, folder: Path, region: str = "mouth") -> list[Path]:
+    """Render ``region`` (the mouth, or "eyes" with the brows) at rest and at each expression key at 1.0
+    into ``folder``; returns the PNGs (the last one is the sheet, all of them side by side, labelled in the
+    file names' order: ``sheet.png`` for the mouth, ``sheet_eyes.png``)."""
     import cv2
 
     folder.mkdir(parents=True, exist_ok=True)
     scene = bpy.context.scene
     _configure(scene)
-    scene.camera = _camera(head, scene)
+    scene.camera = _camera(head, scene, region)
+    prefix = "" if region == "mouth" else f"{region}_"
     paths = []
     filled = _skin_in_empty_slots(head.obj)
     try:
         for name in (None, *EXPRESSION_KEYS):
             _show_only(head.obj, name)
-            path = folder / f"{len(paths)}_{(name or 'rest').removeprefix('EA ').replace(' ', '_')}.png"
+            path = folder / f"{prefix}{len(paths)}_{(name or 'rest').removeprefix('EA ').replace(' ', '_')}.png"
             scene.render.filepath = str(path)
             bpy.ops.render.render(write_still=True)
             paths.append(path)
@@ -109,6 +118,6 @@ def render_closeups(head: HeadSetup, folder: Path) -> list[Path]:
         data = cam.data
         bpy.data.objects.remove(cam)
         bpy.data.cameras.remove(data)
-    sheet = folder / "sheet.png"
+    sheet = folder / f"sheet{'_' + region if prefix else ''}.png"
     cv2.imwrite(str(sheet), np.hstack([cv2.imread(str(p)) for p in paths]))
     return [*paths, sheet]
