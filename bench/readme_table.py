@@ -203,8 +203,9 @@ def pooling(results: dict) -> str:
     sessions = sorted({p["sessions"] for p in pooled})
     days = max(p["days"] for p in pooled)
     count = f"{sessions[0]}" if len(sessions) == 1 else f"{sessions[0]}-{sessions[-1]}"
-    return (f"A pinned timing pools every session on record that timed the same code ({count} sessions on up to "
-            f"{days} days, {min(p['first'] for p in pooled)} to {max(p['last'] for p in pooled)}; "
+    on = "one day" if days == 1 else f"up to {days} days"
+    return (f"A pinned timing pools every session on record that timed the same code ({count} sessions on {on}, "
+            f"{min(p['first'] for p in pooled)} to {max(p['last'] for p in pooled)}; "
             "`bench/timing_history.json`): one sitting's spread understated the next day on this shared machine, "
             "whose speed changes from day to day. `bench/REPRODUCTION.md` checks a later session "
             "against these spreads. A ratio, measured in one process, moves less than a timing.")

@@ -400,7 +400,9 @@ def compare_to_markdown(a_path: Path, b_path: Path, markdown: Path | None) -> in
         markdown.write_text(
             "# Reproduction: a second run against the first\n\n"
             f"Made by `bench/run_all.py --compare {a_path} {b_path} --markdown {markdown}` (do not edit by hand): "
-            "each figure of run B against run A's stated spread, on the same machine.\n\n"
+            "each figure of run B, its own session's median, against run A's stated spread on the same machine "
+            "(for a pinned benchmark: the lowest and highest run of every session of the same code A pooled, "
+            "`bench/timing_history.json`; \"Ns\" after the range says how many sessions).\n\n"
             f"```\n{printed.getvalue()}```\n")
     return outside
 
