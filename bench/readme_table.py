@@ -206,9 +206,24 @@ def pooling(results: dict) -> str:
     on = "one day" if days == 1 else f"up to {days} days"
     return (f"A pinned timing pools every session on record that timed the same code ({count} sessions on {on}, "
             f"{min(p['first'] for p in pooled)} to {max(p['last'] for p in pooled)}; "
-            "`bench/timing_history.json`): one sitting's spread understated the next day on this shared machine, "
-            "whose speed changes from day to day. `bench/REPRODUCTION.md` checks a later session "
-            "against these spreads. A ratio, measured in one process, moves less than a timing.")
+            "`bench/timing_history.json`): the figure is the median of all their runs, and its range \"(a-b)\" a "
+            "95% prediction interval for another session's median (a t interval on the logarithms of the "
+            "sessions' medians, never narrower than the runs seen; `bench/timing_history.py`). One sitting's "
+            "lowest and highest run understated the next day on this shared machine. " + widths(results) +
+            "It narrows as sessions accumulate. "
+            "`bench/REPRODUCTION.md` checks a later session against these ranges. A ratio, measured in one "
+            "process, moves less than a timing.")
+
+
+def widths(results: dict) -> str:
+    """How wide the pooled timings' intervals are (a factor either side of the median), by session count."""
+    by_count: dict[int, list[float]] = {}
+    for bench in results["benchmarks"].values():
+        for f in bench.get("figures", {}).values():
+            if f.get("median_interval") and f["unit"] in ("ms", "s") and f["median_low"] > 0:
+                by_count.setdefault(f["sessions"], []).append((f["median_high"] / f["median_low"]) ** 0.5)
+    parts = [f"{n} sessions x/÷ {min(w):.1f}-{max(w):.1f}" for n, w in sorted(by_count.items())]
+    return f"The intervals' widths, a factor either side: {'; '.join(parts)}. " if parts else ""
 
 
 def reruns(results: dict) -> str:

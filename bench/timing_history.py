@@ -8,7 +8,8 @@ Two runs back to back agree closely; two sessions on different days of this shar
 single-core read bandwidth measured 6.4 GB/s one day and 18.8 GB/s another). A spread taken from the runs
 of one session therefore promised more than a second session kept (issue 17). So ``bench/run_all.py``
 appends each session's pinned figures to ``bench/timing_history.json`` and states, for each of them, the
-median and the lowest-highest run over every session on record *of the same code*: each benchmark's child
+median of every run and a 95% prediction interval for another session's median (:func:`pooled_spread`) over
+every session on record *of the same code*: each benchmark's child
 hashes the project files it imported (``bench/pinned.py``), and a session whose hash differs (the code it
 timed changed) is kept in the file but not pooled.
 """
@@ -23,6 +24,8 @@ import statistics
 import subprocess
 import sys
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 HISTORY = ROOT / "bench" / "timing_history.json"
@@ -113,17 +116,25 @@ def append(history: dict, record: dict) -> bool:
 
 
 # -- pooling ---------------------------------------------------------------------------------------------
-def pooled_sessions(history: dict, name: str, code: str | None) -> list[dict]:
-    """The sessions on record of benchmark ``name`` that timed the same code."""
-    return [s for s in history["sessions"] if code is not None and s["benchmarks"].get(name, {}).get("code") == code]
+def pooled_sessions(history: dict, name: str, code: str | None, until: str | None = None) -> list[dict]:
+    """The sessions on record of benchmark ``name`` that timed the same code (up to the date ``until``)."""
+    return [s for s in history["sessions"] if code is not None and s["benchmarks"].get(name, {}).get("code") == code
+            and (until is None or s["date_utc"] <= until)]
+
+
+def session_date(results: dict, bench: dict) -> str:
+    """When a results file's benchmark ran: its re-run stamp's date, else the file's."""
+    stamp = RERUN.search(bench.get("note", ""))
+    return stamp[1] if stamp else results["machine"]["date_utc"]
 
 
 def pool(results: dict, history: dict) -> None:
-    """Restate each pinned figure over every session of the same code: the median of all their runs, the
-    lowest and highest run; this session's own figures move to ``this_session``."""
+    """Restate each pinned figure over every session of the same code up to its own (a later one is what a
+    second run checks it against): the median of all their runs and a prediction interval
+    (:func:`pooled_spread`); this session's own figures move to ``this_session``."""
     for name, bench in results["benchmarks"].items():
         code = (bench.get("code") or {}).get("hash")
-        sessions = pooled_sessions(history, name, code)
+        sessions = pooled_sessions(history, name, code, until=session_date(results, bench))
         if not bench.get("one_core") or not sessions:
             continue
         bench["pooled"] = {"sessions": len(sessions), "days": len({s["date_utc"][:10] for s in sessions}),
@@ -135,9 +146,9 @@ def pool(results: dict, history: dict) -> None:
                 continue
             figure["this_session"] = figure.get("this_session") or {
                 k: figure[k] for k in list(figure) if k.startswith(("median", "p95"))}   # pooling twice: same
-            figure.update(spread("median", [v for x in series for v in x["median_runs"]]))
+            figure.update(pooled_spread("median", [x["median_runs"] for x in series]))
             if "p95" in figure and all("p95_runs" in x for x in series):
-                figure.update(spread("p95", [v for x in series for v in x["p95_runs"]]))
+                figure.update(pooled_spread("p95", [x["p95_runs"] for x in series]))
             figure["runs"] = sum(len(x["median_runs"]) for x in series)
             figure["sessions"] = len(series)
 
@@ -145,6 +156,36 @@ def pool(results: dict, history: dict) -> None:
 def spread(name: str, values: list[float]) -> dict:
     return {name: statistics.median(values), f"{name}_low": min(values), f"{name}_high": max(values),
             f"{name}_runs": values}
+
+
+#: the stated spread of a figure pooled over sessions covers another session's median this often
+COVERAGE = 0.95
+
+
+def pooled_spread(name: str, sessions: list[list[float]]) -> dict:
+    """The median of every run, and as its spread a prediction interval for another session's median.
+
+    The lowest and highest of a few sessions' runs is no such interval: the next of n samples falls outside
+    their range with probability 2 / (n + 1), and between sessions the machine's speed moves more than
+    within one. So, from each session's median (the figures are ratios of speeds: on their logarithms, where
+    all are positive), the t interval ``mean +- t(n-1) s sqrt(1 + 1/n)`` at :data:`COVERAGE`, never narrower
+    than the runs seen. With one session, the runs' range (and "sessions" says 1).
+    """
+    from scipy.stats import t as student_t
+
+    runs = [v for session in sessions for v in session]
+    out = spread(name, runs)
+    out[f"{name}_runs_low"], out[f"{name}_runs_high"] = out[f"{name}_low"], out[f"{name}_high"]
+    medians = np.array([statistics.median(session) for session in sessions], dtype=np.float64)
+    if len(medians) < 2:
+        return out
+    log = bool((medians > 0).all())
+    x = np.log(medians) if log else medians
+    half = student_t.ppf(0.5 + COVERAGE / 2, len(x) - 1) * x.std(ddof=1) * np.sqrt(1 + 1 / len(x))
+    low, high = (np.exp([x.mean() - half, x.mean() + half]) if log else (x.mean() - half, x.mean() + half))
+    out[f"{name}_low"], out[f"{name}_high"] = min(float(low), min(runs)), max(float(high), max(runs))
+    out[f"{name}_interval"] = f"{COVERAGE:.0%} prediction, {len(x)} sessions"
+    return out
 
 
 # -- command line ----------------------------------------------------------------------------------------

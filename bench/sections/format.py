@@ -35,10 +35,12 @@ def num(x: float, digits: int | None = None) -> str:
 
 
 def runs(f: dict, name: str = "median", digits: int | None = None) -> str:
-    """``x`` or ``x (runs a-b)`` for a figure measured in several runs."""
+    """``x`` or ``x (runs a-b)`` for a figure measured in several runs; ``x (a-b)`` where the range is the
+    prediction interval of a figure pooled over sessions (bench/timing_history.py)."""
     text = num(f[name], digits)
     if f["runs"] > 1 and num(f[name + "_low"], digits) != num(f[name + "_high"], digits):
-        text += f" (runs {num(f[name + '_low'], digits)}-{num(f[name + '_high'], digits)})"
+        label = "" if f.get(name + "_interval") else "runs "
+        text += f" ({label}{num(f[name + '_low'], digits)}-{num(f[name + '_high'], digits)})"
     return text
 
 
