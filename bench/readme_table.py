@@ -210,7 +210,7 @@ def pooling(results: dict) -> str:
             "95% prediction interval for another session's median (a t interval on the logarithms of the "
             "sessions' medians, never narrower than the runs seen; `bench/timing_history.py`). One sitting's "
             "lowest and highest run understated the next day on this shared machine. " + widths(results) +
-            "It narrows as sessions accumulate. "
+            "They narrow as sessions accumulate. "
             "`bench/REPRODUCTION.md` checks a later session against these ranges. A ratio, measured in one "
             "process, moves less than a timing.")
 

@@ -5,6 +5,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "bench"))
 
@@ -39,7 +41,8 @@ def test_the_spread_covers_every_session_of_the_same_code_and_no_other():
     history = history_of(monday, tuesday, changed)
     timing_history.pool(tuesday, history)
     f = tuesday["benchmarks"]["deform"]["figures"]["frame_ms"]
-    assert (f["median_low"], f["median_high"], f["runs"], f["sessions"]) == (4.0, 6.5, 4, 2)
+    assert (f["median_runs_low"], f["median_runs_high"], f["runs"], f["sessions"]) == (4.0, 6.5, 4, 2)
+    assert f["median_low"] < 4.0 and f["median_high"] > 6.5, "two sessions predict another only loosely"
     assert f["this_session"]["median"] == 6.25, "the session's own figure is kept beside the pooled one"
     assert tuesday["benchmarks"]["deform"]["pooled"]["days"] == 2
 
@@ -75,14 +78,33 @@ def test_the_code_hash_follows_the_files_content():
 
 
 def test_compare_judges_the_second_sessions_own_figure_against_the_pooled_spread(tmp_path, capsys):
+    earlier = [results_file(f"2026-12-{day} 10:00 UTC", "c1", runs)
+               for day, runs in ((19, [5.0, 5.2]), (20, [4.5, 4.6]))]
     a = results_file("2026-12-21 10:00 UTC", "c1", [4.0, 4.2])
     b = results_file("2026-12-22 10:00 UTC", "c1", [6.0, 6.4])
-    timing_history.pool(a, history_of(results_file("2026-12-20 10:00 UTC", "c1", [5.0, 6.6]), a))
-    timing_history.pool(b, history_of(a, b))             # b's pooled median (5.1) would fall inside; its own is 6.2
+    timing_history.pool(a, history_of(*earlier, a))      # three sessions: about 2.6-7.8 ms
+    timing_history.pool(b, history_of(*earlier, a, b))   # b's pooled median (4.9) would fall inside; its own is 6.2
     (tmp_path / "a.json").write_text(json.dumps(a))
     (tmp_path / "b.json").write_text(json.dumps(b))
     assert run_all.compare(tmp_path / "a.json", tmp_path / "b.json") == 0
     assert "B 6.20 ms" in capsys.readouterr().out
-    b["benchmarks"]["deform"]["figures"]["frame_ms"]["this_session"]["median"] = 7.5
+    b["benchmarks"]["deform"]["figures"]["frame_ms"]["this_session"]["median"] = 9.0
     (tmp_path / "b.json").write_text(json.dumps(b))
     assert run_all.compare(tmp_path / "a.json", tmp_path / "b.json") == 1
+
+
+def test_the_stated_spread_holds_another_session_as_often_as_it_says():
+    """Sessions whose speed moves from day to day (log-normal, 20%) around runs that agree within one: the
+    interval from three sessions holds a fourth's median 95% of the time; their runs' range about half."""
+    rng = np.random.default_rng(0)
+    inside = within_runs = 0
+    trials = 2000
+    for _ in range(trials):
+        day = np.exp(rng.normal(0.0, 0.2, 4))
+        sessions = [list(d * np.exp(rng.normal(0.0, 0.03, 2))) for d in day]
+        stated = timing_history.pooled_spread("median", sessions[:3])
+        later = float(np.median(sessions[3]))
+        inside += stated["median_low"] <= later <= stated["median_high"]
+        within_runs += stated["median_runs_low"] <= later <= stated["median_runs_high"]
+    assert 0.93 < inside / trials < 0.98
+    assert within_runs / trials < 0.7
