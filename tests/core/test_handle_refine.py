@@ -125,3 +125,23 @@ def test_a_mouth_slit_is_an_opening_too():
 def test_the_layout_pairs_cover_every_handle_once():
     paired = [lm for pair in MIRROR_PAIRS for lm in pair]
     assert sorted(paired + list(MIDLINE)) == sorted(HANDLE_LANDMARKS.tolist())
+
+
+def test_a_symmetric_surface_with_unpaired_vertices_gets_mirrored_handles(head):
+    """The left half's vertices slid along the surface (1.5 mm): no vertex pairs through the mirror, the
+    surface still does. The targets are averaged through it, each on its nearest vertex (left alone, the
+    pairs were 3.4% of the face apart in the median, up to 22%)."""
+    from emotional_avatar.accessories.closest import Surface
+
+    V, F, _ = head
+    rng = np.random.default_rng(5)
+    slid = V.copy()
+    left = V[:, 0] > 0.01
+    slid[left] = Surface(V, F).closest(V[left] + rng.normal(0, 0.015, (left.sum(), 3))).point
+    hits, origins, directions = _noisy_hits(slid, F, 0)
+    chosen, report = refine_handles(hits, slid, F, origins, directions)
+    assert report["mouth_opening"] and not report["mirror_symmetric"] and report["surface_symmetric"]
+    height = np.ptp(slid[chosen][:, 1])
+    apart = [np.linalg.norm(slid[chosen[rows([r])[0]]] * [-1, 1, 1] - slid[chosen[rows([l])[0]]]) / height
+             for r, l in MIRROR_PAIRS]
+    assert np.median(apart) < 0.02 and max(apart) < 0.1

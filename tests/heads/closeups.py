@@ -21,9 +21,10 @@ CLOSEUP_PX = 384
 FRAME_WIDTHS = 1.8
 
 
-#: what a close-up frames: (landmarks at its centre, the two landmarks whose distance sets its width, how
-#: many of those widths it shows): the mouth, or both eyes with their brows
-REGIONS = {"mouth": ((13, 14), (61, 291), FRAME_WIDTHS), "eyes": ((33, 133, 263, 362), (33, 263), 1.5)}
+#: what a close-up frames: (landmarks at its centre, None for the face frame's origin at the mouth; the two
+#: landmarks whose distance sets its width; how many of those widths it shows): the mouth, or both eyes
+#: with their brows
+REGIONS = {"mouth": (None, (61, 291), FRAME_WIDTHS), "eyes": ((33, 133, 263, 362), (33, 263), 1.5)}
 
 
 def _camera(head: HeadSetup, scene: bpy.types.Scene, region: str = "mouth") -> bpy.types.Object:
@@ -31,7 +32,7 @@ def _camera(head: HeadSetup, scene: bpy.types.Scene, region: str = "mouth") -> b
     middle, (a, b), widths = REGIONS[region]
     world = head.obj.matrix_world
     to_world = world.to_3x3()
-    centre = world @ Vector(head.frame.origin if region == "mouth" else
+    centre = world @ Vector(head.frame.origin if middle is None else
                             np.mean([head.rest[head.handle_of[k]] for k in middle], axis=0))
     forward = (to_world @ Vector(head.frame.forward)).normalized()
     up = (to_world @ Vector(head.frame.up)).normalized()
