@@ -47,7 +47,7 @@ def avatar_with_accessories():
     bpy.ops.wm.read_factory_settings(use_empty=True)
     head = avatar_ops.add_default_avatar(bpy.context.scene.collection)
     accessories.add_default_accessories(head)
-    rig_ops.write_setup(head, *rig_ops.compute_setup(head, expression_library()))
+    rig_ops.write_setup(head, *rig_ops.compute_setup(head, expression_library())[:4])
     print(f"avatar: {len(head.data.vertices)} face vertices, accessories "
           + ", ".join(f"{c.name} {len(c.data.vertices)}" for c in accessories.accessories_of(head)))
     return head, accessories.accessories_of(head)

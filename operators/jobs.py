@@ -35,7 +35,10 @@ def default_scene(accessories: bool = True) -> bpy.types.Object:
     if accessories:
         add_default_accessories(head)
     library = expression_library()
-    write_setup(head, *compute_setup(head, library))
+    rig, basis, offsets, mesh, notes = compute_setup(head, library)
+    write_setup(head, rig, basis, offsets, mesh)
+    for level, note in notes:              # the default avatar folds nothing; said if that ever changes
+        print(f"Emotional Avatar ({level.lower()}): {note}")
     return head
 
 

@@ -70,7 +70,12 @@ def _auto_fixed(mesh, handles: np.ndarray) -> np.ndarray:
 
 
 def compute_setup(obj: bpy.types.Object, library, handle_vertices=None):
-    """Everything set-up writes, computed without touching ``obj``: (rig, basis, key offsets, fixed)."""
+    """Everything set-up writes, computed without touching ``obj``: (rig, basis, key offsets, mesh, notes).
+
+    ``notes`` are ``(report level, message)`` for the user: the shell stiffened because a key folded at the
+    default weights (INFO), or a key that folds even so (WARNING; see emotional_avatar/animation/fold_free.py).
+    """
+    from ..emotional_avatar.animation.fold_free import fit_fold_free
     from .handles import place_avatar_handles
     from .mouth_cut import handles_on_mouth_cut, mouth_bag
 
@@ -90,9 +95,22 @@ def compute_setup(obj: bpy.types.Object, library, handle_vertices=None):
         fixed = np.setdiff1d(fixed, bag[2])          # the lips and the bag are never held still
     rig = AvatarRig.create(mesh, handle_vertices, np.setdiff1d(fixed, handle_vertices),
                            followers=followers, follower_weights=weights)
-    basis = rig.fit_basis(mesh)
-    offsets = shape_key_offsets(basis, avatar_patterns(library, rig.handle_positions(mesh)))
-    return rig, basis, offsets, mesh
+    fit = fit_fold_free(rig, mesh, avatar_patterns(library, rig.handle_positions(mesh)))
+    return fit.rig, fit.basis, fit.offsets, mesh, _fold_notes(fit)
+
+
+def _fold_notes(fit) -> list[tuple[str, str]]:
+    def listed(folds):
+        return ", ".join(f"'{name}' {count}" for name, count in folds.items())
+
+    notes = []
+    if fit.stiffened:
+        notes.append(('INFO', f"At the default stiffness (ks {fit.first_ks:g}) keys folded the skin (inverted triangles: "
+                     f"{listed(fit.first_folds)}): the shell was stiffened to ks {fit.rig.ks:g}"))
+    if fit.folds:
+        notes.append(('WARNING', f"Keys still fold the skin (inverted triangles: {listed(fit.folds)}): check the handles "
+                     "(Show Handles) or give a Fixed vertex group"))
+    return notes
 
 
 def owned_keys(obj: bpy.types.Object) -> set[str]:

@@ -58,7 +58,7 @@ class AVATAR_OT_setup_avatar(ActiveMeshPoll, AvatarOperator):
             wm.progress_update(1)
             handles, cut, snapshot = self._open_mouth(obj)
             try:
-                rig, basis, offsets, mesh = compute_setup(obj, library, handle_vertices=handles)
+                rig, basis, offsets, mesh, notes = compute_setup(obj, library, handle_vertices=handles)
                 wm.progress_update(2)
                 renamed = write_setup(obj, rig, basis, offsets, mesh)
             except Exception:
@@ -74,6 +74,8 @@ class AVATAR_OT_setup_avatar(ActiveMeshPoll, AvatarOperator):
             wm.progress_end()
         for message in (*renamed, *library.problems):
             self.report({'WARNING'}, message)
+        for level, message in notes:
+            self.report({level}, message)
         if cut is not None:
             self.report({'INFO'}, f"The mouth was closed: its lips were cut apart along {len(cut.line) - 1} edges "
                                   f"and a mouth bag added behind them ({cut.added} vertices added)")
@@ -149,9 +151,11 @@ class AVATAR_OT_resnap_handles(SetUpAvatarPoll, AvatarOperator):
         old = read_rig(face)
         handles = snap_unique(marker_positions(face), polymesh_from_mesh(face.data).vertices)
         library = expression_library(face.get(SETS_PROP) or None)
-        rig, basis, offsets, mesh = compute_setup(face, library, handle_vertices=handles)
+        rig, basis, offsets, mesh, notes = compute_setup(face, library, handle_vertices=handles)
         for message in write_setup(face, rig, basis, offsets, mesh):
             self.report({'WARNING'}, message)
+        for level, message in notes:
+            self.report({level}, message)
         if self.remove_markers:
             remove_markers(face)
         moved = int((old.handle_vertices != rig.handle_vertices).sum()) if old is not None else len(handles)

@@ -114,21 +114,20 @@ def test_set_up_finds_the_face(heads, name):
 
 # -- the issue's bounds ------------------------------------------------------------------------------------
 
-#: what is not met yet, each a strict expected failure (it fails the day it passes, to be made a plain test)
-MASK_MOUTH = pytest.mark.xfail(strict=True, reason="the mask, its mouth bag cut off behind the lips: 'EA detail "
-                               "mouth open' at 1.0 folds 2 triangles inside the lower lip's corners, where the "
-                               "truncated bag carries them 3 mm less far than on the whole head (4 while the bag's "
-                               "cut was held still; none up to 0.9; issue 14, unmet)")
-
-
-def _marked(marks: dict):
-    return [pytest.param(n, marks=marks[n]) if n in marks else n for n in HEAD_NAMES]
-
-
-@pytest.mark.parametrize("name", _marked({"mask": MASK_MOUTH}))
+@pytest.mark.parametrize("name", HEAD_NAMES)
 def test_no_inverted_triangle(heads, name):
+    """The mask folded 2 triangles inside the lower lip's corners in 'EA detail mouth open' at the default
+    stiffness (its mouth bag, cut off behind the lips, carries them 3 mm less far): set-up now fits it again
+    with a stiffer shell (emotional_avatar/animation/fold_free.py)."""
     bad = _failures(heads[name], lambda m: m.inverted and f"{m.inverted} ({m.inverted_mouth} around the mouth)")
     assert not bad, f"{name}: inverted triangles per key {bad}"
+
+
+def test_only_a_head_that_folds_is_stiffened(heads):
+    """The default weights stand on every head whose keys fold nothing with them: only the mask's changed."""
+    read_rig = _blender("operators.rig").read_rig
+    stiffness = {name: read_rig(r.head.obj).ks for name, r in heads.items()}
+    assert {name: ks for name, ks in stiffness.items() if ks != 0.1} == {"mask": 0.2}
 
 
 #: face-oval points on the silhouette: a grazing ray moves them by centimetres for a pixel of FaceMesh error

@@ -30,7 +30,7 @@ def test_setup_renames_the_users_key_and_reports_it(ext, empty_scene):
     mine = _users_key(head)
     taken = head.shape_key_add(name="EA happy (user)", from_mix=False)      # even the obvious new name is taken
     setup = rig_ops.compute_setup(head, expression_library(), default_handle_vertices())
-    messages = rig_ops.write_setup(head, *setup)
+    messages = rig_ops.write_setup(head, *setup[:4])
     keys = head.data.shape_keys.key_blocks
     assert keys.get("EA happy (user 2)") is not None and keys.get("EA happy (user)") == taken
     assert np.array_equal(_co(keys["EA happy (user 2)"]), mine) and keys["EA happy (user 2)"].value == 0.25
@@ -38,7 +38,7 @@ def test_setup_renames_the_users_key_and_reports_it(ext, empty_scene):
     assert messages == ["your shape key 'EA happy' was renamed 'EA happy (user 2)': Avatar Set-up owns that name"]
     assert "EA happy" in rig_ops.owned_keys(head) and "EA happy (user 2)" not in rig_ops.owned_keys(head)
 
-    again = rig_ops.write_setup(head, *setup)                                 # our own key is rewritten, not renamed
+    again = rig_ops.write_setup(head, *setup[:4])                               # our own key is rewritten, not renamed
     assert again == [] and keys.get("EA happy (user 3)") is None
 
 

@@ -229,7 +229,7 @@ def test_live_apply_and_bake_drive_the_template_factors(ext, head, empty_scene):
     from emotional_avatar.animation.driver import DriveFrame
 
     rig_ops, drive, tp = _ops(ext, "rig"), _ops(ext, "drive"), _ops(ext, "templates")
-    rig, basis, offsets, mesh = rig_ops.compute_setup(head, expression_library(), default_handle_vertices())
+    rig, basis, offsets, mesh, _ = rig_ops.compute_setup(head, expression_library(), default_handle_vertices())
     rig_ops.write_setup(head, rig, basis, offsets, mesh)
     tp.apply_templates(head, {"angry": builtin_template("kumadori"), "happy": builtin_template("blush")})
     live = drive.LiveAvatar(head)

@@ -1,0 +1,76 @@
+"""Set-up's last check: no expression key folds the skin; where one does, the shell is stiffened.
+
+The thin-shell weights (ks = 0.1, kb = 1) bend smoothly on every head tried but one: a face-only mask
+whose mouth bag was cut off 4-5 cm behind the lips. There "EA detail mouth open" at 1.0 inverted
+2 triangles inside the lower lip's corners, which the truncated bag carried 3 mm less far than on the
+whole head. A stiffer membrane (ks = 0.2) carries the corners along with the lips and folds none.
+Raising ks for every head would change every head's keys, so the stiffer shell is only used where the
+default one folds: set-up fits the basis, applies every key at 1.0, and while a key inverts a triangle
+it fits again with ks doubled, at most ``STIFFEN_STEPS`` times. The rig keeps the ks it used, so a
+basis rebuilt later is the same one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..deform import quality
+from ..mesh import PolyMesh
+from .patterns import shape_key_offsets
+from .rig import AvatarRig
+
+#: doublings of ks tried after the rig's own (0.1 -> 0.2 -> 0.4 -> 0.8); past that the membrane flattens
+#: expressions visibly, and the least-folded fit is kept and reported
+STIFFEN_STEPS = 3
+
+
+@dataclass
+class FoldFreeFit:
+    """The basis set-up writes, its keys' offsets, and what was folded on the way."""
+
+    rig: AvatarRig
+    basis: object
+    offsets: dict[str, np.ndarray]
+    first_ks: float                    # the ks set-up tried first (the rig's own)
+    first_folds: dict[str, int]        # key -> inverted triangles at first_ks (empty: none folded)
+    folds: dict[str, int]              # the same at the ks kept, rig.ks (empty: none folded)
+
+    @property
+    def stiffened(self) -> bool:
+        return self.rig.ks != self.first_ks
+
+
+def folded_keys(mesh: PolyMesh, offsets: dict[str, np.ndarray]) -> dict[str, int]:
+    """Key name -> number of triangles it inverts or collapses at 1.0 (keys folding none left out)."""
+    rest = mesh.vertices
+    triangles = mesh.triangulate()[0]
+    counts = {name: len(quality.inverted_triangles(rest, rest + offset, triangles))
+              for name, offset in offsets.items()}
+    return {name: count for name, count in counts.items() if count}
+
+
+def fit_fold_free(rig: AvatarRig, mesh: PolyMesh, patterns: dict[str, np.ndarray],
+                  steps: int = STIFFEN_STEPS) -> FoldFreeFit:
+    """Fit ``rig``'s basis and its keys (``patterns``: key name -> handle pattern); stiffen while a key folds.
+
+    Returns the first fit that folds nothing, else the one folding the fewest triangles.
+    """
+    best = _fit(rig, mesh, patterns, first=None, first_ks=rig.ks)
+    candidate = best
+    for _ in range(steps):
+        if not best.folds:
+            break
+        stiffer = replace(rig, ks=candidate.rig.ks * 2.0 if candidate.rig.ks > 0 else 0.1 * rig.kb)
+        candidate = _fit(stiffer, mesh, patterns, best.first_folds, rig.ks)
+        if sum(candidate.folds.values()) < sum(best.folds.values()):
+            best = candidate
+    return best
+
+
+def _fit(rig: AvatarRig, mesh: PolyMesh, patterns: dict[str, np.ndarray], first, first_ks: float) -> FoldFreeFit:
+    basis = rig.fit_basis(mesh)
+    offsets = shape_key_offsets(basis, patterns)
+    folds = folded_keys(mesh, offsets)
+    return FoldFreeFit(rig, basis, offsets, first_ks, folds if first is None else first, folds)
