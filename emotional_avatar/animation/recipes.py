@@ -22,9 +22,12 @@ RECIPES: dict[str, dict[str, tuple[float, float, float]]] = {
     # 1.2 it keeps a 66-degree margin. Pressed lips (AU23/24) read neutral to the network: the snarl stays open.
     # The outer brows rise a little so the lowered brows slant into a V, and the lids tighten (AU7): on the dev
     # renders the network's P(angry) went 0.72 -> 0.88, 6/8 -> 7/8 read angry (a narrower, closed snarl: 5/8).
+    # The inner brows come down further (browInnerUp run backwards, -0.4: the corrugator's pull, AU4): the V
+    # deepens, and on the dev renders P(angry) went 0.88 -> 0.98, 7/8 -> 8/8 (the Cycles render at +8 degrees,
+    # read neutral before, 0.35 -> 0.93; a stronger sneer, 1.6, gave 0.94; a wider mouth 0.91).
     # Chosen on yaws -25/-8/+8/+25 (bench/expression_legibility.py --yaws=-25,-8,8,25), not the reported set.
     "angry": {                                  # AU4 + AU7 + AU9/10 + AU20 + AU25: lowered brows, a snarl
-        "browDownLeft": (1.2, 0.0, 0.6), "browDownRight": (1.2, 0.0, 0.6),
+        "browDownLeft": (1.2, 0.0, 0.6), "browDownRight": (1.2, 0.0, 0.6), "browInnerUp": (-0.4, 0.0, 0.6),
         "browOuterUpLeft": (0.5, 0.0, 0.6), "browOuterUpRight": (0.5, 0.0, 0.6),
         "eyeSquintLeft": (0.9, 0.1, 0.7), "eyeSquintRight": (0.9, 0.1, 0.7),
         "noseSneerLeft": (1.3, 0.2, 0.9), "noseSneerRight": (1.3, 0.2, 0.9),
