@@ -25,6 +25,7 @@ HEAD_ROWS = {"default": "default", "remeshed": "remeshed (voxel, closed mouth)",
 #: the EA keys, as foreign_heads names them in its figures
 HEAD_KEYS = ("happy", "angry", "surprised", "sad", "brow_narrow", "mouth_open")
 NECK_MM = 0.5                                           # the issue's bound on the neck cut (a parameter)
+DEFAULT_KS = 0.1                                        # the rig's stretching weight unless a key folds
 
 
 # -- expression_legibility ----------------------------------------------------------------------------------
@@ -128,11 +129,13 @@ def bake_table(results: dict) -> list[str]:
 
 # -- foreign_heads --------------------------------------------------------------------------------------------
 def _inverted(results: dict, head: str) -> str:
+    """ "0", or the keys that fold; and the shell's stiffness where set-up stiffened it (fold_free.py)."""
     worst = value(results, HEADS, f"{head}_inverted")
-    if not worst:
-        return "0"
     per_key = [(value(results, HEADS, f"{head}_{k}_inverted"), k) for k in HEAD_KEYS]
-    return ", ".join(f"{n:.0f} ({k.replace('_', ' ')})" for n, k in sorted(per_key, key=lambda x: -x[0]) if n)
+    text = "0" if not worst else ", ".join(f"{n:.0f} ({k.replace('_', ' ')})"
+                                           for n, k in sorted(per_key, key=lambda x: -x[0]) if n)
+    ks = value(results, HEADS, f"{head}_ks")
+    return text if ks == DEFAULT_KS else f"{text} (shell stiffened: ks {ks:g})"
 
 
 def setup_time(results: dict, head: str) -> str:
@@ -202,5 +205,5 @@ INLINE = {
     "expressions_half_weight": _inline(LEGIBILITY, half_weight),
     "expressions_jaw_stretch": _inline(HEADS, lambda r: num(value(r, HEADS, "artists_jawOpen_mouth_stretch"))),
     "expressions_remeshed_mouth": _inline(HEADS, remeshed_mouth),
-    "expressions_mask_folds": _inline(HEADS, lambda r: f"{value(r, HEADS, 'mask_mouth_open_inverted'):.0f}"),
+    "expressions_mask_ks": _inline(HEADS, lambda r: f"{value(r, HEADS, 'mask_ks'):g}"),
 }
