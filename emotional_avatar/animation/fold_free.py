@@ -6,8 +6,8 @@ whose mouth bag was cut off 4-5 cm behind the lips. There "EA detail mouth open"
 whole head. A stiffer membrane (ks = 0.2) carries the corners along with the lips and folds none.
 Raising ks for every head would change every head's keys, so the stiffer shell is only used where the
 default one folds: set-up fits the basis, applies every key at 1.0, and while a key inverts a triangle
-it fits again with ks doubled, at most ``STIFFEN_STEPS`` times. The rig keeps the ks it used, so a
-basis rebuilt later is the same one.
+it fits again with ks doubled, at most ``STIFFEN_STEPS`` times and only while that folds fewer. The rig
+keeps the ks it used, so a basis rebuilt later is the same one.
 """
 
 from __future__ import annotations
@@ -55,17 +55,19 @@ def fit_fold_free(rig: AvatarRig, mesh: PolyMesh, patterns: dict[str, np.ndarray
                   steps: int = STIFFEN_STEPS) -> FoldFreeFit:
     """Fit ``rig``'s basis and its keys (``patterns``: key name -> handle pattern); stiffen while a key folds.
 
-    Returns the first fit that folds nothing, else the one folding the fewest triangles.
+    Stops at the first fit that folds nothing, or as soon as a stiffer shell folds no fewer triangles than
+    the last (the folds then come from the handles, not the shell: each further fit would only cost time, and
+    on a 70k-vertex head one costs seconds); returns the fit folding the fewest.
     """
     best = _fit(rig, mesh, patterns, first=None, first_ks=rig.ks)
-    candidate = best
     for _ in range(steps):
         if not best.folds:
             break
-        stiffer = replace(rig, ks=candidate.rig.ks * 2.0 if candidate.rig.ks > 0 else 0.1 * rig.kb)
+        stiffer = replace(rig, ks=best.rig.ks * 2.0 if best.rig.ks > 0 else 0.1 * rig.kb)
         candidate = _fit(stiffer, mesh, patterns, best.first_folds, rig.ks)
-        if sum(candidate.folds.values()) < sum(best.folds.values()):
-            best = candidate
+        if sum(candidate.folds.values()) >= sum(best.folds.values()):
+            break
+        best = candidate
     return best
 
 

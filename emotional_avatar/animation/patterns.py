@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import EXPRESSIONS
+from .crossing import limit_compression, neighbour_pairs
 from .displacements import DisplacementSet, to_avatar
 
 KEY_PREFIX = "EA "
@@ -24,7 +25,9 @@ def avatar_patterns(library, avatar_handles: np.ndarray) -> dict[str, np.ndarray
     """Shape-key name -> handle pattern (100, 3) on the avatar whose handle points are ``avatar_handles``.
 
     ``library`` is an ``ExpressionLibrary``: each set and the detail patterns are moved onto the
-    avatar by the similarity between the neutral they were measured on and the avatar's handles.
+    avatar by the similarity between the neutral they were measured on and the avatar's handles; where the
+    avatar's handles sit so close that the motion would drive neighbours through each other, their relative
+    motion is shortened (``crossing.limit_compression``; the default avatar's patterns pass unchanged).
     """
     patterns = {}
     for name in EXPRESSIONS:
@@ -33,7 +36,8 @@ def avatar_patterns(library, avatar_handles: np.ndarray) -> dict[str, np.ndarray
     for name, pattern in library.details.items():
         moved = to_avatar(DisplacementSet(name, library.details_neutral, pattern[None], "detail"), avatar_handles)
         patterns[DETAIL_KEYS[name]] = moved.peak
-    return patterns
+    pairs = neighbour_pairs(avatar_handles)
+    return {key: limit_compression(avatar_handles, pattern, pairs)[0] for key, pattern in patterns.items()}
 
 
 def shape_key_offsets(basis, patterns: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
