@@ -8,7 +8,9 @@ lopsided smirk with a dark hole under the lip. Here:
 1. **Lips and eyelids.** Where the mesh has a mouth opening (``lips.find_mouth_opening``), the inner-lip handles go to
    its arcs (upper points to the upper arc, lower to the lower, each at the arc vertex nearest its
    landmark's ray; the corners where the arcs come nearest the outer corners); the outer-lip handles stay
-   on the outer skin of their own lip. The eyelid handles go to the eye opening's arcs the same way.
+   on the outer skin of their own lip. Where an arc is coarse (no vertex within 2% of the face height of a
+   ray: a collapse-decimated head's zigzag lip), that handle takes its own lip's skin nearest the ray: two
+   rays had chosen one arc vertex, and the middle lower-lip handle went 8 mm to the side. The eyelid handles go to the eye opening's arcs the same way.
 2. **Symmetry.** On a mirror-symmetric mesh (the plane is fitted to the handle pairs and checked on the
    vertices), each pair's two targets are averaged through the mirror and the pair gets mirrored vertices;
    a midline handle lies on the plane. Where the vertices do not pair up through the plane fitted by
@@ -43,6 +45,9 @@ UPPER_OUTER = (185, 40, 39, 37, 0, 267, 269, 270, 409)
 LOWER_OUTER = (146, 91, 181, 84, 17, 314, 405, 321, 375)
 #: a mesh is mirror-symmetric when 95% of its vertices have a mirror image within this fraction of the face
 SYMMETRY_TOLERANCE = 0.01
+#: an inner-lip ray passing farther than this share of the face height from every vertex of its arc (a
+#: coarse arc) takes its own lip's skin instead (the suite's heads and the default: at most 0.014)
+ARC_GAP_SHARE = 0.02
 SYMMETRIC_SHARE = 0.95
 
 _ROW = {int(landmark): k for k, landmark in enumerate(HANDLE_LANDMARKS)}
@@ -166,7 +171,13 @@ def _nearest_to_ray(candidates: np.ndarray, V: np.ndarray, origin: np.ndarray, d
     return int(candidates[np.argmin(np.linalg.norm(rel - along[:, None] * direction, axis=1))])
 
 
-def lip_targets(hits, V, origins, directions, opening: MouthOpening) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+def _ray_distance(point: np.ndarray, origin: np.ndarray, direction: np.ndarray) -> float:
+    rel = point - origin
+    return float(np.linalg.norm(rel - (rel @ direction) * direction))
+
+
+def lip_targets(hits, V, origins, directions, opening: MouthOpening,
+                max_gap: float = np.inf) -> tuple[np.ndarray, dict[int, np.ndarray]]:
     """Hits moved onto their own lip, and the vertices each lip handle may snap to (row -> candidates)."""
     hits = hits.copy()
     allowed: dict[int, np.ndarray] = {}
@@ -182,6 +193,13 @@ def lip_targets(hits, V, origins, directions, opening: MouthOpening) -> tuple[np
                 allowed[int(row)] = candidates          # the ray found its own lip: the hit stands
                 continue
             vertex = _nearest_to_ray(candidates, V, origins[row], directions[row])
+            if not outer and _ray_distance(V[vertex], origins[row], directions[row]) > max_gap:
+                candidates_row = np.flatnonzero(opening.lip == (1 if landmarks is UPPER_INNER else -1))
+                if len(candidates_row):                 # a coarse arc: its own lip's skin by the ray instead
+                    vertex = _nearest_to_ray(candidates_row, V, origins[row], directions[row])
+                    hits[row] = V[vertex]
+                    allowed[int(row)] = candidates_row
+                    continue
             hits[row] = V[vertex]
             allowed[int(row)] = candidates
     # the arcs meet deep in the corner of the mouth; the inner corner handle goes where the lips meet at
@@ -296,7 +314,7 @@ def refine_handles(hits: np.ndarray, V: np.ndarray, F: np.ndarray, origins: np.n
     opening = find_mouth_opening(V, F, _outer_lip_line(hits, height), lateral, up, height, origins.mean(axis=0))
     allowed: dict[int, np.ndarray] = {}
     if opening is not None:
-        hits, allowed = lip_targets(hits, V, origins, directions, opening)
+        hits, allowed = lip_targets(hits, V, origins, directions, opening, ARC_GAP_SHARE * height)
     hits = eye_targets(hits, V, F, origins, directions, lateral, up, height, allowed)
     mirror_of, shape_only = None, False
     if vertex_symmetric:

@@ -342,3 +342,43 @@ def test_a_failed_set_up_leaves_the_mesh_uncut(ext, monkeypatch):
         bpy.ops.avatar.setup_avatar()
     assert (len(obj.data.vertices), len(obj.data.polygons)) == (n, polygons)
     assert _cut_info(obj) is None and len(obj.data.materials) == 0
+
+
+# -- a coarse head: lips whose inner edge zigzags (tests/heads/foreign.py, "collapsed") ------------------------
+
+#: FaceMesh's inner-lip landmarks from the subject's right to the left (upper, lower)
+INNER_LIPS_ACROSS = ((81, 82, 13, 312, 311), (178, 87, 14, 317, 402))
+
+
+@pytest.fixture(scope="module")
+def collapsed(ext):
+    """The default head subdivided once and collapse-decimated to ~6k vertices, set up (others hidden)."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    obj = build_head("collapsed")
+    head = set_up(obj, unit_metres(obj))
+    return Result(head, {key: measure_key(head, key) for key in EXPRESSION_KEYS}, [], [])
+
+
+def test_inner_lip_handles_keep_their_order_on_a_coarse_lip(collapsed):
+    """Its lower lip's inner edge has no vertex within 4 mm of the middle: two lower-lip rays chose the same arc
+    vertex and the middle handle (landmark 14) went to the next free one, 8 mm to the side beside 402, and
+    "EA sad" folded 23 triangles. A ray that passes that far from its arc takes its own lip's skin instead."""
+    head = collapsed.head
+    width = np.linalg.norm(head.rest[head.handle_of[61]] - head.rest[head.handle_of[291]])
+    for lip in INNER_LIPS_ACROSS:
+        across = [(head.rest[head.handle_of[k]] - head.frame.origin) @ head.frame.right for k in lip]
+        assert np.all(np.diff(across) > 0.05 * width), f"{lip}: out of order or bunched across the mouth {across}"
+    for middle in (13, 14):
+        offset = (head.rest[head.handle_of[middle]] - head.frame.origin) @ head.frame.right
+        assert abs(offset) < 0.1 * width, f"landmark {middle} is {offset / width:.2f} mouth widths off the middle"
+
+
+def test_a_coarse_head_folds_nothing_but_its_open_mouth(collapsed):
+    bad = _failures(collapsed, lambda m: m.inverted or None)
+    assert set(bad) <= {"EA detail mouth open"}, f"collapsed: inverted triangles per key {bad}"
+
+
+@pytest.mark.xfail(strict=True, reason="the collapse-decimated head's open mouth folds 3 triangles at its corners "
+                   "(at ks 0.2; 4 at 0.1), where its zigzag inner edge meets the outer skin (issue 14, unmet)")
+def test_a_coarse_heads_open_mouth_folds_nothing(collapsed):
+    assert collapsed.keys["EA detail mouth open"].inverted == 0

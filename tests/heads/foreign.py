@@ -217,13 +217,30 @@ def mask(avatar, collection):
     return obj
 
 
+COLLAPSED_VERTICES = 6000
+
+
+def collapsed(avatar, collection):
+    """The default head subdivided once, then collapse-decimated to ~6k triangulated vertices (as
+    bench/setup_speed.py's "remeshed"): coarse, zigzag lips. Not in HEAD_NAMES: tested on its own."""
+    obj = _default_object(avatar, "Foreign collapsed", collection, "collapsed")
+    subsurf = obj.modifiers.new("Subdivision", 'SUBSURF')
+    subsurf.levels = subsurf.render_levels = 1
+    _apply_modifiers(obj)
+    decimate = obj.modifiers.new("Decimate", 'DECIMATE')
+    decimate.decimate_type, decimate.ratio = 'COLLAPSE', COLLAPSED_VERTICES / len(obj.data.vertices)
+    obj.modifiers.new("Triangulate", 'TRIANGULATE').quad_method = 'BEAUTY'
+    _apply_modifiers(obj)
+    return obj
+
+
 def default(avatar, collection):
     """The default head itself, bare (no materials, no face units): the reference the others differ from."""
     return _default_object(avatar, "Reference default", collection, "default")
 
 
 BUILDERS = {"default": default, "remeshed": remeshed, "dense": dense, "reshaped": reshaped, "slit": slit,
-            "centimetres": centimetres, "mask": mask}
+            "centimetres": centimetres, "mask": mask, "collapsed": collapsed}
 
 
 def build_head(name: str, collection=None):
