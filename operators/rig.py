@@ -109,7 +109,7 @@ def _fold_notes(fit) -> list[tuple[str, str]]:
                      f"{listed(fit.first_folds)}): the shell was stiffened to ks {fit.rig.ks:g}"))
     if fit.folds:
         notes.append(('WARNING', f"Keys still fold the skin (inverted triangles: {listed(fit.folds)}): check the handles "
-                     "(Show Handles) or give a Fixed vertex group"))
+                     f"(Show Handle Markers) or paint the vertices to hold still into the vertex group '{FIXED_GROUP}'"))
     return notes
 
 

@@ -382,3 +382,17 @@ def test_a_coarse_head_folds_nothing_but_its_open_mouth(collapsed):
                    "(at ks 0.2; 4 at 0.1), where its zigzag inner edge meets the outer skin (issue 14, unmet)")
 def test_a_coarse_heads_open_mouth_folds_nothing(collapsed):
     assert collapsed.keys["EA detail mouth open"].inverted == 0
+
+
+def test_set_up_says_when_it_stiffened_and_what_still_folds(ext):
+    from emotional_avatar.animation.fold_free import FoldFreeFit
+
+    rig_ops = _blender("operators.rig")
+    rig = rig_ops.AvatarRig(np.zeros(100, dtype=np.int64), np.zeros(0, dtype=np.int64), 100, "x", ks=0.2)
+    fit = FoldFreeFit(rig, None, {}, 0.1, {"EA detail mouth open": 4}, {"EA detail mouth open": 3})
+    (level, stiffened), (warn, still) = rig_ops._fold_notes(fit)
+    assert level == "INFO" and "ks 0.1" in stiffened and "ks 0.2" in stiffened and "'EA detail mouth open' 4" in stiffened
+    assert warn == "WARNING" and "'EA detail mouth open' 3" in still and rig_ops.FIXED_GROUP in still
+    assert "Show Handle Markers" in still
+    assert rig_ops._fold_notes(FoldFreeFit(rig_ops.AvatarRig(np.zeros(100, dtype=np.int64), np.zeros(0, dtype=np.int64),
+                                                              100, "x"), None, {}, 0.1, {}, {})) == []
