@@ -42,10 +42,11 @@ class FoldFreeFit:
         return self.rig.ks != self.first_ks
 
 
-def folded_keys(mesh: PolyMesh, offsets: dict[str, np.ndarray]) -> dict[str, int]:
-    """Key name -> number of triangles it inverts or collapses at 1.0 (keys folding none left out)."""
+def folded_keys(mesh: PolyMesh, offsets: dict[str, np.ndarray], triangles: np.ndarray | None = None) -> dict[str, int]:
+    """Key name -> number of triangles it inverts or collapses at 1.0 (keys folding none left out);
+    ``triangles`` is ``mesh.triangulate()[0]`` when the caller has it."""
     rest = mesh.vertices
-    triangles = mesh.triangulate()[0]
+    triangles = mesh.triangulate()[0] if triangles is None else triangles
     counts = {name: len(quality.inverted_triangles(rest, rest + offset, triangles))
               for name, offset in offsets.items()}
     return {name: count for name, count in counts.items() if count}
@@ -59,20 +60,20 @@ def fit_fold_free(rig: AvatarRig, mesh: PolyMesh, patterns: dict[str, np.ndarray
     the last (the folds then come from the handles, not the shell: each further fit would only cost time, and
     on a 70k-vertex head one costs seconds); returns the fit folding the fewest.
     """
-    best = _fit(rig, mesh, patterns, first=None, first_ks=rig.ks)
+    triangles = mesh.triangulate()[0]
+
+    def fit(trial: AvatarRig, first_folds=None) -> FoldFreeFit:
+        basis = trial.fit_basis(mesh)
+        offsets = shape_key_offsets(basis, patterns)
+        folds = folded_keys(mesh, offsets, triangles)
+        return FoldFreeFit(trial, basis, offsets, rig.ks, folds if first_folds is None else first_folds, folds)
+
+    best = fit(rig)
     for _ in range(steps):
         if not best.folds:
             break
-        stiffer = replace(rig, ks=best.rig.ks * 2.0 if best.rig.ks > 0 else 0.1 * rig.kb)
-        candidate = _fit(stiffer, mesh, patterns, best.first_folds, rig.ks)
+        candidate = fit(replace(rig, ks=best.rig.ks * 2.0 if best.rig.ks > 0 else 0.1 * rig.kb), best.first_folds)
         if sum(candidate.folds.values()) >= sum(best.folds.values()):
             break
         best = candidate
     return best
-
-
-def _fit(rig: AvatarRig, mesh: PolyMesh, patterns: dict[str, np.ndarray], first, first_ks: float) -> FoldFreeFit:
-    basis = rig.fit_basis(mesh)
-    offsets = shape_key_offsets(basis, patterns)
-    folds = folded_keys(mesh, offsets)
-    return FoldFreeFit(rig, basis, offsets, first_ks, folds if first is None else first, folds)

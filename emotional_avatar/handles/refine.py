@@ -10,7 +10,8 @@ lopsided smirk with a dark hole under the lip. Here:
    landmark's ray; the corners where the arcs come nearest the outer corners); the outer-lip handles stay
    on the outer skin of their own lip. Where an arc is coarse (no vertex within 2% of the face height of a
    ray: a collapse-decimated head's zigzag lip), that handle takes its own lip's skin nearest the ray: two
-   rays had chosen one arc vertex, and the middle lower-lip handle went 8 mm to the side. The eyelid handles go to the eye opening's arcs the same way.
+   rays had chosen one arc vertex, and the middle lower-lip handle went 8 mm to the side. The eyelid
+   handles go to the eye opening's arcs the same way.
 2. **Symmetry.** On a mirror-symmetric mesh (the plane is fitted to the handle pairs and checked on the
    vertices), each pair's two targets are averaged through the mirror and the pair gets mirrored vertices;
    a midline handle lies on the plane. Where the vertices do not pair up through the plane fitted by
@@ -45,10 +46,10 @@ UPPER_OUTER = (185, 40, 39, 37, 0, 267, 269, 270, 409)
 LOWER_OUTER = (146, 91, 181, 84, 17, 314, 405, 321, 375)
 #: a mesh is mirror-symmetric when 95% of its vertices have a mirror image within this fraction of the face
 SYMMETRY_TOLERANCE = 0.01
+SYMMETRIC_SHARE = 0.95
 #: an inner-lip ray passing farther than this share of the face height from every vertex of its arc (a
 #: coarse arc) takes its own lip's skin instead (the suite's heads and the default: at most 0.014)
 ARC_GAP_SHARE = 0.02
-SYMMETRIC_SHARE = 0.95
 
 _ROW = {int(landmark): k for k, landmark in enumerate(HANDLE_LANDMARKS)}
 assert len(MIRROR_PAIRS) * 2 + len(MIDLINE) == len(HANDLE_LANDMARKS)
@@ -165,15 +166,13 @@ def is_surface_symmetric(V: np.ndarray, F: np.ndarray, centre: np.ndarray, later
     return bool(np.mean(distance < SYMMETRY_TOLERANCE * face_height) >= SYMMETRIC_SHARE)
 
 
+def _ray_distances(points: np.ndarray, origin: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    rel = points - origin
+    return np.linalg.norm(rel - (rel @ direction)[:, None] * direction, axis=1)
+
+
 def _nearest_to_ray(candidates: np.ndarray, V: np.ndarray, origin: np.ndarray, direction: np.ndarray) -> int:
-    rel = V[candidates] - origin
-    along = rel @ direction
-    return int(candidates[np.argmin(np.linalg.norm(rel - along[:, None] * direction, axis=1))])
-
-
-def _ray_distance(point: np.ndarray, origin: np.ndarray, direction: np.ndarray) -> float:
-    rel = point - origin
-    return float(np.linalg.norm(rel - (rel @ direction) * direction))
+    return int(candidates[np.argmin(_ray_distances(V[candidates], origin, direction))])
 
 
 def lip_targets(hits, V, origins, directions, opening: MouthOpening,
@@ -181,27 +180,27 @@ def lip_targets(hits, V, origins, directions, opening: MouthOpening,
     """Hits moved onto their own lip, and the vertices each lip handle may snap to (row -> candidates)."""
     hits = hits.copy()
     allowed: dict[int, np.ndarray] = {}
-    groups = ((UPPER_INNER, opening.upper[1:-1]), (LOWER_INNER, opening.lower[1:-1]),
-              (UPPER_OUTER, np.flatnonzero(opening.lip == 1)), (LOWER_OUTER, np.flatnonzero(opening.lip == -1)),
-              (OUTER_CORNERS, np.flatnonzero(opening.lip != 0)))
+    upper_skin, lower_skin = np.flatnonzero(opening.lip == 1), np.flatnonzero(opening.lip == -1)
+    # (landmarks, where they go, and for the inner lips the lip's skin, taken where the arc is too coarse)
+    groups = ((UPPER_INNER, opening.upper[1:-1], upper_skin), (LOWER_INNER, opening.lower[1:-1], lower_skin),
+              (UPPER_OUTER, upper_skin, None), (LOWER_OUTER, lower_skin, None),
+              (OUTER_CORNERS, np.flatnonzero(opening.lip != 0), None))
     near = cKDTree(V).query(hits)[1]
-    for (landmarks, candidates), outer in zip(groups, (False, False, True, True, True)):
+    for landmarks, candidates, skin in groups:
         if len(candidates) == 0:
             continue
         for row in rows(landmarks):
-            if outer and np.isin(near[row], candidates):
-                allowed[int(row)] = candidates          # the ray found its own lip: the hit stands
+            if skin is None and np.isin(near[row], candidates):
+                allowed[int(row)] = candidates          # an outer ray found its own lip: the hit stands
                 continue
-            vertex = _nearest_to_ray(candidates, V, origins[row], directions[row])
-            if not outer and _ray_distance(V[vertex], origins[row], directions[row]) > max_gap:
-                candidates_row = np.flatnonzero(opening.lip == (1 if landmarks is UPPER_INNER else -1))
-                if len(candidates_row):                 # a coarse arc: its own lip's skin by the ray instead
-                    vertex = _nearest_to_ray(candidates_row, V, origins[row], directions[row])
-                    hits[row] = V[vertex]
-                    allowed[int(row)] = candidates_row
-                    continue
+            pool = candidates
+            vertex = _nearest_to_ray(pool, V, origins[row], directions[row])
+            if skin is not None and len(skin) and \
+                    _ray_distances(V[[vertex]], origins[row], directions[row])[0] > max_gap:
+                pool = skin                             # a coarse arc: its own lip's skin by the ray instead
+                vertex = _nearest_to_ray(pool, V, origins[row], directions[row])
             hits[row] = V[vertex]
-            allowed[int(row)] = candidates
+            allowed[int(row)] = pool
     # the arcs meet deep in the corner of the mouth; the inner corner handle goes where the lips meet at
     # the skin: the contour's point nearest the outer corner's hit (a ray on skin, seldom wrong)
     contour = np.union1d(opening.upper, opening.lower)
