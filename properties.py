@@ -113,9 +113,10 @@ class SceneSettings(bpy.types.PropertyGroup):
     calibration_countdown: FloatProperty(name="Countdown", default=3.0, min=0.0, max=10.0, unit='TIME_ABSOLUTE')
     calibration_classes: BoolVectorProperty(name="Expressions", size=5, default=(True,) * 5)
     calibration_network: BoolProperty(
-        name="With the Expression Network", default=False,
-        description="Also train on the expression network's output (measured no better once the head pose is "
-                    "compensated, and ~3 ms a frame slower in live mode and bake)")
+        name="With the Expression Network", default=True,
+        description="Also train on the expression network's output: a calibration of a few short takes then "
+                    "still knows a laugh bigger than the smile it recorded (off: the geometry alone, ~4 ms a "
+                    "frame faster in live mode and bake, but it misreads expressions stronger than its takes)")
     calibration_running: BoolProperty(default=False)
     calibration_stage: StringProperty(default="")
     calibration_prompt: StringProperty(default="")

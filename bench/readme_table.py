@@ -70,8 +70,11 @@ class Table:
         """(what the claim includes, its benchmarks, a function giving the figure's text)."""
         f = self.f
         return [
-            ("analysis per frame while tracking, 640x480, one core pinned, calibrated (two FaceMesh crops, "
-             "features, visibility, pose-compensated SVC, filter)", ("speed",),
+            ("analysis per frame while tracking, 640x480, one core pinned, calibrated as by default (two FaceMesh "
+             "crops, features, visibility, expression network, pose-compensated SVC, filter)", ("speed",),
+             lambda: f"{timing(f('speed', 'calibrated_with_network_ms'))} "
+                     f"({fps(f('speed', 'calibrated_with_network_ms'))})"),
+            ("... calibrated on the geometry alone (`calibrate --geometry-only`, no network)", ("speed",),
              lambda: f"{timing(f('speed', 'calibrated_ms'))} ({fps(f('speed', 'calibrated_ms'))})"),
             ("... uncalibrated (the expression network classifies)", ("speed",),
              lambda: f"{timing(f('speed', 'uncalibrated_ms'))} ({fps(f('speed', 'uncalibrated_ms'))})"),
@@ -81,10 +84,12 @@ class Table:
             ("person-independent expression, 197 in-the-wild photos of ~190 people (the network; FACS rules)",
              ("photos",), lambda: f"balanced accuracy {runs(f('photos', 'network_muxspace'), digits=3)} "
                                   f"(rules: {runs(f('photos', 'rules_muxspace'), digits=3)})"),
-            ("per-user expression, held-out half of each video, raw per frame (geometry, the default): "
-             "smile / crying-laughing", ("videos",),
-             lambda: f"{runs(f('videos', 'smile_neutral_halves_geometry'), digits=3)} / "
-                     f"{runs(f('videos', 'sad_to_happy_halves_geometry'), digits=3)} balanced accuracy"),
+            ("per-user expression, held-out half of each video, raw per frame (geometry and network, the default; "
+             "the geometry alone): smile / crying-laughing", ("videos",),
+             lambda: f"{runs(f('videos', 'smile_neutral_halves_with_network'), digits=3)} / "
+                     f"{runs(f('videos', 'sad_to_happy_halves_with_network'), digits=3)} balanced accuracy "
+                     f"({runs(f('videos', 'smile_neutral_halves_geometry'), digits=3)} / "
+                     f"{runs(f('videos', 'sad_to_happy_halves_geometry'), digits=3)})"),
             ("per-user expression on avatar renders, calibrated and tested within one session (one light, pose "
              "±20°, intensity 60–100%), draw 0, its Workbench session (50 test renders); calibrated on small turns, "
              "tested on large",

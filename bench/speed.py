@@ -102,16 +102,17 @@ def main():
     keep = y != "transition"
     geometric = ExpressionAnalyzer(tracker=FaceTracker(), classifier=UserClassifier(
         neutral, X[keep], y[keep], head_pose=head_pose[keep]))
-    show("calibrated (default): tracking + features + pose-compensated SVC + filter", timed(geometric.analyze, frames),
-         "calibrated_ms", "calibrated analysis while tracking: two FaceMesh crops, features, visibility, "
-         "pose-compensated per-user SVC, filter")
+    show("calibrated --geometry-only: tracking + features + pose-compensated SVC + filter",
+         timed(geometric.analyze, frames), "calibrated_ms", "calibrated analysis while tracking, the geometry alone "
+         "(--geometry-only): two FaceMesh crops, features, visibility, pose-compensated per-user SVC, filter")
     one_cal = ExpressionAnalyzer(tracker=FaceTracker(crop_shifts=ONE_CROP), classifier=geometric.classifier)
     show("calibrated, one crop", timed(one_cal.analyze, frames), "calibrated_one_crop_ms",
          "as calibrated_ms with one FaceMesh crop a frame (timing only: the calibration is the two-crop one)")
     user = ExpressionAnalyzer(tracker=FaceTracker(), classifier=UserClassifier(
         neutral, X[keep], y[keep], appearance=net[keep], head_pose=head_pose[keep]))
-    show("calibrated --with-network: ... + network + SVC + filter", timed(user.analyze, frames),
-         "calibrated_with_network_ms", "as calibrated_ms, the SVC also reading the network (--with-network)")
+    show("calibrated (default): ... + network + SVC + filter", timed(user.analyze, frames),
+         "calibrated_with_network_ms", "as calibrated_ms, the SVC also reading the network (the default since "
+         "2026-12-21)")
 
 
 if __name__ == "__main__":

@@ -22,7 +22,11 @@ OPTIONS = {"one_crop": "one crop", "mirror": "mirror", "scales_3": "crop scales 
            "eye_side_20": "eye-aligned, side 2.0", "eye_side_24": "eye-aligned, side 2.4",
            "eye_side_28": "eye-aligned, side 2.8"}
 VIDEO_NAMES = ("smile_neutral", "sad_to_happy")          # the figures' prefixes
-SPLITS = ("blocks", "halves", *(f"small_{k}" for k in range(5)))
+#: recognition_videos' wizard-sized draws per video
+DRAWS = 25
+SPLITS = ("blocks", "halves", *(f"small_{k}" for k in range(DRAWS)))
+#: issue 19's bound for per-user recognition on posed video
+BOUND = 0.95
 #: a calibration's report "matches" a held-out test within this (issue 19's criterion)
 MATCH = 0.05
 
@@ -51,21 +55,26 @@ def _pairs(results: dict, bench: str, video: str) -> list[tuple[float, float]]:
 
 
 def _per_user(results: dict, bench: str, video: str) -> str:
-    """Report / held-out of the seven splits: "x / y in all seven" when they agree, else split by split."""
+    """Report / held-out of blocks and halves, then the draws summarised: the least and mean held-out, how many
+    fall below BOUND, and in how many the report matched the held-out test within MATCH."""
     pairs = _pairs(results, bench, video)
-    texts = [f"{three(r)} / {three(h)}" for r, h in pairs]
-    if len(set(texts)) == 1:
-        return f"{texts[0]} in all seven"
-    common = max(set(texts), key=texts.count)
-    if texts.count(common) == len(texts) - 1:
-        other = next(f"{name.replace('_', ' ')} {t}" for name, t in zip(SPLITS, texts) if t != common)
-        return f"{common} in all seven but {other}"
-    draws = pairs[2:]
-    reports = {three(r) for r, _ in draws}
-    held = ", ".join(f"**{three(h)}**" if abs(r - h) > MATCH else three(h) for r, h in draws)
-    drawn = (f"draws {reports.pop()} / {held}" if len(reports) == 1 else
-             "draws " + ", ".join(f"{three(r)} / {three(h)}" for r, h in draws))
-    return f"blocks {texts[0]}, halves {texts[1]}; {drawn}"
+    (block_r, block_h), (half_r, half_h), draws = pairs[0], pairs[1], pairs[2:]
+    held = [h for _, h in draws]
+    least = three(min(held))
+    matched = sum(abs(r - h) <= MATCH for r, h in draws)
+    return (f"blocks {three(block_r)} / {three(block_h)}, halves {three(half_r)} / {three(half_h)}; "
+            f"{len(draws)} draws: held-out least {f'**{least}**' if min(held) < BOUND else least}, mean "
+            f"{three(sum(held) / len(held))}, {sum(h < BOUND for h in held)} below {BOUND}; report within {MATCH} "
+            f"of held-out in {matched} of {len(draws)}")
+
+
+def _geometry_alone(results: dict) -> str:
+    """recognition_videos' summary of the draws calibrated on the geometry alone, per video."""
+    def one(video):
+        f = lambda k: value(results, VIDEOS, f"{video}_geometry_draws_{k}")   # noqa: E731
+        return (f"{video} least {three(f('least_heldout'))}, mean {three(f('mean_heldout'))}, "
+                f"{f('below_bound'):.0f} below {BOUND}, report off by > {MATCH} in {f('report_off'):.0f}")
+    return "; ".join(one(v) for v in VIDEO_NAMES)
 
 
 def _row(what: str, text: str, *benches: str, results: dict) -> str:
@@ -124,11 +133,13 @@ def _rows(results: dict) -> list[tuple[str, callable, tuple]]:
          "the photos are test data)", stacked, (PHOTOS,)),
         ("alignment by the eyes instead of the landmarks' extent (eye line level, side 2.0 / 2.4 / 2.8 eye spans): "
          "dev / test", eyes, (PHOTOS,)),
-        ("per user, smile_neutral: report / held-out test, alternate 12-frame blocks (the blocks are the takes), "
-         "halves, five wizard-sized draws (2 takes x 6 frames)", lambda: _per_user(r, VIDEOS, "smile_neutral"),
-         (VIDEOS,)),
-        ("per user, sad_to_happy: report / held-out, blocks, halves, five wizard-sized draws",
+        ("per user, smile_neutral, calibrated as by default (geometry and network): report / held-out test, "
+         f"alternate 12-frame blocks (the blocks are the takes), halves, {DRAWS} wizard-sized draws (2 takes x 6 "
+         "frames per class)", lambda: _per_user(r, VIDEOS, "smile_neutral"), (VIDEOS,)),
+        (f"per user, sad_to_happy, as by default: report / held-out, blocks, halves, {DRAWS} wizard-sized draws",
          lambda: _per_user(r, VIDEOS, "sad_to_happy"), (VIDEOS,)),
+        (f"... the same {DRAWS} draws calibrated on the geometry alone (`calibrate --geometry-only`, the default "
+         "until 2026-12-21)", lambda: _geometry_alone(r), (VIDEOS,)),
         ("per user on photos of one person: every frame of each video read as a photo (a fresh detection each, as "
          "`calibrate` reads a folder), the same splits: report / held-out",
          lambda: f"smile {_per_user(r, STILLS, 'smile_neutral')}; sad_to_happy {_per_user(r, STILLS, 'sad_to_happy')}",

@@ -21,11 +21,12 @@ def add_arguments(parser):
                         "of it (default 3)")
     parser.add_argument("--one-crop", action="store_true",
                         help="track with one FaceMesh pass a frame (~3 ms faster); the calibration keeps it")
-    parser.add_argument("--with-network", action="store_true",
-                        help="also train on the expression network's probabilities (measured no better once the "
-                        "head pose is compensated, and ~2.7 ms a frame slower; bench/NOTES.md)")
     parser.add_argument("--geometry-only", action="store_true",
-                        help="the landmark geometry alone: the default now, kept for older scripts")
+                        help="train on the landmark geometry alone, without the expression network's probabilities "
+                        "(~4 ms a frame faster, but expressions stronger than the takes are misread; bench/NOTES.md)")
+    parser.add_argument("--with-network", action="store_true",
+                        help="also train on the expression network's probabilities: the default now, kept for "
+                        "older scripts")
 
 
 def check(args) -> None:
@@ -67,7 +68,7 @@ def run(args) -> int:
     check(args)
     cv2.setNumThreads(1)
     tracker = FaceTracker(crop_shifts=ONE_CROP) if args.one_crop else FaceTracker()
-    appearance = AppearanceModel() if args.with_network and not args.geometry_only else None
+    appearance = None if args.geometry_only else AppearanceModel()
     landmarks, readings, takes = {}, {}, {}
     for label in CLASSES:
         paths = _takes(getattr(args, label))

@@ -54,13 +54,13 @@ class CalibrationWizard:
     tests on held-out takes (``calibration.calibrate``: a near-chance result is refused), fits the
     ``UserClassifier`` and saves it to ``out_path`` as JSON; ``report`` and ``status`` tell the result.
     ``preview_interval`` (frame-time seconds) sets how often ``latest_preview()`` gets a new image.
-    ``appearance``: False (default) calibrates on the geometry alone; an ``AppearanceModel``, or True to
-    load one on the worker, also records the expression network's output beside the landmarks (no better
-    once the head pose is compensated, and slower a frame: bench/NOTES.md).
+    ``appearance``: True (default) loads an ``AppearanceModel`` on the worker (or pass one) and records the
+    expression network's output beside the landmarks; False calibrates on the geometry alone, which is
+    faster a frame but misreads expressions stronger than its takes (bench/NOTES.md, issue 19).
     """
 
     def __init__(self, make_source, out_path, labels=CLASSES, frames_per_class: int = 30, countdown: float = 3.0,
-                 tracker=None, preview_interval: float = 0.2, folds: int = 3, appearance=False,
+                 tracker=None, preview_interval: float = 0.2, folds: int = 3, appearance=True,
                  crop_shifts: tuple[float, ...] | None = None, takes: int = 2):
         labels = [l for l in CLASSES if l in set(labels)]
         if "neutral" not in labels or len(labels) < 2:

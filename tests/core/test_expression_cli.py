@@ -90,6 +90,7 @@ def test_calibrate_then_analyze_with_the_calibration(tmp_path, capsys):
     assert "balanced accuracy" in text and "recall" in text and "sad        38 frames with a face in 2 take(s)" in text
     doc = json.loads(out.read_text())
     assert doc["report"]["classes"] == list(CLASSES)
+    assert doc["appearance"]["shape"] == [len(doc["labels"]), 7], "the expression network is trained on by default"
     result = tmp_path / "r.json"
     assert main(["analyze", "--video", str(shared("video", SAD)), "--calibration", str(out),
                  "--out", str(result)]) == 0
@@ -125,5 +126,6 @@ def test_one_crop_switch_for_analyze_and_calibrate(tmp_path):
     folders["happy"] = _frames_to_folder(SAD, 248, 471, tmp_path / "happy", step=38)
     out = tmp_path / "c.json"
     assert main(["calibrate", *[a for label in CLASSES for a in (f"--{label}", str(folders[label]))],
-                 "--out", str(out), "--one-crop"]) == 0
-    assert json.loads(out.read_text())["crop_shifts"] == [0.0]
+                 "--out", str(out), "--one-crop", "--geometry-only"]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["crop_shifts"] == [0.0] and "appearance" not in doc     # --geometry-only: no network output
