@@ -14,8 +14,9 @@ build/avatar_renders/sessions_<size>_seed<seed>.npz.
 
 The product's own path does the rest: ``calibration.calibrate`` on the calibration renders (their neutral
 renders averaged into the neutral reference, as the wizard and the ``calibrate`` command do), then the
-``UserClassifier`` on held-out renders, features measured against that neutral: the geometry alone with the
-head pose compensated (the default), or with the network's probabilities too (``--with-network``).
+``UserClassifier`` on held-out renders, features measured against that neutral: the head pose compensated,
+the geometry and the network's probabilities (the default since 2026-12-21), or the geometry alone
+(``--geometry-only``).
 1. within a session: calibrate on the even renders, test on the odd ones (the target: >= 95% per user);
 2. within a session, small head turns -> large ones (calibrate on |yaw| < 10, test on |yaw| >= 10);
 3. across sessions: calibrate in one session, test in every other (another day, other lamps).
@@ -82,9 +83,10 @@ def track(specs, size: int, samples: int):
     return marks, net, found
 
 
-def calibrate_and_test(marks, net, labels, train, test, with_network=False):
+def calibrate_and_test(marks, net, labels, train, test, with_network=True):
     """Predicted labels of the ``test`` renders ("none" where no face) by a calibration on ``train``
-    (geometry alone, the product's default, or ``with_network``: also the network's probabilities)."""
+    (``with_network``: the geometry and the network's probabilities, the product's default; False: the
+    geometry alone)."""
     from emotional_avatar.expression import CLASSES
     from emotional_avatar.expression.calibration import calibrate
     from emotional_avatar.expression.features import measure_frames
@@ -105,8 +107,9 @@ def main():
     parser.add_argument("--sessions", type=int, default=4, help="sessions (engines alternate, Workbench first)")
     parser.add_argument("--per-class", type=int, default=20, help="renders per class and session")
     add_render_arguments(parser)
-    parser.add_argument("--with-network", action="store_true", help="calibrate as `calibrate --with-network`")
+    parser.add_argument("--geometry-only", action="store_true", help="calibrate as `calibrate --geometry-only`")
     args = parser.parse_args()
+    args.with_network = not args.geometry_only
 
     one_thread()
     from emotional_avatar.expression import CLASSES
@@ -137,7 +140,7 @@ def main():
         truth, predicted = np.concatenate(truth), np.concatenate(predicted)
         balanced = report(f"per-user, within each session, {split} (all sessions pooled)", truth, predicted, classes)
         figures.value(f"seed{args.seed}_{'alternate' if split.startswith('alt') else 'small_to_large_turns'}"
-                      f"{'_with_network' if args.with_network else ''}", balanced, "balanced accuracy",
+                      f"{'' if args.with_network else '_geometry'}", balanced, "balanced accuracy",
                       f"per-user calibration on avatar renders, {args.sessions} sessions (one light each, pose +-20 deg, "
                       f"intensity 60-100%), seed {args.seed}, {split}, sessions pooled")
         print("  " + "; ".join(per_session))
@@ -156,7 +159,7 @@ def main():
                 truth.append(labels[session == b]), predicted.append(out)
     balanced = report("per-user, calibrated in one session, tested in each other one (all pairs pooled)",
                       np.concatenate(truth), np.concatenate(predicted), classes)
-    figures.value(f"seed{args.seed}_across_sessions{'_with_network' if args.with_network else ''}", balanced,
+    figures.value(f"seed{args.seed}_across_sessions{'' if args.with_network else '_geometry'}", balanced,
                   "balanced accuracy", f"as seed{args.seed}_alternate, calibrated in one session and tested in "
                   "another (another light)")
 

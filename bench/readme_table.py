@@ -93,8 +93,11 @@ class Table:
             ("per-user expression on avatar renders, calibrated and tested within one session (one light, pose "
              "±20°, intensity 60–100%), draw 0, its Workbench session (50 test renders); calibrated on small turns, "
              "tested on large",
-             ("avatar_sessions",), lambda: f"{runs(f('avatar_sessions', 'seed0_alternate'), digits=3)}; "
-                                           f"{runs(f('avatar_sessions', 'seed0_small_to_large_turns'), digits=3)}"),
+             ("avatar_sessions", "avatar_sessions_geometry"),
+             lambda: f"{runs(f('avatar_sessions', 'seed0_alternate'), digits=3)}; "
+                     f"{runs(f('avatar_sessions', 'seed0_small_to_large_turns'), digits=3)} (the geometry alone: "
+                     f"{runs(f('avatar_sessions_geometry', 'seed0_alternate_geometry'), digits=3)}; "
+                     f"{runs(f('avatar_sessions_geometry', 'seed0_small_to_large_turns_geometry'), digits=3)})"),
             ("per frame in the bpy module, the default avatar and its default accessories, one core: driver step + "
              "apply + depsgraph evaluation of the face and every accessory", ("animation",),
              lambda: f"{timing(f('animation', 'frame_ms'))}, of which the depsgraph "

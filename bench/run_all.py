@@ -99,6 +99,9 @@ BENCHMARKS = (
               timeout=3600, note="per-user expression on avatar renders: draw 0, its first session (Workbench, "
               "100 renders, cached in build/avatar_renders; the four sessions' Cycles renders take over an hour on "
               "this shared machine: `bench/avatar_sessions.py --seed 0` by hand)"),
+    Benchmark("avatar_sessions_geometry", "avatar_sessions.py", ("--seed", "0", "--sessions", "1", "--geometry-only"),
+              repeats=1, one_core=False, timeout=3600,
+              note="as avatar_sessions, calibrated on the geometry alone (`calibrate --geometry-only`)"),
     Benchmark("real_blender", "real_blender.py", repeats=1, one_core=False,
               note="figures of the last real-Blender scenario run (build/real_blender/report.json)"),
     Benchmark("test_run", "test_run.py", repeats=1, one_core=False,
