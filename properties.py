@@ -29,6 +29,16 @@ def landmark_crop_shifts(context=None) -> tuple[float, ...]:
     return CROP_SHIFTS if prefs is None or prefs.precise_landmarks else (0.0,)
 
 
+#: "Fast Expression Network" on: the network reads one tracked frame in this many (``ExpressionAnalyzer``)
+FAST_NETWORK_EVERY = 2
+
+
+def network_every(context=None) -> int:
+    """Frames per expression-network reading from the preferences: 1 (the default) or FAST_NETWORK_EVERY."""
+    prefs = preferences(context)
+    return FAST_NETWORK_EVERY if prefs is not None and prefs.fast_network else 1
+
+
 def preferences(context=None):
     """The extension's AddonPreferences, or None when it is not registered as an add-on (tests, CLI)."""
     context = context or bpy.context
@@ -54,6 +64,10 @@ class AvatarPreferences(bpy.types.AddonPreferences):
                                     description="Track every frame on two face crops and average them: steadier "
                                                 "points and better recognition for ~3 ms more a frame. A "
                                                 "calibration keeps the setting it was recorded with")
+    fast_network: BoolProperty(name="Fast Expression Network", default=False,
+                               description="Live mode and bake run the expression network on every other frame "
+                                           "and reuse its reading between: ~2 ms a frame less on one core; with "
+                                           "Precise Landmarks off, over 100 frames/s (photos always read it)")
 
     def draw(self, context):
         from .panels.status import model_status
@@ -65,6 +79,7 @@ class AvatarPreferences(bpy.types.AddonPreferences):
         layout.prop(self, "camera_backend")
         layout.prop(self, "default_smoothing")
         layout.prop(self, "precise_landmarks")
+        layout.prop(self, "fast_network")
 
 
 

@@ -81,6 +81,9 @@ class Table:
             ("... one FaceMesh crop a frame (*Precise Landmarks* off, `--one-crop`): uncalibrated / calibrated",
              ("speed",), lambda: f"{runs(f('speed', 'uncalibrated_one_crop_ms'))} / "
                                  f"{runs(f('speed', 'calibrated_one_crop_ms'))} ms median"),
+            ("... one crop and the network on every other frame (*Fast Expression Network* on, `--one-crop "
+             "--network-every 2`), uncalibrated; per frame as the mean of each pair", ("speed",),
+             lambda: f"{timing(f('speed', 'uncalibrated_fast_ms'))} ({fps(f('speed', 'uncalibrated_fast_ms'))})"),
             ("person-independent expression, 197 in-the-wild photos of ~190 people (the network; FACS rules)",
              ("photos",), lambda: f"balanced accuracy {runs(f('photos', 'network_muxspace'), digits=3)} "
                                   f"(rules: {runs(f('photos', 'rules_muxspace'), digits=3)})"),

@@ -104,6 +104,20 @@ def detect_video(video, tracker, appearance):
     return np.array(marks), np.array(found), np.array(net), None
 
 
+def fast_labels(video):
+    """Raw per-frame labels of ``video`` by the analyzer set for speed: one crop, the network on every other
+    frame (``analyze --one-crop --network-every 2``); None where no face."""
+    from common import SHARED
+    from emotional_avatar.capture import VideoSource
+    from emotional_avatar.expression.analyzer import ExpressionAnalyzer
+    from emotional_avatar.landmarks import FaceTracker
+    from emotional_avatar.landmarks.tracker import ONE_CROP
+
+    analyzer = ExpressionAnalyzer(tracker=FaceTracker(crop_shifts=ONE_CROP), network_every=2)
+    return np.array([analyzer.analyze(frame.rgb, index=i).raw_label
+                     for i, frame in enumerate(VideoSource(SHARED / "video" / video))], dtype=object)
+
+
 def calibrated(marks, labels, net, split, reference, classes, title):
     """(report, held-out) balanced accuracies of one split, calibrated as ``calibrate`` does (``net`` None:
     the geometry alone); the report and the held-out confusion are printed under ``title``."""
@@ -167,6 +181,13 @@ def main():
                       f"person-independent network (nothing fitted) on every labelled frame of {video}, raw per "
                       f"frame, {read}; transitions and frames without a face left out")
         rows.append((video, "person-independent network", float("nan"), pi))
+        if not args.stills:                   # photos always read the network
+            fast = np.array(["none" if label is None else label for label in fast_labels(video)])  # none: no face
+            quick = report(f"person-independent, one crop, network every 2nd frame, raw per frame [{video}]",
+                           labels[valid], fast[valid], classes)
+            figures.value(f"{short}_fast_raw", quick, "balanced accuracy",
+                          f"as {short}_network_raw, by the analyzer set for speed: one FaceMesh crop, the network on "
+                          "every other frame (analyze --one-crop --network-every 2), its raw labels")
         reference = marks[REFERENCE[video]] if video in REFERENCE else None
         protocol = f"per user on {video} (one person), {read}"
         for network in (True, False):

@@ -39,6 +39,14 @@ def timed(fn, frames, repeats=None) -> np.ndarray:
     return np.array(times) * 1000
 
 
+def timed_pairs(fn, frames, repeats=None) -> np.ndarray:
+    """Per-frame wall time in ms over pairs of consecutive frames (each sample: the pair's time / 2), for a
+    path that does its heavy part on every other frame (``network_every=2``): a per-frame median would land
+    on one of the two kinds of frame, a pair's mean is what a sequence costs a frame."""
+    ms = timed(fn, frames, repeats)
+    return ms[: len(ms) // 2 * 2].reshape(-1, 2).mean(axis=1)
+
+
 def show(name, ms, key=None, what=None):
     """Print a line; with ``key``, hand the samples to run_all (bench/figures.py)."""
     if key:
@@ -85,6 +93,11 @@ def main():
     one.analyze(frames[0])
     show("uncalibrated, one crop (--one-crop)", timed(one.analyze, frames), "uncalibrated_one_crop_ms",
          "as uncalibrated_ms with one FaceMesh crop a frame (Precise Landmarks off, --one-crop)")
+    fast = ExpressionAnalyzer(tracker=FaceTracker(crop_shifts=ONE_CROP), network_every=2)
+    fast.analyze(frames[0])
+    show("uncalibrated, one crop, network every 2nd frame", timed_pairs(fast.analyze, frames), "uncalibrated_fast_ms",
+         "as uncalibrated_one_crop_ms, the network on every other frame (--one-crop --network-every 2; Precise "
+         "Landmarks off, Fast Expression Network on); per frame as the mean of each pair of frames")
     rules = ExpressionAnalyzer(tracker=FaceTracker(), classifier=PrototypeClassifier())
     show("tracking + features + rules + filter (no network)", timed(rules.analyze, frames))
     smooth = ExpressionAnalyzer(tracker=FaceTracker(), smoothing=OneEuroFilter())
@@ -113,6 +126,10 @@ def main():
     show("calibrated (default): ... + network + SVC + filter", timed(user.analyze, frames),
          "calibrated_with_network_ms", "as calibrated_ms, the SVC also reading the network (the default since "
          "2026-12-21)")
+    user_fast = ExpressionAnalyzer(tracker=FaceTracker(), classifier=user.classifier, network_every=2)
+    show("calibrated (default), network every 2nd frame", timed_pairs(user_fast.analyze, frames),
+         "calibrated_fast_network_ms", "as calibrated_with_network_ms, the network on every other frame (Fast "
+         "Expression Network on); per frame as the mean of each pair of frames")
 
 
 if __name__ == "__main__":

@@ -18,7 +18,7 @@ import time
 import bpy
 from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 
-from ..properties import landmark_crop_shifts
+from ..properties import landmark_crop_shifts, network_every
 from . import running
 from .base import AvatarOperator, add_app_handlers, end_orphaned_modal_handlers, remove_app_handlers, SetUpAvatarPoll, WhileRunningPoll
 
@@ -205,13 +205,14 @@ class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
         if not self.filepath:
             raise InvalidInputError("no video to bake: choose one in the Bake panel or pass filepath")
         classifier = load(bpy.path.abspath(self.calibration)) if self.calibration else None
-        crop_shifts = landmark_crop_shifts()
+        crop_shifts, every = landmark_crop_shifts(), network_every()
         adapt = self.adapt_neutral and classifier is not None     # it adapts a calibration's neutral
 
         def make_analyzer():               # loads the models: on the worker in the modal path
             from ..emotional_avatar.expression.analyzer import ExpressionAnalyzer
 
-            return ExpressionAnalyzer(classifier=classifier, crop_shifts=crop_shifts, adapt_neutral=adapt)
+            return ExpressionAnalyzer(classifier=classifier, crop_shifts=crop_shifts, adapt_neutral=adapt,
+                                      network_every=every)
         settings = DriveSettings(gain=self.gain, mirror_mix=self.mirror_mix, smoothing=self.smoothing,
                                  head_rotation=self.head_rotation)
         return open_source(bpy.path.abspath(self.filepath)), make_analyzer, settings

@@ -7,7 +7,7 @@ from pathlib import Path
 import bpy
 
 from ..emotional_avatar.errors import AvatarError, InvalidInputError
-from ..properties import landmark_crop_shifts
+from ..properties import landmark_crop_shifts, network_every
 from .rig import RIG_PROP
 
 
@@ -67,7 +67,8 @@ def bake_onto(obj: bpy.types.Object, video: Path, calibration: Path | None = Non
     if match_rate:
         _match_frame_rate(bpy.context.scene, getattr(source, "fps", None))
     analyzer = ExpressionAnalyzer(classifier=classifier, crop_shifts=landmark_crop_shifts(),
-                                  adapt_neutral=adapt_neutral and classifier is not None)
+                                  adapt_neutral=adapt_neutral and classifier is not None,
+                                  network_every=network_every())
     report = bake_video(obj, source, analyzer, settings, frame_start, progress=progress)
     log(f"baked {report.frames} frames ({report.faces} with a face) onto '{obj.name}' at {report.fps:.0f} frames/s")
     if analyzer.adapt_neutral:

@@ -17,7 +17,7 @@ from collections import deque
 
 import bpy
 
-from ..properties import landmark_crop_shifts
+from ..properties import landmark_crop_shifts, network_every
 from . import running
 from .base import AvatarOperator, add_app_handlers, end_orphaned_modal_handlers, remove_app_handlers, WhileRunningPoll
 
@@ -103,6 +103,7 @@ def analyzer_factory(settings):
     use_filter = settings.landmark_filter
     adapt = adapts_neutral(settings)
     crop_shifts = landmark_crop_shifts()          # read here: bpy only on the main thread
+    every = network_every()
 
     def make():
         from ..emotional_avatar.expression.analyzer import ExpressionAnalyzer
@@ -111,7 +112,7 @@ def analyzer_factory(settings):
 
         classifier = load(path) if path else None
         return ExpressionAnalyzer(classifier=classifier, smoothing=OneEuroFilter() if use_filter else None,
-                                  crop_shifts=crop_shifts, adapt_neutral=adapt)
+                                  crop_shifts=crop_shifts, adapt_neutral=adapt, network_every=every)
     return make
 
 

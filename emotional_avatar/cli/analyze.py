@@ -35,6 +35,9 @@ def add_arguments(parser):
     parser.add_argument("--one-crop", action="store_true",
                         help="one FaceMesh pass a frame instead of two (~3 ms faster, a little shakier); a "
                         "calibration is always tracked as it was recorded")
+    parser.add_argument("--network-every", type=int, default=1, metavar="N",
+                        help="videos and cameras: run the expression network on one frame in N and reuse its "
+                        "reading between (default 1: every frame; 2 saves ~2 ms a frame; photos always run it)")
     parser.add_argument("--adapt-neutral", action="store_true",
                         help="videos and cameras: re-estimate the neutral slowly from frames recognised as neutral "
                         "(a calibration from another session, light or day)")
@@ -87,6 +90,7 @@ def check(args) -> None:
     integer(args.max_frames, "--max-frames", 0)
     integer(args.sheet_frames, "--sheet-frames", 1, 10_000)
     integer(args.neutral_frames, "--neutral-frames", 1, 10_000)
+    integer(getattr(args, "network_every", 1), "--network-every", 1, 1000)
     number(args.min_cutoff, "--min-cutoff", 0.0, low_open=True)
     number(args.beta, "--beta", 0.0)
     check_outputs({"--out": args.out, "--contact-sheet": args.contact_sheet},
@@ -128,7 +132,8 @@ def run(args) -> int:
     smoothing = OneEuroFilter(args.min_cutoff, args.beta) if args.smooth and mode != "stills" else None
     analyzer = ExpressionAnalyzer(classifier=classifier, smoothing=smoothing, neutral_frames=args.neutral_frames,
                                   crop_shifts=ONE_CROP if args.one_crop else None, stills=mode == "stills",
-                                  adapt_neutral=getattr(args, "adapt_neutral", False))
+                                  adapt_neutral=getattr(args, "adapt_neutral", False),
+                                  network_every=getattr(args, "network_every", 1))
     live = isinstance(source, CameraSource)
     if live:
         # live: analyse the newest frame, never a backlog, and free the camera however this ends
@@ -162,10 +167,11 @@ def run(args) -> int:
         release()
     kind = ("user_svc" if args.calibration else "prototype_rules" if args.rules else "expression_network")
     # mode: 'stills' = each photo analysed on its own ('label' is the photo's own, 'filtered' its raw
-    # probabilities); 'video' / 'camera' = tracked, and 'label' / 'filtered' come from the temporal filter
+    # probabilities); 'video' / 'camera' = tracked, and 'label' / 'filtered' come from the temporal filter;
+    # network_every: frames per expression-network reading (photos: every one)
     doc = {"schema": 1, "kind": "emotional_avatar.analysis", "source": " ".join(str(v) for v in videos),
-           "mode": mode, "classifier": kind, "classes": list(CLASSES),
-           "feature_names": list(FEATURE_NAMES), "frames": frames}
+           "mode": mode, "network_every": 1 if mode == "stills" else analyzer.network_every,
+           "classifier": kind, "classes": list(CLASSES), "feature_names": list(FEATURE_NAMES), "frames": frames}
     inputs = (*videos, args.calibration)
     with atomic_write(args.out, inputs=inputs, what="--out") as f:
         json.dump(doc, f)

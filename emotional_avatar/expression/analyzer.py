@@ -74,13 +74,18 @@ class ExpressionAnalyzer:
         label of one photo leak into the next (issue 19: balanced 0.30 filtered against 0.51 raw).
     adapt_neutral : videos and cameras: re-estimate the neutral slowly from frames the classifier calls
         neutral (``neutral_adaptation.NeutralAdaptation``), for a calibration used in another session.
+    network_every : videos and cameras: run the expression network on one frame in this many and reuse
+        its reading in between (1, the default: every frame). The network is about a third of a tracked
+        frame's cost; an expression outlasts a frame, and the label is filtered over several anyway. Stills
+        always run it. A frame after a lost face runs it afresh.
     """
 
     def __init__(self, tracker: FaceTracker | None = None, classifier=None, neutral: Neutral | None = None,
                  smoothing: OneEuroFilter | None = None, temporal: ExpressionFilter | None = None,
                  neutral_frames: int = 1, appearance: AppearanceModel | None = None,
                  visibility: VisibilityEstimator | None | bool = None,
-                 crop_shifts: tuple[float, ...] | None = None, stills: bool = False, adapt_neutral: bool = False):
+                 crop_shifts: tuple[float, ...] | None = None, stills: bool = False, adapt_neutral: bool = False,
+                 network_every: int = 1):
         crop_shifts = getattr(classifier, "crop_shifts", None) or crop_shifts or CROP_SHIFTS
         self.tracker = tracker or FaceTracker(crop_shifts=crop_shifts)
         self.classifier = classifier if classifier is not None else NetworkClassifier()
@@ -95,6 +100,11 @@ class ExpressionAnalyzer:
         self.stills = bool(stills)
         self.adapt_neutral = bool(adapt_neutral) and not self.stills
         self.adaptation = None           # made when the neutral is known
+        if int(network_every) != network_every or network_every < 1:
+            raise ValueError(f"network_every must be a whole number of frames >= 1, got {network_every}")
+        self.network_every = int(network_every)
+        self._reading: np.ndarray | None = None      # the last network reading and how many frames it has served
+        self._reading_age = 0
         self._neutral_samples: list[np.ndarray] = []
 
     @property
@@ -133,6 +143,7 @@ class ExpressionAnalyzer:
         """Analyse one RGB frame (h, w, 3) uint8 taken at ``time`` seconds."""
         landmarks, seen = self._landmarks(rgb, time)
         if landmarks is None or not self._ensure_neutral(landmarks):
+            self._reading = None         # a face found again gets a fresh network reading
             filtered = (np.full(len(CLASSES), 1.0 / len(CLASSES)) if self.stills
                         else self.temporal.update(None)[0])
             # no label without a face (or before the neutral is known): say so rather than repeat the last one
@@ -140,9 +151,7 @@ class ExpressionAnalyzer:
                                  filtered, None, visibility=seen, adapted=self._adapted())
         values, fit = features(landmarks, self.neutral)
         rotation = head_rotation(fit)
-        appearance = None
-        if self.appearance is not None:
-            appearance = self.appearance.read(rgb, landmarks).net_probabilities
+        appearance = None if self.appearance is None else self._network(rgb, landmarks)
         euler = to_euler_degrees(rotation)
         probabilities = self._classify(values, appearance, euler)
         if self.adapt_neutral:
@@ -154,6 +163,15 @@ class ExpressionAnalyzer:
         return FrameAnalysis(time, index, True, landmarks, values, to_quaternion(rotation), euler, probabilities,
                              CLASSES[int(probabilities.argmax())], filtered, CLASSES[label], appearance, seen,
                              self._adapted())
+
+    def _network(self, rgb: np.ndarray, landmarks: np.ndarray) -> np.ndarray:
+        """The network's (7,) reading of this face: fresh, or the last one while it is younger than
+        ``network_every`` frames (sequences only)."""
+        if self.stills or self._reading is None or self._reading_age + 1 >= self.network_every:
+            self._reading, self._reading_age = self.appearance.read(rgb, landmarks).net_probabilities, 0
+        else:
+            self._reading_age += 1
+        return self._reading
 
     def _adapted(self) -> int | None:
         """Frames that have moved the running neutral so far (None: no adaptation)."""
