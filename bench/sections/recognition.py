@@ -27,6 +27,8 @@ DRAWS = 25
 SPLITS = ("blocks", "halves", *(f"small_{k}" for k in range(DRAWS)))
 #: issue 19's bound for per-user recognition on posed video
 BOUND = 0.95
+#: recognition_sessions' moved cameras (figure keys)
+CAMERAS = ("camera_up", "camera_down", "camera_left", "camera_right")
 #: a calibration's report "matches" a held-out test within this (issue 19's criterion)
 MATCH = 0.05
 
@@ -116,7 +118,14 @@ def _rows(results: dict) -> list[tuple[str, callable, tuple]]:
             text = f"{other} on both videos (same light {same})"
         else:
             text = "; ".join(f"{v} {o} (same light {s})" for v, (o, s) in texts.items())
-        return text + f"; frames that adapted the neutral, relit: {adapted} (its calibration has no neutral class)"
+        cameras = {(v, c): pair(v, c) for v in VIDEO_NAMES for c in CAMERAS}
+        if len(set(cameras.values())) == 1:
+            moved = (f"a camera turned 15 deg up or down, 20 deg to either side: {next(iter(cameras.values()))} in "
+                     "all four on both videos")
+        else:
+            moved = "moved cameras: " + ", ".join(f"{v} {c.replace('_', ' ')} {t}" for (v, c), t in cameras.items())
+        return (text + f"; {moved}; frames that adapted the neutral, relit: {adapted} (its calibration has no "
+                "neutral class)")
 
     return [
         ("person-independent, the shipped network on 197 in-the-wild photos of ~190 people, stills mode (nothing "
@@ -144,8 +153,8 @@ def _rows(results: dict) -> list[tuple[str, callable, tuple]]:
          "`calibrate` reads a folder), the same splits: report / held-out",
          lambda: f"smile {_per_user(r, STILLS, 'smile_neutral')}; sad_to_happy {_per_user(r, STILLS, 'sad_to_happy')}",
          (STILLS,)),
-        ("cross-session stand-in (the videos relit: darker, warm, side light), calibrated as recorded, odd blocks, "
-         "adaptation off / on", sessions, (SESSIONS,)),
+        ("cross-session stand-in (the videos relit: darker, warm, side light; or seen by a moved camera), calibrated "
+         "as by default on the recording, odd blocks, adaptation off / on", sessions, (SESSIONS,)),
     ]
 
 
