@@ -52,11 +52,14 @@ def _match_frame_rate(scene: bpy.types.Scene, fps: float | None) -> None:
 
 
 def bake_onto(obj: bpy.types.Object, video: Path, calibration: Path | None = None, settings=None,
-              frame_start: int = 1, match_rate: bool = True, log=print, progress=None, adapt_neutral: bool = False):
+              frame_start: int = 1, match_rate: bool = True, log=print, progress=None, adapt_neutral: bool = False,
+              crop_shifts: tuple[float, ...] | None = None, network_frames: int | None = None):
     """Bake ``video`` onto a set-up ``obj`` in the current file; returns the BakeReport.
 
     ``progress(done, total)`` follows the analysed frames; ``adapt_neutral`` (with a calibration) re-estimates
-    the calibration's neutral slowly from frames it calls neutral."""
+    the calibration's neutral slowly from frames it calls neutral. ``crop_shifts`` (the tracker's crops) and
+    ``network_frames`` (frames per network reading, ``ExpressionAnalyzer(network_every=...)``): None = as the
+    preferences say (*Precise Landmarks*, *Fast Expression Network*)."""
     from ..emotional_avatar.capture import open_source
     from ..emotional_avatar.expression.analyzer import ExpressionAnalyzer
     from ..emotional_avatar.expression.persist import load
@@ -66,9 +69,10 @@ def bake_onto(obj: bpy.types.Object, video: Path, calibration: Path | None = Non
     source = open_source(str(video))
     if match_rate:
         _match_frame_rate(bpy.context.scene, getattr(source, "fps", None))
-    analyzer = ExpressionAnalyzer(classifier=classifier, crop_shifts=landmark_crop_shifts(),
+    analyzer = ExpressionAnalyzer(classifier=classifier,
+                                  crop_shifts=landmark_crop_shifts() if crop_shifts is None else crop_shifts,
                                   adapt_neutral=adapt_neutral and classifier is not None,
-                                  network_every=network_every())
+                                  network_every=network_every() if network_frames is None else network_frames)
     report = bake_video(obj, source, analyzer, settings, frame_start, progress=progress)
     log(f"baked {report.frames} frames ({report.faces} with a face) onto '{obj.name}' at {report.fps:.0f} frames/s")
     if analyzer.adapt_neutral:
@@ -106,11 +110,12 @@ def apply_default_templates(head: bpy.types.Object) -> None:
 def run_bake(video: Path, out: Path, blend: Path | None = None, object_name: str | None = None,
              calibration: Path | None = None, settings=None, frame_start: int = 1,
              accessories: bool = True, templates: bool = True, preview: Path | None = None, log=print,
-             progress=None, adapt_neutral: bool = False):
+             progress=None, adapt_neutral: bool = False, crop_shifts: tuple[float, ...] | None = None,
+             network_frames: int | None = None):
     """Bake ``video`` onto an avatar (from ``blend``, or the default one with its accessories and
     templates) and save ``out``; optionally render a contact sheet of baked frames to ``preview``.
-    ``progress(label, done, total)``, if given, follows the analysis and the contact sheet; ``adapt_neutral``
-    as ``bake_onto``. Returns the BakeReport."""
+    ``progress(label, done, total)``, if given, follows the analysis and the contact sheet; ``adapt_neutral``,
+    ``crop_shifts`` and ``network_frames`` as ``bake_onto``. Returns the BakeReport."""
     progress = progress or (lambda label, done, total: None)
     from ..emotional_avatar.capture import open_source
     from ..emotional_avatar.expression.persist import load
@@ -131,7 +136,8 @@ def run_bake(video: Path, out: Path, blend: Path | None = None, object_name: str
         if templates:
             apply_default_templates(obj)
     report = bake_onto(obj, video, calibration, settings, frame_start, match_rate=blend is None, log=log,
-                       progress=lambda done, total: progress("baking", done, total), adapt_neutral=adapt_neutral)
+                       progress=lambda done, total: progress("baking", done, total), adapt_neutral=adapt_neutral,
+                       crop_shifts=crop_shifts, network_frames=network_frames)
     out = Path(out).resolve()
     backup = save_blend(out, inputs)
     log(f"saved {out}" + (f" (the previous file kept as {backup.name})" if backup else ""))

@@ -36,6 +36,13 @@ def add_arguments(parser):
                         "a key on every frame)")
     parser.add_argument("--render-preview", type=Path, help="also render a contact sheet of baked frames (PNG)")
     parser.add_argument("--frame-start", type=int, default=1)
+    parser.add_argument("--one-crop", action="store_true",
+                        help="track with one FaceMesh pass a frame (~4 ms faster, a little shakier; default: as "
+                        "the preferences say; a calibration keeps the setting it was recorded with)")
+    parser.add_argument("--network-every", type=int, metavar="N",
+                        help="run the expression network on one frame in N and reuse its reading between (default: "
+                        "as the preferences say, every frame without them; with --one-crop and 2, over 100 "
+                        "frames/s of analysis on one core)")
     add_output_options(parser, str(default_log("bake")))
 
 
@@ -50,6 +57,7 @@ def run(args) -> int:
     number(args.smoothing, "--smoothing", 0.0, 1.0, high_open=True)
     number(args.key_tolerance, "--key-tolerance", 0.0)
     integer(args.frame_start, "--frame-start", -MAX_FRAME, MAX_FRAME)
+    integer(args.network_every, "--network-every", 1, 1000)
     if args.adapt_neutral and not args.calibration:
         raise InvalidInputError("--adapt-neutral adapts a calibration's neutral: give --calibration too")
     if args.out.suffix != ".blend":
@@ -64,7 +72,8 @@ def run(args) -> int:
         jobs.run_bake(args.video, args.out, blend, args.object, args.calibration, settings, args.frame_start,
                       accessories=not args.no_accessories, templates=not args.no_templates,
                       preview=args.render_preview, log=console.line, progress=console.progress,
-                      adapt_neutral=args.adapt_neutral)
+                      adapt_neutral=args.adapt_neutral, crop_shifts=(0.0,) if args.one_crop else None,
+                      network_frames=args.network_every)
         console.line("wrote:")
         console.files(p for p in (args.out, args.render_preview) if p is not None)
     return 0

@@ -60,6 +60,7 @@ def test_bake_and_record_refuse_bad_input_in_one_line(tmp_path):
         ("bake", "--video", str(video), "--out", str(tmp_path / "o.txt")),
         ("bake", "--video", str(broken), "--out", str(tmp_path / "o.blend")),
         ("bake", "--video", str(video), "--blend", str(tmp_path / "none.blend"), "--out", str(tmp_path / "o.blend")),
+        ("bake", "--video", str(video), "--network-every", "0", "--out", str(tmp_path / "o.blend")),
         ("record", "--expression", "happy", "--video", str(broken), "--out", str(tmp_path / "s.json")),
     ]
     for args in cases:
