@@ -461,7 +461,10 @@ def step_calibrate():
         "panel_open": (yield from panel_is_open("Calibration")),
         "started": started, "seconds": time.perf_counter() - t0, "stages": stages,
         "accuracy": s.calibration_accuracy, "report": json.loads(s.calibration_report or "{}"),
-        "file": s.calibration_path, "file_exists": Path(s.calibration_path).is_file(), "threads_after": our_threads()}
+        "file": s.calibration_path, "file_exists": Path(s.calibration_path).is_file(), "threads_after": our_threads(),
+        "with_network": s.calibration_network,
+        "trained_on_network": Path(s.calibration_path).is_file()
+        and "appearance" in json.loads(Path(s.calibration_path).read_text())}
     s.calibration_path = ""          # the bakes below use the person-independent network
 
 

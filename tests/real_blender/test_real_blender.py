@@ -128,6 +128,8 @@ def test_the_calibration_wizard_learns_the_sample_video(session):
     assert calibration["report"]["classes"] == ["neutral", "happy"]
     assert calibration["accuracy"] >= 0.9, calibration["report"]
     assert calibration["threads_after"] == []
+    # the panel's default: the expression network is trained on too, from the zip's own model files
+    assert calibration["with_network"] and calibration["trained_on_network"]
 
 
 def test_modal_bake_keys_every_frame_and_a_cancelled_one_writes_nothing(session):
