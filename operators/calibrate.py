@@ -160,6 +160,10 @@ class AVATAR_OT_calibrate(AvatarOperator):
         if event.type != 'TIMER':
             return {'PASS_THROUGH'}
         stage = calibration_tick(run, context.scene)
+        # every tick, the last one included: the panel must show the report (or the error) the moment the
+        # run ends, not when the pointer next moves over it
+        for area in context.screen.areas if context.screen else ():
+            area.tag_redraw()
         if stage == "done" and not run.wizard.alive:
             stop_calibration()
             report = run.wizard.report
@@ -172,8 +176,6 @@ class AVATAR_OT_calibrate(AvatarOperator):
             stop_calibration()
             self.report({'ERROR'}, f"Calibration failed: {run.wizard.status.message}")
             return {'CANCELLED'}
-        for area in context.screen.areas if context.screen else ():
-            area.tag_redraw()
         return {'PASS_THROUGH'}
 
     def cancel(self, context):

@@ -455,7 +455,8 @@ def step_calibrate():
         if not shot and s.calibration_stage in ("countdown", "recording", "training"):
             screenshot("05_calibrating")
             shot = True
-    yield 0.5
+    sidebar()[2].tag_redraw()
+    yield 1.0                          # the panel grows to hold the report: let its slide finish
     screenshot("06_calibrated")
     report["steps"]["calibrate"] = {
         "panel_open": (yield from panel_is_open("Calibration")),
