@@ -92,9 +92,13 @@ def main():
         clf = UserClassifier(neutral, X[train], labels[train], head_pose=pose[train], takes=takes,
                              appearance=net[train])
         face = np.nanmean(marks[found][:, :, :2].reshape(-1, 2), axis=0)
-        views = {"same light": lambda rgb: rgb, "another light": relit,
-                 **{name: moved_camera(*turn, face) for name, turn in CAMERAS.items()}}
-        for light_name, light in views.items():
+        # each view: (the frame as it sees it, how the figures describe it)
+        views = {"same light": (lambda rgb: rgb, "as recorded (the same light)"),
+                 "another light": (relit, "under another light (relit: darker, more contrast, warm, a side light)"),
+                 **{name: (moved_camera(axis, degrees, face), f"as a camera turned {name.split()[1]} sees them "
+                           f"({degrees:+g} deg about {axis}, the face kept in place)")
+                    for name, (axis, degrees) in CAMERAS.items()}}
+        for light_name, (light, seen_as) in views.items():
             for adapt in (False, True):
                 said, adapted = labels_of(video, clf, light, adapt)
                 name = f"{light_name}, neutral adaptation {'on' if adapt else 'off'}"
@@ -102,14 +106,8 @@ def main():
                                f"({adapted} frames adapted)", labels[test], said[test], classes)
                 key = f"{video.split('_640')[0]}_{light_name.replace(' ', '_')}"
                 what = (f"per user on {video}: calibrated (UserClassifier) on the even 12-frame blocks as recorded, "
-                        "tested on the odd blocks "
-                        + ("as recorded (the same light)" if light_name == "same light" else
-                           "under another light (relit: darker, more contrast, warm, a side light)"
-                           if light_name == "another light" else
-                           f"as a camera turned {light_name.split()[1]} sees them ({CAMERAS[light_name][1]:+g} deg "
-                           f"about {CAMERAS[light_name][0]}, the face kept in place)") +
-                        ", the product's ExpressionAnalyzer in sequence, raw per-frame label; neutral adaptation "
-                        + ("on" if adapt else "off"))
+                        f"tested on the odd blocks {seen_as}, the product's ExpressionAnalyzer in sequence, raw "
+                        f"per-frame label; neutral adaptation {'on' if adapt else 'off'}")
                 figures.value(f"{key}_adapt_{'on' if adapt else 'off'}", score, "balanced accuracy", what)
                 if adapt:
                     figures.value(f"{key}_adapted_frames", adapted, "frames",

@@ -48,6 +48,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     from ..animation.driver import DriveSettings
+    from ..landmarks.tracker import ONE_CROP
     from .blender_layer import import_blender_module
 
     if not args.video.exists():
@@ -72,7 +73,7 @@ def run(args) -> int:
         jobs.run_bake(args.video, args.out, blend, args.object, args.calibration, settings, args.frame_start,
                       accessories=not args.no_accessories, templates=not args.no_templates,
                       preview=args.render_preview, log=console.line, progress=console.progress,
-                      adapt_neutral=args.adapt_neutral, crop_shifts=(0.0,) if args.one_crop else None,
+                      adapt_neutral=args.adapt_neutral, crop_shifts=ONE_CROP if args.one_crop else None,
                       network_frames=args.network_every)
         console.line("wrote:")
         console.files(p for p in (args.out, args.render_preview) if p is not None)
