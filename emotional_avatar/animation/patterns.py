@@ -15,6 +15,13 @@ from .displacements import DisplacementSet, to_avatar
 KEY_PREFIX = "EA "
 DETAIL_KEYS = {"brow_narrow": "EA detail brow narrow", "mouth_open": "EA detail mouth open"}
 LIVE_KEY = "EA live"
+#: the eyes' channels. "left" is the avatar's own left (+x in the core's frame), as in ARKit's "eyeBlinkLeft".
+#: Blink keys live on the face: value 1 closes that eye's lids over the eyeball.
+BLINK_KEYS = {"left": "EA blink L", "right": "EA blink R"}
+#: Gaze keys live on the eyeball mesh: value 1 turns the eye GAZE_KEY_DEGREES towards the key's direction
+#: (left/right as above; up is the face's up). Opposite keys are never both above 0.
+GAZE_KEYS = {"left": "EA gaze left", "right": "EA gaze right", "up": "EA gaze up", "down": "EA gaze down"}
+GAZE_KEY_DEGREES = 30.0
 
 
 def expression_key(expression: str) -> str:
