@@ -98,6 +98,11 @@ class SceneSettings(bpy.types.PropertyGroup):
     landmark_filter: BoolProperty(name="Landmark Filter", default=True,
                                   description="One Euro filter on the landmarks (less jitter, a little lag)")
     head_rotation: BoolProperty(name="Head Rotation", default=True)
+    blink: BoolProperty(name="Blink", default=True,
+                        description="The avatar's eyelids follow yours: it blinks and squints when you do")
+    gaze: BoolProperty(name="Gaze", default=True,
+                       description="The avatar's eyes turn where yours look (relative to your neutral, when you "
+                                   "look at the screen)")
     adapt_neutral: BoolProperty(
         name="Adapt Neutral", default=False,
         description="For a calibration made in another session or light: live mode and bake re-estimate your "

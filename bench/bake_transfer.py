@@ -2,13 +2,13 @@
 
 Run with the project's bpy environment from the project root:
 
-    .venv/blender45/bin/python bench/bake_transfer.py [--frames 24] [--engine workbench] [--size 512]
+    .venv/blender45/bin/python bench/bake_transfer.py [--frames 24] [--engine cycles] [--size 512] [--no-head-turn]
         [--templates] [--out build/bake_transfer]
 
 For each sample video in ../shared/data/video: the product's bake path (``operators/jobs.py``: the default
-avatar with its default accessories, set up, ``bake_onto`` with the default settings but the head turn off,
-so the avatar faces the camera), then ``--frames`` frames spread over the clip. Each is judged twice by the
-project's person-independent network (``NetworkClassifier``: face-api.js's FaceExpressionNet, five classes):
+avatar with its default accessories, set up, ``bake_onto`` with the default settings (the head turn on
+unless ``--no-head-turn``; the camera faces the avatar's rest pose)), then ``--frames`` frames spread over the
+clip. Each is judged twice by the project's person-independent network (``NetworkClassifier``: face-api.js's FaceExpressionNet, five classes):
 on the person's video frame and on a frontal render of the baked avatar at that frame. Printed per video:
 how often the two classes agree, against the agreement of always answering the person's most common class,
 and the person's and the avatar's class per frame. Templates are off unless ``--templates`` (paint is for
@@ -94,9 +94,12 @@ def avatar_classes(obj, indices, frame_start, engine, size, out: Path, tracker, 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--frames", type=int, default=24)
-    parser.add_argument("--engine", default="workbench")
+    parser.add_argument("--engine", default="cycles")
     parser.add_argument("--size", type=int, default=512)
     parser.add_argument("--templates", action="store_true")
+    parser.add_argument("--no-head-turn", dest="head_turn", action="store_false",
+                        help="bake without the head turn (the render is frontal either way: the camera faces the "
+                             "avatar's rest pose)")
     parser.add_argument("--out", type=Path, default=ROOT / "build" / "bake_transfer")
     parser.add_argument("--shared", type=Path, default=ROOT.parent / "shared")
     args = parser.parse_args(argv)
@@ -123,7 +126,7 @@ def main(argv=None) -> int:
         obj = jobs.default_scene(accessories=True)
         if args.templates:
             jobs.apply_default_templates(obj)
-        jobs.bake_onto(obj, video, settings=DriveSettings(head_rotation=False), log=lambda *a: None)
+        jobs.bake_onto(obj, video, settings=DriveSettings(head_rotation=args.head_turn), log=lambda *a: None)
         people, person = person_classes(video, indices, tracker, net)
         renders, avatar = avatar_classes(obj, indices, 1, args.engine, args.size, out, tracker, net)
         judged = [(p, a) for p, a in zip(person, avatar) if p is not None]
@@ -137,7 +140,8 @@ def main(argv=None) -> int:
         print("  avatar: " + " ".join(CLASSES[c][:3] if c is not None else "---" for c in avatar))
         short = video.stem.removesuffix("_640x360")
         what = (f"{video.name} ({frames} frames), {args.frames} frames spread over it: the default bake (operators/"
-                "jobs.py: the default avatar and accessories, set up, default settings but the head turn off, "
+                "jobs.py: the default avatar and accessories, set up, default settings, the head turn "
+                f"{'on' if args.head_turn else 'off'}, "
                 f"templates {'on' if args.templates else 'off'}), the person's frame and a frontal {args.engine} "
                 f"render of the baked avatar at {args.size} px each judged by the project's network "
                 "(FaceExpressionNet, five classes)")
@@ -149,7 +153,8 @@ def main(argv=None) -> int:
         sheet = [np.hstack([cv2.resize(p, (int(p.shape[1] * 256 / p.shape[0]), 256)), cv2.resize(r, (256, 256))])
                  for p, r in zip(people, renders)][::max(1, args.frames // 6)]
         cv2.imwrite(str(out / "sheet.png"), np.vstack(sheet)[:, :, ::-1])
-    both = (f"both sample videos, {args.frames} frames each, the default bake with the head turn off, {args.engine} "
+    both = (f"both sample videos, {args.frames} frames each, the default bake with the head turn "
+            f"{'on' if args.head_turn else 'off'}, {args.engine} "
             f"{args.size} px, templates {'on' if args.templates else 'off'}; the network judges person and avatar")
     figures.value("all_agree", total_agree, "frames", f"frames whose two classes agree, {both}")
     figures.value("all_judged", total_n, "frames", f"frames with the person's face found, {both}")

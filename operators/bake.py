@@ -175,6 +175,8 @@ class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
     mirror_mix: FloatProperty(name="Mirror Mix", default=0.0, min=0.0, max=1.0)
     smoothing: FloatProperty(name="Smoothing", default=0.5, min=0.0, max=0.99)
     head_rotation: BoolProperty(name="Head Rotation", default=True)
+    blink: BoolProperty(name="Blink", default=True, description="Bake the eyelids' channels from the video")
+    gaze: BoolProperty(name="Gaze", default=True, description="Bake the eyes' gaze channels from the video")
     adapt_neutral: BoolProperty(name="Adapt Neutral", default=False,
                                 description="Re-estimate the calibration's neutral slowly from frames it calls "
                                             "neutral (a calibration from another session or light); ignored "
@@ -214,7 +216,7 @@ class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
             return ExpressionAnalyzer(classifier=classifier, crop_shifts=crop_shifts, adapt_neutral=adapt,
                                       network_every=every)
         settings = DriveSettings(gain=self.gain, mirror_mix=self.mirror_mix, smoothing=self.smoothing,
-                                 head_rotation=self.head_rotation)
+                                 head_rotation=self.head_rotation, blink=self.blink, gaze=self.gaze)
         return open_source(bpy.path.abspath(self.filepath)), make_analyzer, settings
 
     def run(self, context):

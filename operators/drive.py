@@ -11,7 +11,7 @@ from mathutils import Matrix, Quaternion, Vector
 
 from ..emotional_avatar.animation.defaults import expression_library
 from ..emotional_avatar.animation.driver import AvatarDriver, DriveSettings
-from ..emotional_avatar.animation.patterns import DETAIL_KEYS, LIVE_KEY, avatar_patterns
+from ..emotional_avatar.animation.patterns import BLINK_KEYS, DETAIL_KEYS, GAZE_KEYS, LIVE_KEY, avatar_patterns
 from ..emotional_avatar.errors import AvatarError
 from .meshes import polymesh_from_mesh
 from .rig import basis_for
@@ -23,7 +23,8 @@ def _driver_for(rig, mesh, settings, library) -> tuple[AvatarDriver, dict]:
     patterns = avatar_patterns(library or expression_library(), handles)
     detail_of_key = {key: name for name, key in DETAIL_KEYS.items()}
     details = {detail_of_key[k]: p for k, p in patterns.items() if k in detail_of_key}
-    return AvatarDriver(handles, details, settings), patterns
+    expressions = {k: p for k, p in patterns.items() if k not in detail_of_key}
+    return AvatarDriver(handles, details, settings, expressions), patterns
 
 
 def bake_driver(obj: bpy.types.Object, settings: DriveSettings | None = None) -> AvatarDriver:
@@ -77,6 +78,25 @@ class KeyValues:
         self.key_blocks.foreach_set("value", self.values)
 
 
+class EyeKeys:
+    """The gaze keys of the face's eyeballs: one writer per eyeball mesh (the default avatar's two eyes share
+    one). An avatar without gaze keys (its own eyes, or made before they existed) simply does not look around."""
+
+    def __init__(self, face: bpy.types.Object):
+        meshes = {c.data for c in face.children if c.type == 'MESH' and c.data.shape_keys is not None
+                  and all(name in c.data.shape_keys.key_blocks for name in GAZE_KEYS.values())}
+        self.meshes = sorted(meshes, key=lambda m: m.name)
+        self.writers = [KeyValues(m.shape_keys.key_blocks, GAZE_KEYS.values()) for m in self.meshes]
+
+    def write(self, values: dict) -> None:
+        for mesh, writer in zip(self.meshes, self.writers):
+            writer.write(values)
+            mesh.update_tag()
+
+    def reset(self) -> None:
+        self.write({name: 0.0 for name in GAZE_KEYS.values()})
+
+
 class LiveAvatar:
     """A set-up avatar ready for per-frame updates: basis, rest shape and rest transform cached.
 
@@ -94,7 +114,11 @@ class LiveAvatar:
         if missing:
             raise AvatarError(f"'{obj.name}' lacks the shape keys {missing}: run Avatar Set-up again")
         self.keys = {name: keys[name] for name in (*patterns, LIVE_KEY)}
-        self.values = KeyValues(keys, self.keys)
+        # the lids' keys are the face's own (not handle patterns: accessories do not carry them); an avatar
+        # made before they existed does not blink
+        self.blink_keys = {name: keys[name] for name in BLINK_KEYS.values() if name in keys}
+        self.values = KeyValues(keys, [*self.keys, *self.blink_keys])
+        self.eyes = EyeKeys(obj)
         self.rest = mesh.vertices.astype(np.float32)
         self._live = np.empty_like(self.rest)
         self.rest_matrix = obj.matrix_world.copy()
@@ -168,6 +192,7 @@ class LiveAvatar:
     def apply(self, frame) -> None:
         """Write one DriveFrame: key values, the live key's shape (``u = B u_H``), the head rotation."""
         self.values.write(frame.values)
+        self.eyes.write(frame.values)
         if frame.live_handles is not None:
             np.add(self.rest, self.basis.apply(frame.live_handles), out=self._live)
             self.keys[LIVE_KEY].points.foreach_set("co", self._live.ravel())
@@ -199,9 +224,10 @@ class LiveAvatar:
         self.obj.matrix_world = self.rest_matrix
         if self.control is not None:
             self.control.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
-        for keys in [self.keys] + [a.keys for a in self.accessories]:
+        for keys in [self.keys, self.blink_keys] + [a.keys for a in self.accessories]:
             for key in keys.values():
                 key.value = 0.0
+        self.eyes.reset()
         self.templates.set({name: 0.0 for name in self.keys})
 
 
@@ -348,6 +374,8 @@ def clear_baked_channels(obj: bpy.types.Object, avatar: LiveAvatar) -> None:
         remove_fcurves(shape_keys, _owned_paths(shape_keys))
         for key in [k for k in shape_keys.key_blocks if k.name.startswith(MIRROR_KEY_PREFIX)]:
             target.shape_key_remove(key)
+    for mesh in avatar.eyes.meshes:                  # the eyeballs' gaze curves (they carry no mirror keys)
+        remove_fcurves(mesh.shape_keys, _owned_paths(mesh.shape_keys))
     if _baked_by_us(obj):
         remove_fcurves(obj, [f for f in fcurves_of(obj) if f.data_path in ("location", "rotation_quaternion")])
     if avatar.control is not None and _baked_by_us(avatar.control):
@@ -411,9 +439,10 @@ def _write_bake(obj, avatar: LiveAvatar, frame_start: int, times, values, live, 
                 key.slider_min, key.slider_max = -10.0, 10.0
                 key.points.foreach_set("co", (rest + spread(mode.astype(np.float32))).ravel())
     tolerance = avatar.driver.settings.key_tolerance
-    for target, _, _ in targets:
+    for shape_keys in [target.data.shape_keys for target, _, _ in targets] + [m.shape_keys for m in avatar.eyes.meshes]:
         for name, channel in channels.items():
-            write_keys(target.data.shape_keys, f'key_blocks["{name}"].value', frames, channel, tolerance=tolerance)
+            if name in shape_keys.key_blocks:         # blink keys are the face's, gaze keys the eyeballs'
+                write_keys(shape_keys, f'key_blocks["{name}"].value', frames, channel, tolerance=tolerance)
     avatar.templates.write_keys(frames, channels)     # template mix factors, on the material's node tree
     if avatar.driver.settings.head_rotation:
         _write_head_keys(obj, avatar, frames, quats, tolerance)

@@ -166,7 +166,8 @@ def start_live(context, obj) -> LiveRun:
     running.refuse(running.LIVE)          # one webcam user, one writer of the keys (before the costly start)
     settings = _settings(context)
     drive = DriveSettings(gain=settings.gain, mirror_mix=settings.mirror_mix,
-                          smoothing=effective_smoothing(settings), head_rotation=settings.head_rotation)
+                          smoothing=effective_smoothing(settings), head_rotation=settings.head_rotation,
+                          blink=settings.blink, gaze=settings.gaze)
     avatar = LiveAvatar(obj, drive)
     session = LiveSession(source_factory(settings), analyzer_factory(settings), avatar.driver,
                           preview_interval=0.2 if settings.show_preview else 0.0)
@@ -191,7 +192,7 @@ def _update_drive_settings(driver, settings) -> None:
 
     now = driver.settings
     wanted = dict(gain=settings.gain, mirror_mix=settings.mirror_mix, smoothing=effective_smoothing(settings),
-                  head_rotation=settings.head_rotation)
+                  head_rotation=settings.head_rotation, blink=settings.blink, gaze=settings.gaze)
     if any(getattr(now, name) != value for name, value in wanted.items()):
         driver.settings = dataclasses.replace(now, **wanted)
 

@@ -36,6 +36,7 @@ class VIEW3D_PT_emotional_avatar_bake(SidebarPanel, bpy.types.Panel):
         op.frame_start = settings.bake_frame_start
         op.gain, op.mirror_mix = settings.gain, settings.mirror_mix
         op.smoothing, op.head_rotation = settings.smoothing, settings.head_rotation
+        op.blink, op.gaze = settings.blink, settings.gaze
         op.adapt_neutral = settings.adapt_neutral
         if settings.bake_message:
             layout.label(text=settings.bake_message, icon='INFO')

@@ -53,6 +53,9 @@ class VIEW3D_PT_emotional_avatar_live(SidebarPanel, bpy.types.Panel):
         col.prop(settings, "smoothing", slider=True)
         col.prop(settings, "landmark_filter")
         col.prop(settings, "head_rotation")
+        eyes = col.row(align=True)
+        eyes.prop(settings, "blink", toggle=True)
+        eyes.prop(settings, "gaze", toggle=True)
         adapt = col.row()
         # meaningful with a calibration only, and read when live mode or a bake starts
         adapt.enabled = bool(settings.calibration_path) and not settings.live_running

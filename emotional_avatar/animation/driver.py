@@ -4,8 +4,11 @@ Everything that can be is prepared in ``AvatarDriver.__init__`` and ``set_user_n
 array work on 100 handles. Two ways to animate, mixed by ``mirror_mix``:
 
 - emphasised (the paper): each emotion's shape key follows its smoothed probability times ``gain``,
-  plus the user's own detail (brow narrowing, mouth opening: the live handle motion projected on the
-  detail patterns, Section 5.2) weighted by ``detail_weights``;
+  plus the user's own detail (brow narrowing, mouth opening: Section 5.2) weighted by ``detail_weights``.
+  A detail is the part of the live handle motion that the expressions' own patterns do not explain (a
+  joint least-squares fit, so the lips parting in a grin count as the grin, not as a mouth opening), and
+  it is given only the room the recognised expression leaves it (``DETAIL_ROOM``): a grin's squint pulls
+  the brows down, but lowered brows on a smile read as anger;
 - mirror: the user's live handle motion (head pose removed, moved onto the avatar by the similarity
   between the user's neutral and the avatar's handles) drives the "EA live" key directly.
 """
@@ -24,6 +27,18 @@ from . import EXPRESSIONS
 from .patterns import DETAIL_KEYS, LIVE_KEY, expression_key
 
 
+#: How much of each user detail an expression leaves room for (neutral: all of it), after the FACS prototypes.
+#: Brow narrowing (AU4) belongs to anger and sadness and contradicts happiness and surprise (AU1+2 raise the
+#: brows). A jaw drop (AU26) belongs to surprise and a shout; a smile parts the lips (AU25) without dropping
+#: the jaw, and a laugh's jaw drop on the avatar's grin read as a shout; crying opens the mouth a little.
+DETAIL_ROOM: dict[str, dict[str, float]] = {
+    "happy": {"brow_narrow": 0.0, "mouth_open": 0.25},
+    "angry": {"brow_narrow": 1.0, "mouth_open": 1.0},
+    "surprised": {"brow_narrow": 0.0, "mouth_open": 1.0},
+    "sad": {"brow_narrow": 1.0, "mouth_open": 0.5},
+}
+
+
 @dataclass(frozen=True)
 class DriveSettings:
     """User-facing controls of the per-frame step.
@@ -37,6 +52,8 @@ class DriveSettings:
     smoothing: float = 0.5             # 0 = none, towards 1 = slower (exponential, per frame)
     detail_weights: dict[str, float] = field(default_factory=lambda: {"brow_narrow": 1.0, "mouth_open": 1.0})
     head_rotation: bool = True
+    blink: bool = True                 # the avatar's lids follow the user's ("EA blink L/R")
+    gaze: bool = True                  # the avatar's eyes turn where the user looks ("EA gaze ...")
     key_tolerance: float = 0.0         # bake: drop keys reproduced within this (0 = a key every frame)
 
 
@@ -55,12 +72,14 @@ class AvatarDriver:
     """Turns ``FrameAnalysis`` results into ``DriveFrame`` s for one avatar."""
 
     def __init__(self, avatar_handles: np.ndarray, detail_patterns: dict[str, np.ndarray],
-                 settings: DriveSettings | None = None):
+                 settings: DriveSettings | None = None, expression_patterns: dict[str, np.ndarray] | None = None):
+        """``detail_patterns``: detail name -> (100, 3) avatar-frame pattern; ``expression_patterns``: expression
+        name -> its peak pattern, which the details are fitted beside (None: the details alone)."""
         self.avatar_handles = np.asarray(avatar_handles, dtype=np.float64)
         self.settings = settings or DriveSettings()
-        # detail key name -> (pattern flattened, 1 / |pattern|^2): projection coefficients per frame
-        self._details = {DETAIL_KEYS[name]: (p.ravel(), 1.0 / max(float(p.ravel() @ p.ravel()), 1e-12), name)
-                         for name, p in detail_patterns.items()}
+        self._details, self._detail_rows = self._detail_fit(detail_patterns, expression_patterns or {})
+        self._room = np.array([[DETAIL_ROOM[e].get(name, 1.0) for name in self._details.values()]
+                               for e in EXPRESSIONS]).reshape(len(EXPRESSIONS), len(self._details))
         self._class_of = [CLASSES.index(e) for e in EXPRESSIONS]
         self._weights = np.zeros(len(EXPRESSIONS))
         # the first frame with a face takes its weights as they are: smoothing is against jitter, and fading
@@ -70,6 +89,17 @@ class AvatarDriver:
         self._neutral: np.ndarray | None = None
         self._to_avatar = np.eye(3)                 # linear part of user-neutral -> avatar similarity
         self._rotation_frame = np.eye(3)            # rotation part, for the head rotation
+
+    @staticmethod
+    def _detail_fit(details: dict[str, np.ndarray], expressions: dict[str, np.ndarray]):
+        """({detail key: detail name}, rows (d, 300)): row i times the flattened live motion is detail i's
+        coefficient in the least-squares fit of the motion by the detail and expression patterns together."""
+        keys = {DETAIL_KEYS[name]: name for name in details}
+        columns = [np.ravel(details[name]) for name in keys.values()]
+        columns += [np.ravel(p) for p in expressions.values()]
+        if not columns:
+            return keys, np.zeros((0, 3 * len(HANDLE_LANDMARKS)))
+        return keys, np.linalg.pinv(np.stack(columns, axis=1))[:len(keys)]
 
     # -- set-up, once per user neutral ----------------------------------------------------------
     def set_user_neutral(self, neutral_landmarks: np.ndarray) -> None:
@@ -81,6 +111,12 @@ class AvatarDriver:
         self._rotation_frame = fit.rotation
         self._weights[:] = 0.0
         self._fresh = True
+
+    def _room_now(self) -> np.ndarray:
+        """(d,) the room the current expression mix leaves each detail: neutral's share leaves it all."""
+        shares = np.clip(self._weights, 0.0, 1.0)
+        neutral = max(0.0, 1.0 - float(shares.sum()))
+        return neutral + shares @ self._room
 
     @property
     def has_neutral(self) -> bool:
@@ -113,10 +149,9 @@ class AvatarDriver:
             else:
                 live = ((aligned[HANDLE_LANDMARKS] - self._neutral[HANDLE_LANDMARKS]) @ self._to_avatar.T)
                 live = live.astype(np.float32)
-                flat = live.ravel()
-                for key, (pattern, inv_norm, name) in self._details.items():
-                    coefficient = float(np.clip(flat @ pattern * inv_norm, 0.0, 1.5))
-                    values[key] = emphasis * s.detail_weights.get(name, 0.0) * coefficient
+                coefficients = np.clip(self._detail_rows @ live.ravel(), 0.0, 1.5)
+                for (key, name), coefficient, room in zip(self._details.items(), coefficients, self._room_now()):
+                    values[key] = emphasis * s.detail_weights.get(name, 0.0) * float(room * coefficient)
                 self._last_details = {key: values[key] for key in self._details}
             if s.head_rotation:
                 head = fit.rotation.T                          # image frame, relative to the neutral

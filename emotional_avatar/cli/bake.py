@@ -29,6 +29,8 @@ def add_arguments(parser):
                         help="0 = emphasised expressions, 1 = mirror the user's own motion (default 0)")
     parser.add_argument("--smoothing", type=float, default=0.5, help="weight smoothing 0..0.99 (default 0.5)")
     parser.add_argument("--no-head-rotation", action="store_true", help="do not key the head's rotation")
+    parser.add_argument("--no-blink", action="store_true", help="do not key the eyelids (the avatar's eyes stay open)")
+    parser.add_argument("--no-gaze", action="store_true", help="do not key the gaze (the avatar's eyes look ahead)")
     parser.add_argument("--no-accessories", action="store_true", help="default avatar without accessories")
     parser.add_argument("--no-templates", action="store_true", help="default avatar without emotional templates")
     parser.add_argument("--key-tolerance", type=float, default=0.0,
@@ -67,7 +69,8 @@ def run(args) -> int:
     check_outputs({"--out": args.out, "--render-preview": args.render_preview},
                   inputs=(args.video, blend, args.calibration))
     settings = DriveSettings(gain=args.gain, mirror_mix=args.mirror_mix, smoothing=args.smoothing,
-                             head_rotation=not args.no_head_rotation, key_tolerance=args.key_tolerance)
+                             head_rotation=not args.no_head_rotation, key_tolerance=args.key_tolerance,
+                             blink=not args.no_blink, gaze=not args.no_gaze)
     with blender_console(args.verbose, args.log or default_log("bake")) as console:
         jobs = import_blender_module("operators.jobs")
         jobs.run_bake(args.video, args.out, blend, args.object, args.calibration, settings, args.frame_start,

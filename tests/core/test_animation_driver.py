@@ -180,3 +180,58 @@ def test_drive_settings_are_a_snapshot_the_worker_cannot_see_half_changed():
         settings.gain = 2.0
     newer = dataclasses.replace(settings, gain=2.0, mirror_mix=0.7)
     assert (settings.gain, settings.mirror_mix) == (1.0, 0.2) and (newer.gain, newer.mirror_mix) == (2.0, 0.7)
+
+
+def _avatar_patterns():
+    from emotional_avatar.animation.defaults import expression_library
+    from emotional_avatar.animation.patterns import DETAIL_KEYS, avatar_patterns
+
+    head = load_default_avatar().head
+    handles = head.vertices[np.array(read_document(DEFAULT_SETS_PATH)["provenance"]["handle_vertices"])]
+    patterns = avatar_patterns(expression_library(), handles)
+    name_of = {key: name for name, key in DETAIL_KEYS.items()}
+    details = {name_of[k]: p for k, p in patterns.items() if k in name_of}
+    expressions = {k: p for k, p in patterns.items() if k not in name_of}
+    return handles, details, expressions
+
+
+def test_details_are_what_the_expressions_do_not_explain():
+    """The detail fit reads each detail's own pattern as itself, and an expression's own motion as no detail
+    (projected on the details alone, anger's peak counted 1.6 brow narrowings on top of the angry key)."""
+    handles, details, expressions = _avatar_patterns()
+    keys, rows = AvatarDriver._detail_fit(details, expressions)
+    for i, name in enumerate(keys.values()):
+        assert rows @ details[name].ravel() == pytest.approx(np.eye(len(keys))[i], abs=1e-6)
+    for pattern in expressions.values():
+        assert np.abs(rows @ pattern.ravel()).max() < 1e-6
+    alone_keys, alone = AvatarDriver._detail_fit(details, {})
+    brows = list(alone_keys.values()).index("brow_narrow")
+    assert alone[brows] @ expressions["EA angry"].ravel() > 0.5
+
+
+def test_a_grin_stays_a_grin(smile_analyses):
+    """The man grins with his lips apart (frames ~25-50): the happy key carries it; the details add no
+    lowered brows (anger's cue) and little jaw drop. Before the re-balance: mouth open 0.20, brows 0.23."""
+    frames, neutral = smile_analyses
+    handles, details, expressions = _avatar_patterns()
+    driver = AvatarDriver(handles, details, DriveSettings(), expressions)
+    driver.set_user_neutral(neutral)
+    out = [driver.step(a).values for _, a in frames]
+    happy = np.array([v["EA happy"] for v in out])
+    grin = happy > 0.7
+    assert grin.sum() > 30
+    brows = np.array([v["EA detail brow narrow"] for v in out])
+    mouth = np.array([v["EA detail mouth open"] for v in out])
+    assert brows[grin].max() < 0.05
+    assert mouth[grin].mean() < 0.12
+
+
+def test_a_detail_keeps_its_room_on_a_neutral_face():
+    """With the face read as neutral the user's own motion passes whole: a mouth opening on a neutral face
+    becomes the mouth-open key (the room the expressions leave is 1 for neutral)."""
+    handles, details, expressions = _avatar_patterns()
+    driver = AvatarDriver(handles, details, DriveSettings(smoothing=0.0), expressions)
+    assert driver._room_now() == pytest.approx([1.0, 1.0])
+    driver._weights[:] = [1.0, 0.0, 0.0, 0.0]                   # happy
+    room = dict(zip(driver._details.values(), driver._room_now()))
+    assert room["brow_narrow"] == 0.0 and 0 < room["mouth_open"] < 0.5
