@@ -33,6 +33,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
 import figures  # noqa: E402
+from common import segment_labels  # noqa: E402
 
 VIDEOS = ("smile_neutral_640x360.mp4", "sad_to_happy_640x360.mp4")
 
@@ -138,6 +139,16 @@ def main(argv=None) -> int:
               f"= {agree / max(len(judged), 1):.2f} (always '{CLASSES[common]}': {base}/{len(judged)})")
         print("  person: " + " ".join(CLASSES[c][:3] if c is not None else "---" for c in person))
         print("  avatar: " + " ".join(CLASSES[c][:3] if c is not None else "---" for c in avatar))
+        labels, occluded = segment_labels(video.name)
+        truth = [labels[i] for i in indices]
+        print("  label:  " + " ".join(t[:3] if t != "transition" else "(tr" for t in truth)
+              + "  (bench/labels: a person's reading of the clip)")
+        seen = [(p, a) for (p, a), i in zip(zip(person, avatar), indices) if p is not None and not occluded[i]]
+        seen_agree = sum(p == a for p, a in seen)
+        labelled = [(t, a) for t, a in zip(truth, avatar) if t != "transition"]
+        label_agree = sum(a is not None and CLASSES[a] == t for t, a in labelled)
+        print(f"  with the face unoccluded (bench/labels): {seen_agree}/{len(seen)} agree; the avatar's class "
+              f"against the labels (transitions left out): {label_agree}/{len(labelled)}")
         short = video.stem.removesuffix("_640x360")
         what = (f"{video.name} ({frames} frames), {args.frames} frames spread over it: the default bake (operators/"
                 "jobs.py: the default avatar and accessories, set up, default settings, the head turn "
@@ -150,6 +161,10 @@ def main(argv=None) -> int:
         figures.value(f"{short}_majority", base, "frames", f"frames where always answering the person's commonest "
                       f"class ('{CLASSES[common]}') agrees, {what}")
         figures.value(f"{short}_video_frames", frames, "frames", f"frames in {video.name}")
+        figures.value(f"{short}_agree_unoccluded", seen_agree, "frames", f"of {len(seen)} frames whose person's face "
+                      f"is unoccluded (bench/labels), frames whose two classes agree, {what}")
+        figures.value(f"{short}_avatar_vs_labels", label_agree, "frames", f"of {len(labelled)} labelled frames "
+                      f"(transitions left out), frames where the avatar's class is the label's, {what}")
         sheet = [np.hstack([cv2.resize(p, (int(p.shape[1] * 256 / p.shape[0]), 256)), cv2.resize(r, (256, 256))])
                  for p, r in zip(people, renders)][::max(1, args.frames // 6)]
         cv2.imwrite(str(out / "sheet.png"), np.vstack(sheet)[:, :, ::-1])
