@@ -8,6 +8,12 @@ array work on 100 handles. Two ways to animate, mixed by ``mirror_mix``:
   detail patterns, Section 5.2) weighted by ``detail_weights``;
 - mirror: the user's live handle motion (head pose removed, moved onto the avatar by the similarity
   between the user's neutral and the avatar's handles) drives the "EA live" key directly.
+
+The eyes (``analysis.eyes``, relative to the user's neutral) drive the blink and gaze keys. The avatar
+copies the user as the head rotation does: the similarity from the user's image landmarks to the avatar's
+handles is a half turn about x (image x -> the avatar's +x, its own left; image y down -> the avatar's up),
+so the eye on the image's +x side (FaceMesh's "left", the user's own left in an unmirrored camera image)
+drives "EA blink L", and an iris moving towards the image's +x turns the avatar's eyes to their own left.
 """
 
 from __future__ import annotations
@@ -20,8 +26,14 @@ from ..expression import CLASSES
 from ..handles.layout import HANDLE_LANDMARKS
 from ..geometry.similarity import umeyama
 from ..landmarks.pose import align_to_neutral, to_quaternion
+from ..landmarks.smoothing import OneEuroFilter
 from . import EXPRESSIONS
-from .patterns import DETAIL_KEYS, LIVE_KEY, expression_key
+from .patterns import BLINK_KEYS, DETAIL_KEYS, GAZE_KEY_DEGREES, GAZE_KEYS, LIVE_KEY, expression_key
+
+#: ``EyeState`` eye index of each blink key: eye 1 (FaceMesh's left, 362/263) sits on the image's +x side
+BLINK_EYE = {"left": 1, "right": 0}
+#: without a face the gaze returns to straight ahead by this share per frame
+GAZE_RELAX = 0.3
 
 
 @dataclass(frozen=True)
@@ -38,6 +50,8 @@ class DriveSettings:
     detail_weights: dict[str, float] = field(default_factory=lambda: {"brow_narrow": 1.0, "mouth_open": 1.0})
     head_rotation: bool = True
     key_tolerance: float = 0.0         # bake: drop keys reproduced within this (0 = a key every frame)
+    blink: bool = True                 # the eyelids follow the user's (off: the blink keys stay 0)
+    gaze: bool = True                  # the eyes look where the user's look (off: the gaze keys stay 0)
 
 
 @dataclass(frozen=True)
@@ -70,6 +84,11 @@ class AvatarDriver:
         self._neutral: np.ndarray | None = None
         self._to_avatar = np.eye(3)                 # linear part of user-neutral -> avatar similarity
         self._rotation_frame = np.eye(3)            # rotation part, for the head rotation
+        # gaze (yaw, pitch) degrees, filtered against the iris network's jitter: a still eye holds still, a
+        # saccade (hundreds of degrees a second) opens the filter; blinks are not filtered (100-150 ms)
+        self._gaze_filter = OneEuroFilter(min_cutoff=1.5, beta=0.05)
+        self._gaze = np.zeros(2)
+        self._blink = np.zeros(2)
 
     # -- set-up, once per user neutral ----------------------------------------------------------
     def set_user_neutral(self, neutral_landmarks: np.ndarray) -> None:
@@ -81,6 +100,8 @@ class AvatarDriver:
         self._rotation_frame = fit.rotation
         self._weights[:] = 0.0
         self._fresh = True
+        self._gaze[:] = 0.0
+        self._gaze_filter.reset()
 
     @property
     def has_neutral(self) -> bool:
@@ -122,7 +143,30 @@ class AvatarDriver:
                 head = fit.rotation.T                          # image frame, relative to the neutral
                 frame = self._rotation_frame
                 rotation = to_quaternion(frame @ head @ frame.T)
+        values.update(self._eye_values(analysis, found, s))
         values[LIVE_KEY] = float(np.clip(s.mirror_mix, 0.0, 1.0))
         for key in self._details:
             values.setdefault(key, 0.0)
         return DriveFrame(values, live, rotation, analysis.label, found)
+
+    def _eye_values(self, analysis, found: bool, s: DriveSettings) -> dict[str, float]:
+        """Blink and gaze key values. No face (or no eye reading): eyes open, the gaze relaxes to straight
+        ahead. Low confidence: both hold. Both eyes closed: the gaze holds (the iris is hidden)."""
+        eyes = getattr(analysis, "eyes", None)
+        if not found or eyes is None:
+            self._blink[:] = 0.0
+            self._gaze *= 1.0 - GAZE_RELAX
+            self._gaze_filter.reset()            # a face found again must not glide in from the old gaze
+        elif not getattr(analysis, "low_confidence", False):
+            self._blink = np.asarray(eyes.blink, dtype=np.float64).copy()
+            gaze = eyes.mean_gaze
+            if gaze is not None:
+                self._gaze = self._gaze_filter(gaze, float(analysis.time))
+        values = {key: float(self._blink[BLINK_EYE[side]]) if s.blink else 0.0 for side, key in BLINK_KEYS.items()}
+        # image yaw > 0 (towards the image's +x) is the avatar's left; pitch > 0 is up for both
+        left, up = (self._gaze / GAZE_KEY_DEGREES) if s.gaze else (0.0, 0.0)
+        values[GAZE_KEYS["left"]] = float(np.clip(left, 0.0, 1.0))
+        values[GAZE_KEYS["right"]] = float(np.clip(-left, 0.0, 1.0))
+        values[GAZE_KEYS["up"]] = float(np.clip(up, 0.0, 1.0))
+        values[GAZE_KEYS["down"]] = float(np.clip(-up, 0.0, 1.0))
+        return values

@@ -17,6 +17,7 @@ SETUP_COMMAND = "bash scripts/setup.sh  (or: python -m emotional_avatar setup)"
 MODEL_FILES = {
     "face_detector": "face_detection_short_range.tflite",   # BlazeFace short range, 128x128
     "face_landmarks": "face_landmark.tflite",               # FaceMesh v1, 468 points, 192x192
+    "iris_landmarks": "iris_landmark.tflite",               # MediaPipe Iris, 71 + 5 points, 64x64 eye crop
     # face-api.js FaceExpressionNet (MIT): TF.js weights manifest + 8-bit quantised weights
     "expression_net_manifest": "face_expression_model-weights_manifest.json",
     "expression_net_weights": "face_expression_model.bin",

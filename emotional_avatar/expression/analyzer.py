@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..landmarks.eyes import EyeNeutral, EyeState, EyeTracker, eye_state, make_eye_neutral
 from ..landmarks.pose import head_rotation, to_euler_degrees, to_quaternion
 from ..landmarks.smoothing import OneEuroFilter
 from ..landmarks.tracker import CROP_SHIFTS, FaceTracker
@@ -31,6 +32,8 @@ class FrameAnalysis:
     (``landmarks.visibility``; low with a hand over the mouth, when the landmarks there are guesses; None
     when the analyzer runs without the estimator). A frame seen only in part moves the filtered
     probabilities that much less, so the label holds through an occlusion; the raw output stays.
+    eyes: blink and gaze relative to the user's neutral (``landmarks.eyes.EyeState``); None without a face,
+    before the eyes' neutral is known, or when the analyzer runs without eye tracking.
     """
 
     time: float
@@ -47,6 +50,7 @@ class FrameAnalysis:
     appearance: np.ndarray | None = None
     visibility: float | None = None
     adapted: int | None = None
+    eyes: EyeState | None = None
 
     @property
     def low_confidence(self) -> bool:
@@ -78,6 +82,9 @@ class ExpressionAnalyzer:
         its reading in between (1, the default: every frame). The network is about a third of a tracked
         frame's cost; an expression outlasts a frame, and the label is filtered over several anyway. Stills
         always run it. A frame after a lost face runs it afresh.
+    eyes : eye tracking (blink, gaze: ``landmarks.eyes.EyeTracker``); None = a new one, False = none.
+    eye_neutral : the user's eyes looking at the screen; None = the first ``neutral_frames`` faces of this
+        run (also with a calibration's neutral: the eyes' neutral is not part of a calibration).
     """
 
     def __init__(self, tracker: FaceTracker | None = None, classifier=None, neutral: Neutral | None = None,
@@ -85,7 +92,8 @@ class ExpressionAnalyzer:
                  neutral_frames: int = 1, appearance: AppearanceModel | None = None,
                  visibility: VisibilityEstimator | None | bool = None,
                  crop_shifts: tuple[float, ...] | None = None, stills: bool = False, adapt_neutral: bool = False,
-                 network_every: int = 1):
+                 network_every: int = 1, eyes: EyeTracker | None | bool = None,
+                 eye_neutral: EyeNeutral | None = None):
         crop_shifts = getattr(classifier, "crop_shifts", None) or crop_shifts or CROP_SHIFTS
         self.tracker = tracker or FaceTracker(crop_shifts=crop_shifts)
         self.classifier = classifier if classifier is not None else NetworkClassifier()
@@ -106,6 +114,9 @@ class ExpressionAnalyzer:
         self._reading: np.ndarray | None = None      # the last network reading and how many frames it has served
         self._reading_age = 0
         self._neutral_samples: list[np.ndarray] = []
+        self.eyes = EyeTracker() if eyes is None or eyes is True else (eyes or None)
+        self.eye_neutral = eye_neutral
+        self._eye_samples: list[np.ndarray] = []
 
     @property
     def mode(self) -> str:
@@ -142,13 +153,14 @@ class ExpressionAnalyzer:
     def analyze(self, rgb: np.ndarray, time: float = 0.0, index: int = 0) -> FrameAnalysis:
         """Analyse one RGB frame (h, w, 3) uint8 taken at ``time`` seconds."""
         landmarks, seen = self._landmarks(rgb, time)
+        eyes = self._eyes(rgb, landmarks)
         if landmarks is None or not self._ensure_neutral(landmarks):
             self._reading = None         # a face found again gets a fresh network reading
             filtered = (np.full(len(CLASSES), 1.0 / len(CLASSES)) if self.stills
                         else self.temporal.update(None)[0])
             # no label without a face (or before the neutral is known): say so rather than repeat the last one
             return FrameAnalysis(time, index, landmarks is not None, landmarks, None, None, None, None, None,
-                                 filtered, None, visibility=seen, adapted=self._adapted())
+                                 filtered, None, visibility=seen, adapted=self._adapted(), eyes=eyes)
         values, fit = features(landmarks, self.neutral)
         rotation = head_rotation(fit)
         appearance = None if self.appearance is None else self._network(rgb, landmarks)
@@ -162,7 +174,23 @@ class ExpressionAnalyzer:
             filtered, label = self.temporal.update(probabilities, 1.0 if seen is None else seen)
         return FrameAnalysis(time, index, True, landmarks, values, to_quaternion(rotation), euler, probabilities,
                              CLASSES[int(probabilities.argmax())], filtered, CLASSES[label], appearance, seen,
-                             self._adapted())
+                             self._adapted(), eyes)
+
+    def _eyes(self, rgb: np.ndarray, landmarks: np.ndarray | None) -> EyeState | None:
+        """The eyes of this frame against the user's eyes' neutral (None: no face, no neutral yet, or no tracking)."""
+        if self.eyes is None:
+            return None
+        if landmarks is None or self.stills:
+            self.eyes.reset()            # a face found again (or another photo) is read afresh
+            if landmarks is None:
+                return None
+        reading, fresh = self.eyes.update(rgb, landmarks)
+        if self.eye_neutral is None:
+            self._eye_samples.append(reading)
+            if len(self._eye_samples) < self.neutral_frames:
+                return None
+            self.eye_neutral = make_eye_neutral(np.array(self._eye_samples))
+        return eye_state(reading, self.eye_neutral, fresh)
 
     def _network(self, rgb: np.ndarray, landmarks: np.ndarray) -> np.ndarray:
         """The network's (7,) reading of this face: fresh, or the last one while it is younger than

@@ -1,0 +1,173 @@
+"""Eyelids and gaze from the iris network's points: openness and gaze angles per eye, relative to the user's neutral.
+
+Per eye, from ``iris.EyePoints`` (both measured in the frame of the eye's own corner line, so a head roll
+does not enter):
+
+- openness: the mean gap between five matched upper- and lower-lid contour points over the corner-to-corner
+  width. FaceMesh v1's own lid points (159/145, 386/374) hardly move when the eyes close (on the crying
+  video 0.28-0.35 of the width open and closed alike, against 0.03-0.06 closed and 0.25-0.34 open from the
+  iris network's contour), so openness comes from the iris network only.
+- gaze: yaw and pitch in degrees relative to the head, from an eyeball model. The iris centre turns on a
+  circle about the eyeball's centre, so its offset from the eye's centre (the corners' midpoint, where the
+  iris sits when the eye looks straight out of the head) is ``R sin(angle)``. The radius is taken from
+  anatomy as a share of the eye's width: the apparent iris centre (the entrance pupil, seen through the
+  cornea) lies about 10.5 mm in front of the eye's centre of rotation, the eye is about 30 mm from corner
+  to corner, so ``R = EYEBALL_RADIUS_PER_WIDTH * width`` with 0.35. Head yaw shortens the offset and the
+  width alike, so the ratio holds with the head turned (the small parallax between the iris, in front of
+  the corners, and the corners is not modelled).
+
+Relative to the neutral (``EyeNeutral``, a few frames of the user looking at the screen): blink is 0 at the
+neutral openness and 1 at ``CLOSED_OPENNESS`` (the lid contour's gap when the lids touch: the lashes keep it
+above 0); gaze is 0 at the neutral's angles.
+
+Sign conventions (image axes, x to the right, y down): yaw > 0 when the iris moves towards the image's +x,
+pitch > 0 when it moves up (towards the image's -y, in the frame of the eye line).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .iris import (CONTOUR_INNER, CONTOUR_LOWER, CONTOUR_OUTER, CONTOUR_UPPER, EyePoints, IrisModel,
+                   eye_crop_maps, to_image)
+
+#: the eyeball model's radius of the iris centre's circle, as a share of the corner-to-corner eye width
+#: (anatomy: ~10.5 mm from the centre of rotation to the entrance pupil, ~30 mm palpebral fissure)
+EYEBALL_RADIUS_PER_WIDTH = 0.35
+#: openness (lid gap / width) of closed lids as the iris network's contour gives it: 0.03-0.06 on the
+#: crying video's closed frames (24-88, 448-471 of sad_to_happy; checked on the crops), lashes included
+CLOSED_OPENNESS = 0.05
+#: below this blink an eye's iris is too covered for its gaze to be read
+GAZE_BLINK_LIMIT = 0.5
+#: the network runs at least on one frame in this many (``EyeTracker``), whatever the crops do
+IRIS_EVERY = 6
+#: ... and on every frame where either eye's crop differs from the one of the last network run by more than
+#: this mean absolute grey level (0-255) around the eye (``CHANGE_WINDOW``)
+CROP_CHANGE = 4.0
+#: (rows, columns) of the 64x64 crop compared: the eye itself (the crop is 2.3 eye widths wide, the eye
+#: spans columns ~18-46), not the brow above or the cheek below, which move with expressions
+CHANGE_WINDOW = (slice(22, 42), slice(14, 50))
+
+OPENNESS, YAW, PITCH = 0, 1, 2
+
+
+def _eye_frames(points: EyePoints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per eye: the corners' midpoint (2, 2), the unit axis along the corner line towards +x (2, 2), the width (2,)."""
+    outer = points.contour[:, CONTOUR_OUTER, :2]
+    inner = points.contour[:, CONTOUR_INNER, :2]
+    # eye 0 (33/133) has its outer corner on the image's left, eye 1 (362/263) on its right
+    left = np.stack([outer[0], inner[1]])
+    right = np.stack([inner[0], outer[1]])
+    d = right - left
+    width = np.hypot(d[:, 0], d[:, 1])
+    return (left + right) / 2, d / np.maximum(width, 1e-9)[:, None], width
+
+
+def measure(points: EyePoints) -> np.ndarray:
+    """Per eye (openness, yaw, pitch): (2, 3) float64; yaw and pitch in degrees (see the module's conventions).
+
+    Eye 0 is FaceMesh's right eye (33/133), eye 1 its left (362/263).
+    """
+    centre, axis, width = _eye_frames(points)
+    normal = np.stack([axis[:, 1], -axis[:, 0]], axis=1)          # the eye line turned towards the image's -y: up
+    upper = points.contour[:, CONTOUR_UPPER, :2]
+    lower = points.contour[:, CONTOUR_LOWER, :2]
+    gap = np.einsum("eki,ei->ek", upper - lower, normal).mean(axis=1)
+    offset = points.iris[:, 0, :2] - centre
+    radius = EYEBALL_RADIUS_PER_WIDTH * np.maximum(width, 1e-9)
+    sin_yaw = np.einsum("ei,ei->e", offset, axis) / radius
+    sin_pitch = np.einsum("ei,ei->e", offset, normal) / radius
+    yaw = np.degrees(np.arcsin(np.clip(sin_yaw, -1.0, 1.0)))
+    pitch = np.degrees(np.arcsin(np.clip(sin_pitch, -1.0, 1.0)))
+    return np.stack([np.maximum(gap, 0.0) / np.maximum(width, 1e-9), yaw, pitch], axis=1)
+
+
+def read_eyes(model: IrisModel, rgb: np.ndarray, landmarks: np.ndarray) -> np.ndarray:
+    """Per eye (openness, yaw, pitch) (2, 3) of one RGB image (h, w, 3) uint8 and its FaceMesh landmarks (468, 3).
+
+    Runs the iris network once (both eyes in one batch). Eye 0 is FaceMesh's right eye, eye 1 its left.
+    """
+    return measure(model.run(rgb, landmarks))
+
+
+@dataclass(frozen=True)
+class EyeNeutral:
+    """The user's eyes looking at the screen: per eye (openness, yaw, pitch) (2, 3)."""
+
+    reading: np.ndarray
+
+
+def make_eye_neutral(readings: np.ndarray) -> EyeNeutral:
+    """The neutral from one reading (2, 3) or several (n, 2, 3) (their median: a blink among them does not count)."""
+    readings = np.asarray(readings, dtype=np.float64)
+    return EyeNeutral(np.median(readings, axis=0) if readings.ndim == 3 else readings.copy())
+
+
+@dataclass(frozen=True)
+class EyeState:
+    """One frame's eyes relative to the user's neutral (eye 0 FaceMesh's right eye, eye 1 its left).
+
+    reading (2, 3): per eye the raw (openness, yaw, pitch). blink (2,): 0 at the neutral openness, 1 closed.
+    gaze (2, 2): per eye (yaw, pitch) in degrees minus the neutral's. gaze_valid (2,): whether that eye is open
+    enough for its gaze to be read. fresh: whether the network ran on this frame (else the last reading).
+    """
+
+    reading: np.ndarray
+    blink: np.ndarray
+    gaze: np.ndarray
+    gaze_valid: np.ndarray
+    fresh: bool
+
+    @property
+    def mean_gaze(self) -> np.ndarray | None:
+        """(yaw, pitch) of the eyes together (the mean of those open enough), or None when both are closed."""
+        if not self.gaze_valid.any():
+            return None
+        return self.gaze[self.gaze_valid].mean(axis=0)
+
+
+def eye_state(reading: np.ndarray, neutral: EyeNeutral, fresh: bool = True) -> EyeState:
+    """``EyeState`` of a reading (2, 3) against the user's neutral."""
+    open_span = np.maximum(neutral.reading[:, OPENNESS] - CLOSED_OPENNESS, 1e-6)
+    blink = np.clip((neutral.reading[:, OPENNESS] - reading[:, OPENNESS]) / open_span, 0.0, 1.0)
+    gaze = reading[:, YAW:] - neutral.reading[:, YAW:]
+    return EyeState(reading, blink, gaze, blink < GAZE_BLINK_LIMIT, fresh)
+
+
+class EyeTracker:
+    """Reads both eyes frame by frame, running the iris network only where the eyes change.
+
+    The eye crops cost ~0.05 ms, the network ~4 ms a frame on one core. The network runs when the eye crops
+    (head motion removed: they follow the landmarks) differ from those of its last run by more than
+    ``change`` grey levels on average (a blink, a saccade), and at least once every ``every`` frames; on
+    other frames its last reading is reused. ``change=0`` runs it on every frame.
+    """
+
+    def __init__(self, model: IrisModel | None = None, every: int = IRIS_EVERY, change: float = CROP_CHANGE):
+        if int(every) != every or every < 1:
+            raise ValueError(f"every must be a whole number of frames >= 1, got {every}")
+        self.model = model or IrisModel()
+        self.every = int(every)
+        self.change = float(change)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the last reading (the face was lost)."""
+        self._grey: np.ndarray | None = None     # eye bands of the crops the network last saw
+        self._reading: np.ndarray | None = None
+        self._age = 0
+
+    def update(self, rgb: np.ndarray, landmarks: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Per eye (openness, yaw, pitch) (2, 3) of this frame, and whether the network ran on it."""
+        maps = eye_crop_maps(landmarks)
+        crops = self.model.crops(rgb, maps)
+        grey = crops[:, CHANGE_WINDOW[0], CHANGE_WINDOW[1]].mean(axis=3, dtype=np.float32)
+        if self._reading is not None and self._age + 1 < self.every and self.change > 0:
+            if float(np.abs(grey - self._grey).mean(axis=(1, 2)).max()) <= self.change:
+                self._age += 1
+                return self._reading, False
+        points = to_image(*self.model.run_crops(crops), maps)
+        self._reading, self._grey, self._age = measure(points), grey, 0
+        return self._reading, True
