@@ -142,15 +142,17 @@ class EyeTracker:
     The eye crops cost ~0.05 ms, the network ~4 ms a frame on one core. The network runs when the eye crops
     (head motion removed: they follow the landmarks) differ from those of its last run by more than
     ``change`` grey levels on average (a blink, a saccade), and at least once every ``every`` frames; on
-    other frames its last reading is reused. ``change=0`` runs it on every frame.
+    other frames its last reading is reused. ``every=1`` runs it on every frame; ``change=None`` on one frame
+    in ``every`` exactly (the cheapest, but a blink between two runs is missed).
     """
 
-    def __init__(self, model: IrisModel | None = None, every: int = IRIS_EVERY, change: float = CROP_CHANGE):
+    def __init__(self, model: IrisModel | None = None, every: int = IRIS_EVERY,
+                 change: float | None = CROP_CHANGE):
         if int(every) != every or every < 1:
             raise ValueError(f"every must be a whole number of frames >= 1, got {every}")
         self.model = model or IrisModel()
         self.every = int(every)
-        self.change = float(change)
+        self.change = None if change is None else float(change)
         self.reset()
 
     def reset(self) -> None:
@@ -164,8 +166,8 @@ class EyeTracker:
         maps = eye_crop_maps(landmarks)
         crops = self.model.crops(rgb, maps)
         grey = crops[:, CHANGE_WINDOW[0], CHANGE_WINDOW[1]].mean(axis=3, dtype=np.float32)
-        if self._reading is not None and self._age + 1 < self.every and self.change > 0:
-            if float(np.abs(grey - self._grey).mean(axis=(1, 2)).max()) <= self.change:
+        if self._reading is not None and self._age + 1 < self.every:
+            if self.change is None or float(np.abs(grey - self._grey).mean(axis=(1, 2)).max()) <= self.change:
                 self._age += 1
                 return self._reading, False
         points = to_image(*self.model.run_crops(crops), maps)

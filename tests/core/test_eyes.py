@@ -129,8 +129,11 @@ def test_the_tracker_catches_the_blink_while_skipping_still_frames():
     assert ran[SMILE_BLINK - 1:SMILE_BLINK + 2].all()
     assert ran.mean() < 0.6
     np.testing.assert_allclose(openness, readings(SMILE)[..., 0], atol=0.03)
-    every = EyeTracker(iris_model(), change=0.0)
+    every = EyeTracker(iris_model(), every=1)
     assert all(fresh for _, fresh in (every.update(rgb, m) for rgb, m in zip(frames(SMILE)[:8], landmarks(SMILE))))
+    fixed = EyeTracker(iris_model(), every=3, change=None)
+    assert [fresh for _, fresh in (fixed.update(rgb, m) for rgb, m in zip(frames(SMILE)[:7], landmarks(SMILE)))] \
+        == [True, False, False, True, False, False, True]
 
 
 @functools.lru_cache(maxsize=None)

@@ -1,0 +1,117 @@
+"""Eye tracking: per-frame cost of blink + gaze on one core, and openness on the sample videos (open vs shut eyes).
+
+    python bench/pinned.py bench/eye_tracking.py      # with EA_BENCH_CPU=1 EA_BENCH_ONE_THREAD=1 (run_all sets them)
+
+Timed per frame, over every frame of both sample videos (640x360) on their tracked landmarks (tracking itself
+is not timed): the two eye crops alone; the network's full path (crops + iris network on both eyes in one
+batch + mapping back + openness and gaze maths); the neutral-relative state (maths alone); and the
+``EyeTracker`` settings that run the network on some frames only, with what they cost in blink fidelity
+(the shut-eye frames of the every-frame reading that they read open, even 2 frames later).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+import figures
+from common import SHARED, VIDEOS, one_thread, track_video
+
+#: shut and open frames checked on the eye crops (tests/core/test_eyes.py uses the same)
+SAD_CLOSED, SAD_OPEN = range(30, 86), range(150, 240)
+SMILE_NEUTRAL, SMILE_BLINK = range(0, 16), 27
+
+
+def timed(fn, items, repeats: int) -> np.ndarray:
+    """Per-item wall time in ms of ``fn(*item)``, ``repeats`` passes in order (state carries between items)."""
+    times = []
+    for _ in range(repeats):
+        for item in items:
+            start = time.perf_counter()
+            fn(*item)
+            times.append(time.perf_counter() - start)
+    return np.array(times) * 1000
+
+
+def show(name: str, ms: np.ndarray, key: str | None = None, what: str | None = None) -> None:
+    if key:
+        figures.samples(key, ms, "ms", what or name)
+    print(f"{name:<58} median {np.median(ms):6.3f} ms  mean {ms.mean():6.3f} ms  p95 {np.percentile(ms, 95):6.3f} ms")
+
+
+def shut_frames_missed(reading: np.ndarray, truth: np.ndarray, neutral, lag: int = 2) -> tuple[int, int]:
+    """(shut frames of ``truth`` that ``reading`` does not read shut within ``lag`` frames, shut frames)."""
+    from emotional_avatar.landmarks.eyes import eye_state
+
+    shut_truth = np.array([eye_state(r, neutral).blink.min() > 0.5 for r in truth])
+    shut = np.array([eye_state(r, neutral).blink.min() > 0.5 for r in reading])
+    missed = sum(1 for i in np.flatnonzero(shut_truth) if not shut[i:i + lag + 1].any())
+    return missed, int(shut_truth.sum())
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=2, help="passes over the frames per line")
+    repeats = parser.parse_args().repeats
+    one_thread()
+    from emotional_avatar.capture import VideoSource
+    from emotional_avatar.landmarks.eyes import EyeTracker, eye_state, make_eye_neutral, read_eyes
+    from emotional_avatar.landmarks.iris import IrisModel, eye_crop_maps
+
+    model = IrisModel()
+    videos = {}
+    for video in VIDEOS:
+        marks, found, _, _ = track_video(video)
+        rgb = [f.rgb for f in VideoSource(SHARED / "video" / video)]
+        videos[video] = [(r, m) for r, m, ok in zip(rgb, marks, found) if ok]
+    items = [item for video in VIDEOS for item in videos[video]]
+    print(f"{len(items)} tracked frames of {', '.join(VIDEOS)} (640x360), cv2.setNumThreads(1)")
+
+    show("eye crops only (2 x 64x64 warps)", timed(lambda r, m: model.crops(r, eye_crop_maps(m)), items, repeats))
+    show("iris network path: crops + network (both eyes) + maths", timed(lambda r, m: read_eyes(model, r, m), items,
+         repeats), "eyes_every_frame_ms", "blink + gaze with the iris network on every frame: 2 eye crops, one "
+         "batch of 2 through the network, points back to the image, openness and gaze")
+    readings = {video: np.array([read_eyes(model, r, m) for r, m in videos[video]]) for video in VIDEOS}
+    neutral = make_eye_neutral(readings[VIDEOS[0]][:5])
+    show("neutral-relative state only (blink, gaze)", timed(lambda r: eye_state(r, neutral), [(r,) for r in
+         readings[VIDEOS[1]]], repeats))
+
+    print("\nrunning the network on some frames only (EyeTracker), both videos in a row:")
+    for label, every, change in (("adaptive (default): crop change > 4 grey levels, or every 6th", 6, 4.0),
+                                 ("fixed: every 4th frame", 4, None), ("fixed: every 5th frame", 5, None)):
+        costs, ran, missed, shut = [], [], 0, 0
+        for video in VIDEOS:
+            eyes = EyeTracker(model, every=every, change=change)
+            costs.append(timed(eyes.update, videos[video], 1))
+            eyes.reset()
+            out = [eyes.update(r, m) for r, m in videos[video]]
+            ran += [fresh for _, fresh in out]
+            m, s = shut_frames_missed(np.array([reading for reading, _ in out]), readings[video],
+                                      make_eye_neutral(readings[video][:5]))
+            missed, shut = missed + m, shut + s
+        ms = np.concatenate(costs)
+        key = "eyes_adaptive_ms" if change else f"eyes_every_{every}_ms"
+        show(f"  {label}", ms, key, f"blink + gaze, {label}; the mean is the cost a frame over a sequence")
+        print(f"    network on {np.mean(ran):.0%} of frames; shut frames read open (even 2 frames later): "
+              f"{missed} of {shut}")
+
+    print("\nopenness (lid gap / eye width), both eyes; FaceMesh's own lids (159/145, 386/374) beside:")
+    for video, name, frames in ((VIDEOS[0], "smile: neutral frames 0-15", SMILE_NEUTRAL),
+                                (VIDEOS[0], "smile: the blink, frame 27", [SMILE_BLINK]),
+                                (VIDEOS[1], "crying: eyes wide open, 150-239", SAD_OPEN),
+                                (VIDEOS[1], "crying: eyes shut, 30-85", SAD_CLOSED)):
+        open_ = readings[video][list(frames), :, 0]
+        marks = np.array([m for _, m in videos[video]])[list(frames)]
+        lids = np.stack([np.linalg.norm(marks[:, u, :2] - marks[:, d, :2], axis=1)
+                         / np.linalg.norm(marks[:, o, :2] - marks[:, i, :2], axis=1)
+                         for u, d, o, i in ((159, 145, 33, 133), (386, 374, 263, 362))], axis=1)
+        print(f"  {name:<34} iris network median {np.median(open_):.3f} (p5 {np.percentile(open_, 5):.3f}, "
+              f"p95 {np.percentile(open_, 95):.3f})   FaceMesh lids median {np.median(lids):.3f}")
+        figures.value(f"openness_{name.split(':')[0]}_{frames[0]}", float(np.median(open_)), "eye widths",
+                      f"median openness, {name}")
+
+
+if __name__ == "__main__":
+    main()
