@@ -81,7 +81,8 @@ def main() -> None:
         d = reading - straight
         errors.append((yaw, pitch, d[:, 1].mean() - yaw, d[:, 2].mean() - pitch))
         print(f"{yaw:>7}, {pitch:>6}   {reading[0, 0]:.3f}, {reading[1, 0]:.3f}      "
-              f"{d[0, 1]:6.1f} {d[1, 1]:6.1f} {d[:, 1].mean():6.1f}      {d[0, 2]:6.1f} {d[1, 2]:6.1f} {d[:, 2].mean():6.1f}")
+              f"{d[0, 1]:6.1f} {d[1, 1]:6.1f} {d[:, 1].mean():6.1f}      "
+              f"{d[0, 2]:6.1f} {d[1, 2]:6.1f} {d[:, 2].mean():6.1f}")
     errors = np.array(errors)
     turned_yaw, turned_pitch = np.abs(errors[errors[:, 0] != 0, 2]), np.abs(errors[errors[:, 1] != 0, 3])
     # each axis over the renders turned along it (the straight render is the reference, so it is left out)

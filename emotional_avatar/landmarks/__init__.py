@@ -8,6 +8,9 @@
 - ``pose.py``      similarity (Umeyama) alignment to a neutral on rigid points; head rotation.
 - ``visibility.py`` per-frame face-visibility confidence (a hand over the mouth) from the mirror symmetry
                    of the face's shape-free texture; ``face_template.json`` is its symmetric template.
+- ``iris.py``      MediaPipe Iris on the two eye crops -> 71 eye-contour and 5 iris points per eye.
+- ``eyes.py``      openness and gaze (eyeball model) per eye; blink and gaze relative to the user's neutral;
+                   ``EyeTracker`` runs the iris network where the eye crops change.
 - ``indices.py``   named FaceMesh landmark indices used across the package.
 """
 
