@@ -64,8 +64,6 @@ class DriveSettings:
     smoothing: float = 0.5             # 0 = none, towards 1 = slower (exponential, per frame)
     detail_weights: dict[str, float] = field(default_factory=lambda: {"brow_narrow": 1.0, "mouth_open": 1.0})
     head_rotation: bool = True
-    blink: bool = True                 # the avatar's lids follow the user's ("EA blink L/R")
-    gaze: bool = True                  # the avatar's eyes turn where the user looks ("EA gaze ...")
     key_tolerance: float = 0.0         # bake: drop keys reproduced within this (0 = a key every frame)
     blink: bool = True                 # the eyelids follow the user's (off: the blink keys stay 0)
     gaze: bool = True                  # the eyes look where the user's look (off: the gaze keys stay 0)
