@@ -128,19 +128,20 @@ def gaze_renders(engine: str, size: int, gazes=GAZES):
 
 
 def track_gazes(straight, images) -> np.ndarray:
-    """(n, 2) the tracked gaze (yaw, pitch) of each image relative to the straight-ahead one, degrees."""
+    """(n, 2) the tracked gaze (yaw, pitch) of each image relative to the straight-ahead one, degrees: both eyes'
+    mean (``landmarks.eyes``: yaw > 0 towards the image's +x, the avatar's own left; pitch > 0 up)."""
     from emotional_avatar.landmarks import FaceTracker
-    from emotional_avatar.landmarks.iris import EyeTracker
+    from emotional_avatar.landmarks.eyes import PITCH, YAW, read_eyes
+    from emotional_avatar.landmarks.iris import IrisModel
 
-    tracker, eyes = FaceTracker(), EyeTracker()
+    tracker, model = FaceTracker(), IrisModel()
 
     def read(rgb):
         tracker.reset()
         found = tracker.process_image(rgb)
         if not found.face_found:
             return np.full(2, np.nan)
-        state = eyes.measure(rgb, found.landmarks)
-        return np.nanmean(np.asarray(state.gaze, dtype=np.float64), axis=0)
+        return read_eyes(model, rgb, found.landmarks)[:, [YAW, PITCH]].mean(axis=0)
 
     neutral = read(straight)
     return np.array([read(rgb) - neutral for rgb in images])
