@@ -1,25 +1,39 @@
-"""The README's measured figures, generated from bench/results.json (written by bench/run_all.py).
+"""The measured figures in README.md and docs/*.md, generated from bench/summary.json.
 
-    python bench/readme_table.py            # rewrite every generated block in README.md
-    python bench/readme_table.py --check    # exit 1 if a block differs from what results.json gives
+    python bench/readme_table.py            # rewrite every generated block in README.md and docs/*.md
+    python bench/readme_table.py --check    # exit 1 if a block differs from what summary.json gives
     python bench/readme_table.py --print    # print the blocks
+    python bench/readme_table.py --from build/bench/results.json   # summarise a full run, then rewrite
 
-Every figure in a block is read from results.json and names the run_all command that makes it, so a
-figure and its command cannot drift apart. ``tests/core/test_bench_table.py`` checks the README against
-this generator. The performance block ("Measured here") is made here; the others by the modules in
-``bench/sections/`` (one per part of the README, found by file name).
+A block sits in one document between ``<!-- bench:NAME:begin ... -->`` and ``<!-- bench:NAME:end -->``, or
+inside a sentence as ``<!-- bench:NAME -->text<!-- /bench:NAME -->``; each name appears once over all the
+documents, in whichever one its text belongs to. Every figure in a block is read from the results and names
+the run_all command that makes it, so a figure and its command cannot drift apart.
+``tests/core/test_bench_table.py`` checks the documents against this generator.
+
+``bench/run_all.py`` writes a run's full results to build/bench/results.json (git-ignored) and calls
+:func:`update`, which keeps in ``bench/summary.json`` (committed) only the figures the documents quote: the
+ones their renderers read (:func:`summarise`), each without its per-run samples. The documents are then
+rendered from that summary, which renders them exactly as the full results do.
+
+The performance blocks (``performance``, ``readme_figures``) are made here; the others by the modules in
+``bench/sections/`` (found by file name).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
+import textwrap
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
-RESULTS = ROOT / "bench" / "results.json"
+DOCS = ROOT / "docs"
+SUMMARY = ROOT / "bench" / "summary.json"
+FULL = ROOT / "build" / "bench" / "results.json"
 SECTIONS = ROOT / "bench" / "sections"
 SIZES = ("4k", "17k", "50k", "70k")
 
@@ -28,7 +42,7 @@ from sections.format import Missing, command, figure, fps, num, runs, timing  # 
 
 
 class Table:
-    """Looks figures up in one results.json; each row method returns (what, figure, command)."""
+    """Looks figures up in one set of results; each row method returns (what, figure, command)."""
 
     def __init__(self, results: dict):
         self.r = results
@@ -134,13 +148,15 @@ class Table:
     def deform_table(self) -> list[str]:
         bw = self.f("deform", "read_bandwidth_GBps")
         return [
-            f"Deformation basis, 100 handles, one core pinned (`{self.r['benchmarks']['deform']['command']}`; meshes "
-            "made by code from the MakeHuman head; ks = 0 so libigl solves the same problem). Ratios are the other "
-            "method's time over ours in the same run (>1: ours is faster). The floor is the bytes of B over the "
-            f"measured single-core read bandwidth ({runs(bw)} GB/s). libigl with `W` precomputed does the same "
-            "product as `B · u_H`, so in float32 its speed should match ours (a ratio near 1); libigl's own float64 "
-            "`W` reads twice the bytes. Laplacian Deform solves another, soft-constrained problem; Surface Deform binds the mesh to "
-            "its own coarse cut (it follows a cage, it does not solve the handles' problem).", "",
+            *wrapped(
+                f"Deformation basis, 100 handles, one core pinned (`{self.r['benchmarks']['deform']['command']}`; "
+                "meshes made by code from the MakeHuman head; ks = 0 so libigl solves the same problem). Ratios are "
+                "the other method's time over ours in the same run (>1: ours is faster). The floor is the bytes of B "
+                f"over the measured single-core read bandwidth ({runs(bw)} GB/s). libigl with `W` precomputed does "
+                "the same product as `B · u_H`, so in float32 its speed should match ours (a ratio near 1); libigl's "
+                "own float64 `W` reads twice the bytes. Laplacian Deform solves another, soft-constrained problem; "
+                "Surface Deform binds the mesh to its own coarse cut (it follows a cage, it does not solve the "
+                "handles' problem)."), "",
             "| vertices | set-up (ours) | `B · u_H` (ours) | bandwidth floor | libigl `W · u`, float64 / float32 "
             "| re-solve from scratch (`igl.harmonic`) | ours in Blender: product + key write + depsgraph "
             "| Laplacian Deform after bind, depsgraph | Surface Deform after bind, depsgraph |",
@@ -166,10 +182,11 @@ class Table:
         what = self.f("real_blender", "visible_fps")["what"]
         source = what.split("; ")[-1]
         return [
-            f"In the real Blender, **not measured by run_all** but read from the last real-Blender scenario run "
-            f"(`{self.r['benchmarks']['real_blender']['command']}` reads `build/real_blender/report.json`; "
-            f"`bench/real_blender.py --run` makes it, root needed): {source}, window 1600x1000, 2 cores, the "
-            "analysis worker on the same cores; one scenario run, so no spread.", "",
+            *wrapped(
+                f"In the real Blender, **not measured by run_all** but read from the last real-Blender scenario run "
+                f"(`{self.r['benchmarks']['real_blender']['command']}` reads `build/real_blender/report.json`; "
+                f"`bench/real_blender.py --run` makes it, root needed): {source}, window 1600x1000, 2 cores, the "
+                "analysis worker on the same cores; one scenario run, so no spread."), "",
             "| what | 3D view visible | 3D view hidden (a Text Editor in its place) |", "|---|---|---|",
             f"| live mode: avatar updates applied per second | {f('visible_fps'):.1f} fps | {f('hidden_fps'):.1f} fps |",
             f"| capture-to-mesh latency, median / p95 | {f('visible_latency_median'):.0f} / "
@@ -190,61 +207,73 @@ class Table:
             f"{f('add_default_accessories_seconds'):.1f} / {f('apply_templates_seconds'):.1f} s | |"]
 
 
+def wrapped(text: str, width: int = 110) -> list[str]:
+    """A generated paragraph as lines of at most ``width`` characters (the documents' prose limit is 120)."""
+    return textwrap.wrap(text, width, break_long_words=False, break_on_hyphens=False)
+
+
 def performance(results: dict) -> list[str]:
-    """The "Measured here" block: the timing claims, the deformation anchors, the real Blender."""
+    """docs/performance.md's block: the timing claims, the deformation anchors, the real Blender."""
     t = Table(results)
     m = results["machine"]
+    later = " (some benchmarks were re-run alone later: `bench/RESULTS.md` says when)" if results.get("reruns") else ""
     return [
-             f"Made by `bench/run_all.py` on {m['date_utc']} (commit {m['git_commit'].split()[0]}, {m['cpu_model']}, "
-             f"{m['cpus']} cores shared with other jobs: load average {m['loadavg_start'][0]:.1f} at the start, "
-             f"{m['loadavg_end'][0]:.1f} at the end; the whole run took {results['seconds'] / 60:.0f} min). A figure is the median over separate runs, with the lowest "
-             "and highest run where there were several; `bench/RESULTS.md` has every figure, the versions and "
-             "what each includes. \"One core\": the benchmark ran pinned to one CPU (`sched_setaffinity`), "
-             "with BLAS and OpenMP on one thread. " + pooling(results) + reruns(results), "",
-             "| what | figure | command |", "|---|---|---|", *t.main_rows(), *t.follow_rows(), "",
-             *section(t.deform_table, "deform"), "", *section(t.real_blender_table, "real_blender")]
+        *wrapped(f"Made by `bench/run_all.py` on {m['date_utc']}{later}: {m['cpu_model']}, {m['cpus']} cores shared "
+                 f"with other jobs, the whole run {results['seconds'] / 60:.0f} min. A figure is the median over "
+                 "separate runs, with the lowest and highest run where there were several; `bench/RESULTS.md` has "
+                 "every figure, the versions and what each includes. \"One core\": the benchmark ran pinned to one "
+                 "CPU (`sched_setaffinity`), with BLAS and OpenMP on one thread. " + pooling(results)),
+        "", "| what | figure | command |", "|---|---|---|", *t.main_rows(), *t.follow_rows(), "",
+        *section(t.deform_table, "deform"), "", *section(t.real_blender_table, "real_blender")]
 
 
 def pooling(results: dict) -> str:
     """What a pinned timing's spread covers: the sessions on record of the same code, or one session."""
-    pooled = [b["pooled"] for b in results["benchmarks"].values() if b.get("pooled")]
-    if not pooled:
+    if not any(b.get("pooled") for b in results["benchmarks"].values()):
         return ("Spreads are between the runs of one session: at another load the same machine moves the timings "
                 "further, so compare a ratio, measured in one process, rather than two timings.")
-    sessions = sorted({p["sessions"] for p in pooled})
-    days = max(p["days"] for p in pooled)
-    count = f"{sessions[0]}" if len(sessions) == 1 else f"{sessions[0]}-{sessions[-1]}"
-    on = "one day" if days == 1 else f"up to {days} days"
-    return (f"A pinned timing pools every session on record that timed the same code ({count} sessions on {on}, "
-            f"{min(p['first'] for p in pooled)} to {max(p['last'] for p in pooled)}; "
-            "`bench/timing_history.json`): the figure is the median of all their runs, and its range \"(a-b)\" a "
-            "95% prediction interval for another session's median (a t interval on the logarithms of the "
-            "sessions' medians, never narrower than the runs seen; `bench/timing_history.py`). One sitting's "
-            "lowest and highest run understated the next day on this shared machine. " + widths(results) +
-            "They narrow as sessions accumulate. "
-            "`bench/REPRODUCTION.md` checks a later session against these ranges. A ratio, measured in one "
-            "process, moves less than a timing.")
+    return ("A pinned timing pools every session on record that timed the same code (`bench/timing_history.json`): "
+            "the figure is the median of all their runs, and its range \"(a-b)\" a 95% prediction interval for "
+            "another session's median (`bench/timing_history.py`). A ratio, measured in one process, moves less "
+            "than a timing.")
 
 
-def widths(results: dict) -> str:
-    """How wide the pooled timings' intervals are (a factor either side of the median), by session count."""
-    by_count: dict[int, list[float]] = {}
-    for bench in results["benchmarks"].values():
-        for f in bench.get("figures", {}).values():
-            if f.get("median_interval") and f["unit"] in ("ms", "s") and f["median_low"] > 0:
-                by_count.setdefault(f["sessions"], []).append((f["median_high"] / f["median_low"]) ** 0.5)
-    parts = [f"{n} sessions x/÷ {min(w):.1f}-{max(w):.1f}" for n, w in sorted(by_count.items())]
-    return f"The intervals' widths, a factor either side: {'; '.join(parts)}. " if parts else ""
-
-
-def reruns(results: dict) -> str:
-    """A sentence naming benchmarks re-run alone after the full run, if any: each at its latest re-run (the
-    figures in the table are that run's)."""
-    runs = results.get("reruns", [])
-    latest = {name: i for i, r in enumerate(runs) for name in r["benchmarks"]}
-    done = [f"{', '.join(names)} ({r['date_utc']})" for i, r in enumerate(runs)
-            if (names := [n for n in r["benchmarks"] if latest[n] == i])]
-    return f" Re-run alone afterwards: {'; '.join(done)}." if done else ""
+def readme_figures(results: dict) -> list[str]:
+    """The README's one table: a few headline figures, each linking the page that tells the whole story."""
+    f = lambda bench, key: figure(results, bench, key)          # noqa: E731
+    v = lambda bench, key: f(bench, key)["median"]              # noqa: E731
+    rows = [
+        ("analysis of a tracked frame, calibrated as by default, one core (without the eyes' network)",
+         lambda: f"{runs(f('speed', 'calibrated_with_network_ms'))} ms median "
+                 f"({fps(f('speed', 'calibrated_with_network_ms'))})", "performance.md"),
+        ("live mode in a real Blender 4.3 without a GPU: avatar updates a second, 3D view hidden / visible",
+         lambda: f"{v('real_blender', 'hidden_fps'):.0f} / {v('real_blender', 'visible_fps'):.1f} fps, latency "
+                 f"{v('real_blender', 'hidden_latency_median'):.0f} / {v('real_blender', 'visible_latency_median'):.0f}"
+                 " ms", "performance.md"),
+        ("bake of the 472-frame sample video, one core",
+         lambda: f"{runs(f('animation', 'bake_fps_mirror0'), digits=0)} frames/s", "performance.md"),
+        ("Avatar Set-up on the default head (4,328 vertices), one core",
+         lambda: f"{runs(f('setup', 'default_seconds'))} s", "performance.md"),
+        ("expression without calibration, 197 in-the-wild photos of ~190 people (balanced accuracy)",
+         lambda: f"{v('recognition_photos', 'network_one_crop_muxspace'):.3f}", "recognition.md"),
+        ("expression with a per-user calibration, held-out half of each sample video (balanced accuracy)",
+         lambda: f"{v('videos', 'smile_neutral_halves_with_network'):.3f} / "
+                 f"{v('videos', 'sad_to_happy_halves_with_network'):.3f}", "recognition.md"),
+        ("the avatar's own expression keys, rendered and read back by the expression network",
+         lambda: f"{v('expression_legibility', 'net_full_hits'):.0f} of "
+                 f"{v('expression_legibility', 'net_full_renders'):.0f} renders", "expressions.md"),
+        ("an accessory (MakeHuman's short02 hair) following the face: time a frame, mean error",
+         lambda: f"{runs(f('follow', 'short02_composed_ms'), digits=3)} ms, "
+                 f"{100 * v('follow', 'short02_ours_error_mean'):.2f} mm", "performance.md"),
+    ]
+    lines = ["| what (2 shared cores, no GPU) | figure | details |", "|---|---|---|"]
+    for what, make, page in rows:
+        try:
+            text = make()
+        except Missing as exc:
+            text = f"not in this run ({exc.args[0]} missing)"
+        lines.append(f"| {what} | {text} | [docs/{page}](docs/{page}) |")
+    return lines
 
 
 def section(make, bench: str) -> list[str]:
@@ -256,7 +285,7 @@ def section(make, bench: str) -> list[str]:
 
 
 def begin_marker(name: str) -> str:
-    return f"<!-- bench:{name}:begin (generated by bench/readme_table.py from bench/results.json; do not edit) -->"
+    return f"<!-- bench:{name}:begin (generated by bench/readme_table.py from bench/summary.json; do not edit) -->"
 
 
 def end_marker(name: str) -> str:
@@ -280,8 +309,8 @@ def _modules():
 
 
 def blocks() -> dict:
-    """Every block's renderer by name: the performance block here, and each ``bench/sections/*.py``'s BLOCKS."""
-    found = {"performance": performance}
+    """Every block's renderer by name: the performance blocks here, and each ``bench/sections/*.py``'s BLOCKS."""
+    found = {"performance": performance, "readme_figures": readme_figures}
     for path, module in _modules():
         clash = set(found) & set(getattr(module, "BLOCKS", {}))
         assert not clash, f"block names {clash} defined twice (bench/sections/{path.name})"
@@ -291,7 +320,7 @@ def blocks() -> dict:
 
 def inlines() -> dict:
     """Every inline figure's renderer by name (``INLINE = {name: function(results) -> str}`` in a section module):
-    a figure inside a sentence, held in the README as ``<!-- bench:NAME -->text<!-- /bench:NAME -->``."""
+    a figure inside a sentence, held in a document as ``<!-- bench:NAME -->text<!-- /bench:NAME -->``."""
     found = {}
     for path, module in _modules():
         clash = (set(found) | set(blocks())) & set(getattr(module, "INLINE", {}))
@@ -300,8 +329,12 @@ def inlines() -> dict:
     return found
 
 
+#: an inline figure longer than this is broken into lines (it starts a line in its document)
+INLINE_WIDTH = 96
+
+
 def render(name: str, results: dict) -> str:
-    """Block (or inline figure) ``name`` with its markers, as the README should hold it."""
+    """Block (or inline figure) ``name`` with its markers, as its document should hold it."""
     inline = name in inlines()
     try:
         body = inlines()[name](results) if inline else "\n".join(blocks()[name](results))
@@ -309,20 +342,34 @@ def render(name: str, results: dict) -> str:
         bench = exc.args[0].split(".")[0]
         body = f"(not in this run: {exc.args[0]} missing; `bench/run_all.py --only {bench}` measures it)"
     if inline:
+        if len(body) > INLINE_WIDTH:
+            body = "\n".join(wrapped(body, INLINE_WIDTH))
         return inline_begin(name) + body + inline_end(name)
     return "\n".join([begin_marker(name), body, end_marker(name)])
 
 
 def block(results: dict) -> str:
-    """The performance block with its markers (the README's "Measured here")."""
+    """The performance block with its markers (docs/performance.md)."""
     return render("performance", results)
 
 
-def names_in(text: str) -> list[str]:
-    """The blocks and inline figures the README holds, in order."""
-    import re
+def documents() -> list[Path]:
+    """The documents that may hold generated blocks: README.md and every docs/*.md."""
+    return [README, *sorted(DOCS.glob("*.md"))]
 
+
+def names_in(text: str) -> list[str]:
+    """The blocks and inline figures a document holds, in order."""
     return re.findall(r"<!-- bench:([\w.-]+)(?::begin| -->)", text)
+
+
+def placement() -> dict[str, list[Path]]:
+    """Each block or inline name found in the documents -> the documents holding it (one, when all is well)."""
+    found: dict[str, list[Path]] = {}
+    for path in documents():
+        for name in names_in(path.read_text()):
+            found.setdefault(name, []).append(path)
+    return found
 
 
 def current(text: str, name: str) -> str:
@@ -332,47 +379,137 @@ def current(text: str, name: str) -> str:
     return text[start:text.index(end, start) + len(end)]
 
 
-def current_block(text: str) -> str:
-    return current(text, "performance")
-
-
 def rewrite(text: str, results: dict) -> str:
     """``text`` with every block it holds generated anew; a name no module renders is an error."""
     known = blocks() | inlines()
     for name in names_in(text):
         if name not in known:
-            raise KeyError(f"README block {name!r} has no renderer in bench/readme_table.py or bench/sections/")
-        old = current(text, name)
-        text = text.replace(old, render(name, results))
+            raise KeyError(f"block {name!r} has no renderer in bench/readme_table.py or bench/sections/")
+        text = text.replace(current(text, name), render(name, results))
     return text
 
 
 def stale(text: str, results: dict) -> list[str]:
-    """The names of the README's blocks that differ from what results.json gives."""
+    """The names of a document's blocks that differ from what the results give."""
     return [n for n in names_in(text) if current(text, n) != render(n, results)]
 
 
-def load(path: Path = RESULTS) -> dict:
+def stale_documents(results: dict) -> dict[str, list[str]]:
+    """Each document (path relative to the project) whose blocks differ from the results -> those blocks."""
+    out = {}
+    for path in documents():
+        if names := stale(path.read_text(), results):
+            out[str(path.relative_to(ROOT))] = names
+    return out
+
+
+# -- the committed summary ------------------------------------------------------------------------------
+#: what a benchmark's entry keeps besides its quoted figures
+BENCH_FIELDS = ("script", "args", "repeats", "one_core", "note", "command", "status", "seconds", "pooled")
+#: what a quoted figure always keeps besides the fields the renderers read (what each figure includes is in
+#: bench/RESULTS.md, which run_all writes from the full results)
+FIGURE_FIELDS = ("unit",)
+
+
+class _Reads(dict):
+    """A dict that remembers which of its keys a renderer read (by key, ``get`` or ``in``)."""
+
+    def __init__(self, items: dict):
+        super().__init__(items)
+        self.read: set[str] = set()
+
+    def _saw(self, key) -> bool:
+        found = super().__contains__(key)
+        if found:
+            self.read.add(key)
+        return found
+
+    def __getitem__(self, key):
+        self._saw(key)
+        return super().__getitem__(key)
+
+    def get(self, key, default=None):
+        return super().get(key, default) if self._saw(key) else default
+
+    def __contains__(self, key) -> bool:
+        return self._saw(key)
+
+    def values(self):
+        raise TypeError("a renderer reads figures by key (the summary keeps only the ones read)")
+
+    items = values
+
+
+def quoted(results: dict) -> dict[str, dict[str, set[str]]]:
+    """Per benchmark, the figures the documents' renderers read from ``results``, each with the fields read."""
+    watched = {name: _Reads({key: _Reads(f) for key, f in b.get("figures", {}).items()})
+               for name, b in results["benchmarks"].items()}
+    probe = {**results, "benchmarks": {name: {**b, "figures": watched[name]}
+                                       for name, b in results["benchmarks"].items()}}
+    for name in [*blocks(), *inlines()]:
+        render(name, probe)
+    return {name: {key: dict.__getitem__(figures, key).read for key in figures.read}
+            for name, figures in watched.items()}
+
+
+def summarise(results: dict) -> dict:
+    """The results with only the figures the documents quote, each with the fields they read (and its unit);
+    every benchmark keeps its entry (command, status, note), so the registry and the commands
+    stay checkable. Renders every block exactly as ``results`` does (checked here)."""
+    keys = quoted(results)
+    summary = {k: results[k] for k in ("mode", "machine", "seconds", "not_run", "reruns") if k in results}
+    summary["benchmarks"] = {
+        name: {**{k: b[k] for k in BENCH_FIELDS if k in b},
+               "figures": {key: {k: v for k, v in f.items() if k in FIGURE_FIELDS or k in keys[name][key]}
+                           for key, f in b.get("figures", {}).items() if key in keys[name]}}
+        for name, b in results["benchmarks"].items()}
+    differ = [n for n in [*blocks(), *inlines()] if render(n, summary) != render(n, results)]
+    assert not differ, f"the summary renders {differ} differently from the full results"
+    return summary
+
+
+def load(path: Path = SUMMARY) -> dict:
     return json.loads(path.read_text())
 
 
-def write(results: dict, readme: Path = README) -> None:
-    readme.write_text(rewrite(readme.read_text(), results))
+def save(summary: dict, path: Path = SUMMARY) -> None:
+    path.write_text(json.dumps(summary, indent=1, ensure_ascii=False) + "\n")
+
+
+def write(results: dict) -> None:
+    """Rewrite every document's blocks from ``results``."""
+    for path in documents():
+        text = path.read_text()
+        if names_in(text):
+            path.write_text(rewrite(text, results))
+
+
+def update(results: dict) -> dict:
+    """After a run: keep the quoted figures of ``results`` (full) in bench/summary.json, rewrite the documents."""
+    summary = summarise(results)
+    save(summary)
+    write(summary)
+    return summary
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true")
     parser.add_argument("--print", action="store_true")
-    parser.add_argument("--results", type=Path, default=RESULTS)
+    parser.add_argument("--from", dest="full", type=Path, metavar="RESULTS_JSON",
+                        help=f"summarise these full results into bench/summary.json first (run_all writes {FULL})")
     args = parser.parse_args(argv)
-    results = load(args.results)
+    if args.full:
+        update(json.loads(args.full.read_text()))
+        print(f"bench/summary.json written from {args.full}; documents rewritten")
+        return 0
+    results = load()
     if args.print:
-        print("\n\n".join(render(n, results) for n in names_in(README.read_text())))
+        print("\n\n".join(render(n, results) for n in placement()))
     elif args.check:
-        differ = stale(README.read_text(), results)
-        print(f"README blocks differ from results.json: {differ}; run bench/readme_table.py" if differ
-              else "README blocks match results.json")
+        differ = stale_documents(results)
+        print(f"blocks differ from bench/summary.json: {differ}; run bench/readme_table.py" if differ
+              else "every generated block matches bench/summary.json")
         return 1 if differ else 0
     else:
         write(results)

@@ -15,7 +15,7 @@ Per class recall and the confusion matrix are printed for each row that counts.
 
 Run from the project root: ``python bench/recognition_photos.py`` (landmarks cached in
 build/recognition_photos.npz; ``--fresh`` re-detects). Under ``bench/run_all.py --only recognition_photos``
-the figures go to bench/results.json (keys below, ``bench/figures.py``) and the README's Recognition table.
+the figures go to build/bench/results.json (keys below, ``bench/figures.py``) and docs/recognition.md's table.
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ test on the original light (what the calibration gives within its session). sad_
 class (its calm frames are only the reference), so the adaptation, which learns from frames called
 neutral, cannot act there; it is shown for completeness.
 Run from the project root: ``python bench/recognition_sessions.py``. Under ``bench/run_all.py --only
-recognition_sessions`` the figures go to bench/results.json: ``VIDEO_LIGHT_adapt_off``/``_on`` (balanced
+recognition_sessions`` the figures go to build/bench/results.json: ``VIDEO_LIGHT_adapt_off``/``_on`` (balanced
 accuracy) and ``VIDEO_LIGHT_adapted_frames`` (VIDEO smile_neutral or sad_to_happy, LIGHT same_light,
 another_light, or camera_up, camera_down, camera_left, camera_right).
 """

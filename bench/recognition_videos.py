@@ -22,7 +22,7 @@ measured against them), not a class. Run from the project root: ``python bench/r
 ``--stills``: every frame is read as a photo (a fresh detection each, as ``analyze`` and ``calibrate`` read
 folders of images): the per-user figures of the photo path, on photos of one person.
 Under ``bench/run_all.py`` (benchmarks recognition_videos and recognition_videos_stills) the figures go to
-bench/results.json: ``VIDEO_network_raw``, ``VIDEO_SPLIT_report`` and ``VIDEO_SPLIT_heldout`` (VIDEO
+build/bench/results.json: ``VIDEO_network_raw``, ``VIDEO_SPLIT_report`` and ``VIDEO_SPLIT_heldout`` (VIDEO
 smile_neutral or sad_to_happy; SPLIT blocks, halves, small_0 ... small_24), and over the draws
 ``VIDEO_draws_*`` (held-out least and mean, draws below 0.95, reports off by more than 0.05), for the default
 and for the geometry alone.

@@ -1,10 +1,15 @@
-"""Run every benchmark (or some), each in its own process, and write bench/RESULTS.md and bench/results.json.
+"""Run every benchmark (or some), each in its own process, and write bench/RESULTS.md and bench/summary.json.
 
     .venv/blender45/bin/python bench/run_all.py                  # every benchmark in BENCHMARKS
     .venv/blender45/bin/python bench/run_all.py --only speed deform
     .venv/blender45/bin/python bench/run_all.py --quick          # fewer repeats, shorter runs -> build/bench_quick/
     .venv/blender45/bin/python bench/run_all.py --list
     .venv/blender45/bin/python bench/run_all.py --compare A.json B.json   # is B within A's stated spread?
+
+Where things go: the full results (every run's figures, samples summarised, the code each timed, logs) go to
+build/bench/results.json and build/bench/logs/ (git-ignored); bench/RESULTS.md (every figure, for a reader)
+and bench/summary.json (only the figures the documents quote, ``bench/readme_table.py``) are committed, and
+the generated blocks of README.md and docs/*.md are rewritten from the summary.
 
 Each benchmark runs as a child process (``bench/pinned.py SCRIPT ARGS``) ``repeats`` times. Where its
 claims say one core, the child gets OMP/OPENBLAS/MKL/NUMEXPR_NUM_THREADS=1 in its environment (set before
@@ -13,7 +18,7 @@ their figures over through ``bench/figures.py`` (one JSON line each); per-frame 
 a p95 per run, and over the runs the median of those, with the lowest and highest run as the spread.
 A pinned benchmark's figures are then pooled with every earlier session on record that timed the same
 code (``bench/timing_history.py``, ``bench/timing_history.json``): one sitting's spread understates what the
-next day on this shared machine does. Then bench/readme_table.py rewrites the README's table from results.json.
+next day on this shared machine does. Then bench/readme_table.py rewrites the documents' blocks.
 
 A benchmark whose script is not in the tree (yet) is skipped with a note; add a row to BENCHMARKS to
 register a new one (``python`` names the environment: ``blender45`` or ``blender53`` under .venv).
@@ -39,7 +44,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 BENCH = ROOT / "bench"
 RESULTS_MD = BENCH / "RESULTS.md"
-RESULTS_JSON = BENCH / "results.json"
+FULL_JSON = ROOT / "build" / "bench" / "results.json"
+SUMMARY_JSON = BENCH / "summary.json"
 QUICK_JSON = ROOT / "build" / "bench_quick" / "results.json"
 TIME_UNITS = ("s", "ms")
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS",
@@ -89,7 +95,7 @@ BENCHMARKS = (
                    ".mhclo fit"),
     Benchmark("accessory_registration", "accessory_registration.py", ("--runs", "10", "--seed", "4242"),
               ("--runs", "2", "--seed", "4242"), repeats=1, one_core=False, timeout=1800,
-              note="MakeHuman proxies registered from rough placements (issue 15, seed 4242), the .mhclo import, "
+              note="MakeHuman proxies registered from rough placements (seed 4242), the .mhclo import, "
                    "rigid glasses"),
     Benchmark("accessories", "accessories_speed.py", ("--reps", "2"), ("--reps", "1"), repeats=1, one_core=False,
               note="Add Default Accessories, one BLAS thread against default threads (not pinned: it compares them)"),
@@ -209,7 +215,7 @@ def run_once(bench: Benchmark, args: tuple, cpu: int, log) -> tuple[list[dict], 
 
 
 def command_line(bench: Benchmark) -> str:
-    """How a reader re-runs this one benchmark (the README's command column)."""
+    """How a reader re-runs this one benchmark (the documents' command column)."""
     return f"bench/run_all.py --only {bench.name}"
 
 
@@ -304,11 +310,18 @@ def figure_text(f: dict) -> str:
     return part("median")
 
 
-def results_markdown(results: dict) -> str:
+def results_markdown(results: dict, previous_markdown: str = "") -> str:
+    """RESULTS.md for ``results``; a benchmark carried over from the summary (not re-run, and no full results
+    on this machine) keeps its section of ``previous_markdown``."""
     m = results["machine"]
     lines = ["# Benchmark results", "",
-             "Written by `bench/run_all.py` (do not edit by hand); `bench/results.json` holds the same figures.",
-             "The README's performance table is generated from that file by `bench/readme_table.py`.", "",
+             "Written by `bench/run_all.py` (do not edit by hand). To regenerate: "
+             "`.venv/blender45/bin/python bench/run_all.py` (every benchmark, about a quarter of an hour on 2 cores) "
+             "or `bench/run_all.py --only NAME ...` (those benchmarks; the others keep their figures and their "
+             "sections here).",
+             "The full results go to `build/bench/results.json` (git-ignored, with the logs in `build/bench/logs/`); "
+             "`bench/summary.json` keeps the figures README.md and docs/*.md quote, and `bench/readme_table.py` "
+             "writes them into those documents from it.", "",
              f"- date: {m['date_utc']}; git commit: {m['git_commit']}; mode: {results['mode']}",
              f"- machine: {m['host']}, {m['cpu_model']}, {m['cpus']} CPUs, {m['os']}",
              f"- load average (1, 5, 15 min) at the start: {m['loadavg_start']}, at the end: {m['loadavg_end']} "
@@ -323,14 +336,42 @@ def results_markdown(results: dict) -> str:
     lines += ["", "Spread: each run is a separate process; a figure is the median over runs of each run's median "
               "(or p95), and \"runs a-b\" gives the lowest and highest run. A pinned benchmark's figures pool every "
               "session on record that timed the same code (`bench/timing_history.json`, listed under each "
-              "benchmark): \"N runs in S sessions: a-b\" is the lowest and highest of all those runs.", ""]
+              "benchmark): \"N runs in S sessions: a-b\" is the lowest and highest of all those runs. "
+              + interval_widths(results), ""]
+    kept = sections_of(previous_markdown) if previous_markdown else {}
     for name, b in results["benchmarks"].items():
-        lines += bench_markdown(name, b)
+        lines += kept[name] if b.get("from_summary") and name in kept else bench_markdown(name, b)
     if results.get("not_run"):
         lines += ["## Not run by default", ""]
         lines += [f"- `{name}` (`bench/{script}`): `bench/run_all.py --only {name}`" for name, script in
                   results["not_run"].items()]
     return "\n".join(lines) + "\n"
+
+
+def sections_of(markdown: str) -> dict[str, list[str]]:
+    """RESULTS.md's per-benchmark sections (``## NAME: note`` up to the next heading), by benchmark name."""
+    found, name = {}, None
+    for line in markdown.splitlines():
+        if line.startswith("## "):
+            name = line[3:].split(":", 1)[0] if ":" in line else None
+            if name:
+                found[name] = []
+        if name:
+            found[name].append(line)
+    return found
+
+
+def interval_widths(results: dict) -> str:
+    """How wide the pooled timings' prediction intervals are (a factor either side of the median), by the number of
+    sessions pooled (over the benchmarks whose full results are at hand)."""
+    by_count: dict[int, list[float]] = {}
+    for bench in results["benchmarks"].values():
+        for f in ({} if bench.get("from_summary") else bench.get("figures", {})).values():
+            if f.get("median_interval") and f["unit"] in TIME_UNITS and f["median_low"] > 0:
+                by_count.setdefault(f["sessions"], []).append((f["median_high"] / f["median_low"]) ** 0.5)
+    parts = [f"{n} sessions x/÷ {min(w):.1f}-{max(w):.1f}" for n, w in sorted(by_count.items())]
+    return (f"The pooled intervals' widths, a factor either side of the median: {'; '.join(parts)}; they narrow as "
+            "sessions accumulate." if parts else "")
 
 
 def bench_markdown(name: str, b: dict) -> list[str]:
@@ -375,7 +416,7 @@ def compare(a_path: Path, b_path: Path) -> int:
                 continue
             if not bench.get("one_core", True) and fa["unit"] in TIME_UNITS:
                 print(f"  {name + '.' + key:<56} A {number(fa['median'])} B {number(fb['median'])} {fa['unit']:<4} "
-                      "not compared: a timing of one unpinned run (no stated spread; the README quotes none)")
+                      "not compared: a timing of one unpinned run (no stated spread; the docs quote none)")
                 unpinned += 1
                 continue
             inside = fa["median_low"] <= fb["median"] <= fa["median_high"]
@@ -423,12 +464,17 @@ def selected(only: list[str] | None) -> list[Benchmark]:
     return [by_name[n] for n in only]
 
 
-def merge_previous(results: dict, path: Path) -> dict:
-    """With --only, re-run benchmarks replace theirs in the previous results.json, which keeps its machine and
-    mode; each re-run is listed (date, commit, load) and its benchmarks say so in their note."""
-    if not path.exists():
+def merge_previous(results: dict, path: Path, fallback: Path | None = None) -> dict:
+    """With --only, re-run benchmarks replace theirs in the previous results (``path``; where it is absent, the
+    committed summary ``fallback``, whose entries are marked ``from_summary``), which keep their machine and mode;
+    each re-run is listed (date, commit, load) and its benchmarks say so in their note."""
+    source = path if path.exists() else fallback
+    if source is None or not source.exists():
         return results
-    previous = json.loads(path.read_text())
+    previous = json.loads(source.read_text())
+    if source != path:
+        for entry in previous["benchmarks"].values():
+            entry["from_summary"] = True
     m = results["machine"]
     stamp = f" [re-run alone on {m['date_utc']}, commit {m['git_commit']}, load {m['loadavg_start']}]"
     for name, entry in results["benchmarks"].items():
@@ -455,9 +501,11 @@ def main(argv=None) -> int:
     parser.add_argument("--only", nargs="+", metavar="NAME", help="run these benchmarks only (see --list)")
     parser.add_argument("--quick", action="store_true", help="one run each, shorter arguments (development)")
     parser.add_argument("--cpu", type=int, default=max(os.sched_getaffinity(0)), help="the CPU pinned runs use")
-    parser.add_argument("--out", type=Path, help="results.json to write, RESULTS.md beside it (default "
-                        "bench/results.json; with --quick build/bench_quick/results.json, never the figures of record)")
-    parser.add_argument("--no-readme", action="store_true", help="do not rewrite the README's table")
+    parser.add_argument("--out", type=Path, help="full results to write, RESULTS.md beside it (default "
+                        "build/bench/results.json with bench/RESULTS.md and bench/summary.json; with --quick "
+                        "build/bench_quick/results.json, never the figures of record)")
+    parser.add_argument("--no-readme", action="store_true",
+                        help="do not rewrite bench/summary.json and the documents' generated blocks")
     parser.add_argument("--no-history", action="store_true", help="do not record this session in, nor pool it with, "
                         "bench/timing_history.json (trying a benchmark out)")
     parser.add_argument("--history", type=Path, default=BENCH / "timing_history.json",
@@ -469,7 +517,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.compare:
         return 1 if compare_to_markdown(*args.compare, args.markdown) else 0
-    args.out = args.out or (QUICK_JSON if args.quick else RESULTS_JSON)
+    args.out = args.out or (QUICK_JSON if args.quick else FULL_JSON)
+    of_record = args.out.resolve() == FULL_JSON
     benches = selected(args.only)
     if args.list:
         for b in benches:
@@ -477,7 +526,7 @@ def main(argv=None) -> int:
                   f"{b.note}")
         return 0
     logs = args.out.parent / "logs"
-    logs.mkdir(parents=True, exist_ok=True)        # bench/logs is git-ignored
+    logs.mkdir(parents=True, exist_ok=True)        # under build/: git-ignored
     start = time.perf_counter()
     results = {"mode": "quick" if args.quick else "full",
                "machine": machine({interpreter(b) for b in benches if interpreter(b).exists()}, args.cpu),
@@ -490,16 +539,18 @@ def main(argv=None) -> int:
     if not args.quick and not args.no_history:
         record_and_pool(results, args.history)
     if args.only:
-        results = merge_previous(results, args.out)
+        results = merge_previous(results, args.out, SUMMARY_JSON if of_record else None)
     args.out.write_text(json.dumps(results, indent=1) + "\n")
-    markdown = args.out.with_name("RESULTS.md") if args.out.name == "results.json" else args.out.with_suffix(".md")
-    markdown.write_text(results_markdown(results))
-    print(f"wrote {args.out} ({results['seconds'] / 60:.1f} min)")
-    if not args.no_readme and args.out.resolve() == RESULTS_JSON:
+    markdown = RESULTS_MD if of_record else (
+        args.out.with_name("RESULTS.md") if args.out.name == "results.json" else args.out.with_suffix(".md"))
+    markdown.write_text(results_markdown(results, markdown.read_text() if markdown.exists() else ""))
+    print(f"wrote {args.out} and {markdown.relative_to(ROOT) if markdown.is_relative_to(ROOT) else markdown} "
+          f"({results['seconds'] / 60:.1f} min)")
+    if not args.no_readme and of_record:
         import readme_table
 
-        readme_table.write(results)
-        print("README.md performance table rewritten from it")
+        readme_table.update(results)
+        print("bench/summary.json and the documents' generated blocks rewritten from it")
     return 0
 
 

@@ -4,7 +4,7 @@
     python bench/test_run.py --file /tmp/ci/main/build/test_run.json
 
 Not a timed benchmark: it reports the wall-clock stages of one real run of the test command (on a fresh clone
-when ``fresh_venvs`` is true, i.e. the venvs and wheels were made by that run), so the README's "how long it takes"
+when ``fresh_venvs`` is true, i.e. the venvs and wheels were made by that run), so the documents' "how long it takes"
 comes from a run and says which. The real-Blender stage includes building or reusing its Debian root.
 """
 

@@ -2,11 +2,11 @@
 
     .venv/blender45/bin/python bench/timing_history.py                    # the sessions on record, per benchmark
     .venv/blender45/bin/python bench/timing_history.py --add RESULTS.json # record a results file made earlier
-    .venv/blender45/bin/python bench/timing_history.py --pool bench/results.json   # restate it over the history
+    .venv/blender45/bin/python bench/timing_history.py --pool build/bench/results.json   # restate it over the history
 
 Two runs back to back agree closely; two sessions on different days of this shared machine do not (its
 single-core read bandwidth measured 6.4 GB/s one day and 18.8 GB/s another). A spread taken from the runs
-of one session therefore promised more than a second session kept (issue 17). So ``bench/run_all.py``
+of one session therefore promised more than a second session kept. So ``bench/run_all.py``
 appends each session's pinned figures to ``bench/timing_history.json`` and states, for each of them, the
 median of every run and a 95% prediction interval for another session's median (:func:`pooled_spread`) over
 every session on record *of the same code*: each benchmark's child

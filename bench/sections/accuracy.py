@@ -1,5 +1,5 @@
-"""The README's accuracy figures outside "Measured here": landmark jitter ("How it works") and the emotional
-templates' alignment ("Emotional templates"), from the ``jitter`` and ``templates`` benchmarks."""
+"""Accuracy figures outside docs/performance.md: landmark jitter (docs/architecture.md) and the emotional
+templates' alignment (docs/templates.md), from the ``jitter`` and ``templates`` benchmarks."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
-"""Figures inside "How it works" and the Preferences paragraph: the analysis stages' costs (bench/speed.py,
-bench/occlusion.py), each pinned to one core by run_all."""
+"""Figures inside docs/architecture.md and the preferences of docs/workflow.md: the analysis stages' costs
+(bench/speed.py, bench/occlusion.py), each pinned to one core by run_all."""
 
 from __future__ import annotations
 

@@ -1,10 +1,10 @@
-"""The README's "Expressions that read": the legibility, bake-transfer and foreign-heads tables and their figures.
+"""docs/expressions.md and docs/foreign_heads.md: the legibility, bake-transfer and foreign-heads tables.
 
 From three benchmarks (``bench/run_all.py --only expression_legibility bake_transfer foreign_heads``):
 ``expression_legibility.py`` (the EA keys rendered and read back by the project's network),
 ``bake_transfer.py`` (the default bake: does the avatar show the person's class) and ``foreign_heads.py``
 (Avatar Set-up and the keys on heads made by code). Parameters (512 px, ±15°, the bound 4.0) stay in the
-README's prose; every measured number comes from here.
+documents' prose; every measured number comes from here.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ HEAD_ROWS = {"default": "default", "remeshed": "remeshed (voxel, closed mouth)",
              "slit": "slit mouth, loose eyes and teeth", "centimetres": "centimetres, Y up", "mask": "face-only mask"}
 #: the EA keys, as foreign_heads names them in its figures
 HEAD_KEYS = ("happy", "angry", "surprised", "sad", "brow_narrow", "mouth_open")
-NECK_MM = 0.5                                           # the issue's bound on the neck cut (a parameter)
+NECK_MM = 0.5                                           # the bound on the neck cut's motion (a parameter)
 DEFAULT_KS = 0.1                                        # the rig's stretching weight unless a key folds
 
 

@@ -1,10 +1,10 @@
-"""Looking figures up in bench/results.json and writing them the same way in every generated block."""
+"""Looking figures up in the results (bench/summary.json) and writing them the same way in every generated block."""
 
 from __future__ import annotations
 
 
 class Missing(KeyError):
-    """A figure a block needs is not in results.json (its benchmark not run, or it failed)."""
+    """A figure a block needs is not in the results (its benchmark not run, or it failed)."""
 
 
 def figure(results: dict, bench: str, key: str) -> dict:
@@ -54,7 +54,7 @@ def fps(f: dict) -> str:
 
 
 def command(results: dict, bench: str) -> str:
-    """The run_all command of ``bench`` as results.json states it (the formula, if the bench is absent)."""
+    """The run_all command of ``bench`` as the results state it (the formula, if the bench is absent)."""
     return f"`{results['benchmarks'].get(bench, {}).get('command', f'bench/run_all.py --only {bench}')}`"
 
 

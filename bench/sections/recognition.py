@@ -1,6 +1,6 @@
-"""The README's Recognition section (and the calibration step of its Workflow): the figures of the
+"""docs/recognition.md (and the calibration step of docs/workflow.md): the figures of the
 recognition benchmarks (bench/recognition_photos.py, recognition_videos.py with and without --stills,
-recognition_sessions.py) and of avatar_sessions, as run_all left them in bench/results.json.
+recognition_sessions.py) and of avatar_sessions, as run_all left them in bench/summary.json.
 
 Block ``recognition``: the table of protocols and figures. Inline figures: the photo modes of ``analyze``
 (``recognition_photo_modes``), the test-time augmentation on the held-out half and its cost
@@ -16,7 +16,7 @@ from .format import Missing, command, value
 PHOTOS, VIDEOS, STILLS, SESSIONS = ("recognition_photos", "recognition_videos", "recognition_videos_stills",
                                     "recognition_sessions")
 CLASSES = ("neutral", "happy", "angry", "surprised", "sad")
-#: recognition_photos' test-time options (figure key -> how the README names it); the script's order
+#: recognition_photos' test-time options (figure key -> how the docs name it); the script's order
 OPTIONS = {"one_crop": "one crop", "mirror": "mirror", "scales_3": "crop scales 1.0/1.1/1.2",
            "mirror_scales_3": "mirror + crop scales 1.0/1.1/1.2", "mirror_scales_2": "mirror + crop scales 1.0/1.2",
            "eye_side_20": "eye-aligned, side 2.0", "eye_side_24": "eye-aligned, side 2.4",
@@ -25,11 +25,11 @@ VIDEO_NAMES = ("smile_neutral", "sad_to_happy")          # the figures' prefixes
 #: recognition_videos' wizard-sized draws per video
 DRAWS = 25
 SPLITS = ("blocks", "halves", *(f"small_{k}" for k in range(DRAWS)))
-#: issue 19's bound for per-user recognition on posed video
+#: the bound a per-user calibration should reach on the sample videos
 BOUND = 0.95
 #: recognition_sessions' moved cameras (figure keys)
 CAMERAS = ("camera_up", "camera_down", "camera_left", "camera_right")
-#: a calibration's report "matches" a held-out test within this (issue 19's criterion)
+#: a calibration's report "matches" a held-out test within this
 MATCH = 0.05
 
 
@@ -147,8 +147,8 @@ def _rows(results: dict) -> list[tuple[str, callable, tuple]]:
          "frames per class)", lambda: _per_user(r, VIDEOS, "smile_neutral"), (VIDEOS,)),
         (f"per user, sad_to_happy, as by default: report / held-out, blocks, halves, {DRAWS} wizard-sized draws",
          lambda: _per_user(r, VIDEOS, "sad_to_happy"), (VIDEOS,)),
-        (f"... the same {DRAWS} draws calibrated on the geometry alone (`calibrate --geometry-only`, the default "
-         "until 2026-12-21)", lambda: _geometry_alone(r), (VIDEOS,)),
+        (f"... the same {DRAWS} draws calibrated on the geometry alone (`calibrate --geometry-only`)",
+         lambda: _geometry_alone(r), (VIDEOS,)),
         ("per user on photos of one person: every frame of each video read as a photo (a fresh detection each, as "
          "`calibrate` reads a folder), the same splits: report / held-out",
          lambda: f"smile {_per_user(r, STILLS, 'smile_neutral')}; sad_to_happy {_per_user(r, STILLS, 'sad_to_happy')}",
@@ -171,7 +171,7 @@ def recognition(results: dict) -> list[str]:
 
 
 def _inline(make):
-    """An inline renderer that says which figure is missing instead of failing the whole README."""
+    """An inline renderer that says which figure is missing instead of failing the whole document."""
     def render(results: dict) -> str:
         try:
             return make(results)

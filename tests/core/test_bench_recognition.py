@@ -1,4 +1,4 @@
-"""The Recognition section's generated figures (bench/sections/recognition.py) follow bench/results.json."""
+"""docs/recognition.md's generated figures (bench/sections/recognition.py) follow bench/summary.json."""
 
 import copy
 import sys
