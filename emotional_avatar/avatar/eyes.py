@@ -47,3 +47,28 @@ def uv_sphere(radius: float, rings: int = 16, segments: int = 24) -> PolyMesh:
         polys.append([idx(last, s), back, idx(last, s + 1)])
         uvs += [[u(s), v(last)], [u(s + 0.5), 0.0], [u(s + 1), v(last)]]
     return PolyMesh.from_polygons(verts, polys, np.asarray(uvs))
+
+
+def _rotation_towards(direction: np.ndarray, degrees: float) -> np.ndarray:
+    """(3, 3) rotation turning the +Z pole ``degrees`` towards ``direction`` (a unit vector across +Z)."""
+    axis = np.cross([0.0, 0.0, 1.0], direction)
+    axis /= np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    a = np.radians(degrees)
+    return np.eye(3) + np.sin(a) * k + (1 - np.cos(a)) * k @ k          # Rodrigues
+
+
+#: where each gaze key turns the pole, in the core frame: left is the avatar's own left (+x), up is +y
+GAZE_DIRECTIONS = {"left": (1.0, 0.0, 0.0), "right": (-1.0, 0.0, 0.0), "up": (0.0, 1.0, 0.0), "down": (0.0, -1.0, 0.0)}
+
+
+def gaze_offsets(vertices: np.ndarray, degrees: float) -> dict[str, np.ndarray]:
+    """Per-vertex offsets (n, 3) of the eyeball turned about its centre (the origin) by ``degrees`` towards
+    each of ``GAZE_DIRECTIONS``: direction name -> offsets.
+
+    A shape key is linear in its value, so at 0.5 the sphere is a blend half-way, not a turn by half the
+    angle: the pole at 0.5 points ~degrees/2 away, the sphere shrinks by 1 - cos(degrees/2) (1.7% at 30
+    degrees) at most, which the lids hide.
+    """
+    v = np.asarray(vertices, dtype=np.float64)
+    return {name: v @ _rotation_towards(np.asarray(d), degrees).T - v for name, d in GAZE_DIRECTIONS.items()}
