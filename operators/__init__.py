@@ -23,8 +23,8 @@ class AVATAR_OT_add_default_avatar(AvatarOperator):
             obj.select_set(False)
         head.select_set(True)
         context.view_layer.objects.active = head
-        self.report({'INFO'}, f"Added {head.name} ({len(head.data.vertices)} vertices, "
-                              f"{len(head.data.shape_keys.key_blocks) - 1} face units)")
+        units = sum(not k.name.startswith("EA ") for k in head.data.shape_keys.key_blocks[1:])   # the blinks are ours
+        self.report({'INFO'}, f"Added {head.name} ({len(head.data.vertices)} vertices, {units} face units)")
         return {'FINISHED'}
 
 

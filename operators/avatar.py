@@ -54,8 +54,9 @@ IRIS_COS = 0.91                        # polygons within ~24 degrees of the gaze
 def _give_the_iris_its_material(mesh: bpy.types.Mesh, eye_material: bpy.types.Material) -> None:
     """The iris and pupil take a second slot: the same shader (renders do not change), a dark viewport colour.
 
-    The eye shader draws the iris by angle, which the solid viewport (where people watch live mode) never
-    shows: there the eyes were blank white discs.
+    The eye shader draws the iris from the UV map, which the solid viewport (where people watch live mode)
+    never shows: there the eyes were blank white discs. Polygons, like UVs, ride on the mesh: the slot's
+    iris follows the head turn and the gaze keys too.
     """
     iris = eye_material.copy()
     iris.name = "Avatar Iris"
@@ -68,6 +69,35 @@ def _give_the_iris_its_material(mesh: bpy.types.Mesh, eye_material: bpy.types.Ma
     mesh.polygons.foreach_set("material_index", (cosine > IRIS_COS).astype(np.int32))
 
 
+def _add_blink_keys(head: bpy.types.Object, avatar) -> None:
+    """"EA blink L" / "EA blink R" on the face: at 1 that eye's lids are closed over the eyeball, skin over
+    all of it (the ARKit eyeBlink unit, its lid skin held outside the eyeball: ``avatar/lids.py``).
+
+    Avatar Set-up leaves them as they are (they are not among the keys it owns); live mode and bakes set
+    their values, 0..1, per frame. Accessories get their counterparts at set-up (eyelashes close with the lids).
+    """
+    from ..emotional_avatar.animation.patterns import BLINK_KEYS
+    from ..emotional_avatar.avatar.lids import blink_offsets
+
+    add_shape_keys(head, {BLINK_KEYS[side]: blink_offsets(avatar, side) for side in ("left", "right")})
+
+
+def _add_gaze_keys(eye: bpy.types.Object) -> None:
+    """The four "EA gaze ..." keys on the eyeball mesh: at 1 the sphere is turned GAZE_KEY_DEGREES about its
+    centre (the eye object's origin) towards the avatar's own left (+x), right, up (+y) or down.
+
+    The eyes share one mesh, so both eyes look the same way. The head turn's hook acts after the keys.
+    """
+    from ..emotional_avatar.animation.patterns import GAZE_KEY_DEGREES, GAZE_KEYS
+    from ..emotional_avatar.avatar.eyes import gaze_offsets
+
+    rest = np.empty(len(eye.data.vertices) * 3, dtype=np.float64)
+    eye.data.vertices.foreach_get("co", rest)
+    every = np.arange(len(eye.data.vertices))
+    add_shape_keys(eye, {GAZE_KEYS[name]: (every, offsets)
+                         for name, offsets in gaze_offsets(rest.reshape(-1, 3), GAZE_KEY_DEGREES).items()})
+
+
 def add_default_avatar(collection: bpy.types.Collection) -> bpy.types.Object:
     """Create the default avatar in ``collection``; returns the head object (eyes are its children)."""
     avatar = load_default_avatar()
@@ -78,6 +108,7 @@ def add_default_avatar(collection: bpy.types.Collection) -> bpy.types.Object:
     _give_the_lips_their_material(head.data, avatar.mouth_polygons)
     collection.objects.link(head)
     add_shape_keys(head, avatar.face_units)
+    _add_blink_keys(head, avatar)
     head[AVATAR_PROP] = json.dumps({"kind": "default_avatar", "format": 1,
                                     "vertex_count": avatar.head.n_vertices})
 
@@ -91,4 +122,5 @@ def add_default_avatar(collection: bpy.types.Collection) -> bpy.types.Object:
         eye.matrix_parent_inverse = Matrix.Identity(4)
         eye.location = centre
         collection.objects.link(eye)
+    _add_gaze_keys(eye)                         # either eye: the keys live on the mesh they share
     return head

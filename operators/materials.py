@@ -89,28 +89,34 @@ def make_mouth_material(name: str = MOUTH_MATERIAL) -> bpy.types.Material:
     return mat
 
 
+#: the eye's rings by angle from the front pole (degrees): the sclera up to the iris, whose edge darkens (the
+#: limbal ring), the iris lighter towards the pupil, the pupil
+EYE_RINGS = ((36.9, (0.85, 0.83, 0.80)), (25.2, (0.80, 0.78, 0.75)), (23.8, (0.16, 0.09, 0.04)),
+             (17.3, (0.30, 0.18, 0.08)), (12.8, (0.02, 0.015, 0.01)), (9.9, (0.01, 0.01, 0.01)))
+
+
 def make_eye_material(name: str = "Avatar Eye") -> bpy.types.Material:
-    """Sclera, iris and pupil by angle from the eyeball's +Z pole (object coordinates)."""
+    """Sclera, iris and pupil by angle from the eyeball's front pole, read from its UV map.
+
+    ``uv_sphere``'s v is 1 - angle / 180 degrees, and UVs ride on the vertices: the iris stays where the
+    eyeball's mesh is, whatever moves it (the head turn's hook, the gaze keys). Object coordinates did not:
+    the hook moves the eye's vertices inside its object, and the iris slid off (Cycles, a few degrees of turn).
+    """
     mat = new_node_material(name)
     tree = mat.node_tree
     bsdf = principled_node(tree)
-    coords = tree.nodes.new("ShaderNodeTexCoord")
-    normalize = tree.nodes.new("ShaderNodeVectorMath")
-    normalize.operation = 'NORMALIZE'
+    uv = tree.nodes.new("ShaderNodeUVMap")
     split = tree.nodes.new("ShaderNodeSeparateXYZ")
     ramp = tree.nodes.new("ShaderNodeValToRGB")
     ramp.color_ramp.interpolation = 'EASE'
     elements = ramp.color_ramp.elements
-    elements[0].position, elements[0].color = 0.80, (0.85, 0.83, 0.80, 1.0)   # sclera
-    elements[1].position, elements[1].color = 0.985, (0.01, 0.01, 0.01, 1.0)  # pupil
-    for position, color in ((0.905, (0.80, 0.78, 0.75, 1.0)), (0.915, (0.16, 0.09, 0.04, 1.0)),
-                            (0.955, (0.30, 0.18, 0.08, 1.0)), (0.975, (0.02, 0.015, 0.01, 1.0))):
-        element = elements.new(position)
-        element.color = color
+    for element, (degrees, colour) in zip((elements[0], elements[1]), (EYE_RINGS[0], EYE_RINGS[-1])):
+        element.position, element.color = 1.0 - degrees / 180.0, (*colour, 1.0)
+    for degrees, colour in EYE_RINGS[1:-1]:
+        elements.new(1.0 - degrees / 180.0).color = (*colour, 1.0)
     links = tree.links
-    links.new(coords.outputs["Object"], normalize.inputs[0])
-    links.new(normalize.outputs["Vector"], split.inputs["Vector"])
-    links.new(split.outputs["Z"], ramp.inputs["Fac"])
+    links.new(uv.outputs["UV"], split.inputs["Vector"])
+    links.new(split.outputs["Y"], ramp.inputs["Fac"])
     links.new(ramp.outputs["Color"], bsdf.inputs["Base Color"])
     set_input(bsdf, ("Roughness",), 0.08)
     set_input(bsdf, ("Coat Weight", "Clearcoat"), 0.6)

@@ -16,7 +16,7 @@ class VIEW3D_PT_emotional_avatar(SidebarPanel, bpy.types.Panel):
         obj = avatar_of(context)
         if obj is not None and ("emotional_avatar" in obj or "emotional_avatar_rig" in obj):
             keys = obj.data.shape_keys
-            count = len(keys.key_blocks) - 1 if keys else 0
+            count = sum(not k.name.startswith("EA ") for k in keys.key_blocks[1:]) if keys else 0   # not ours
             layout.label(text=f"{obj.name}: {len(obj.data.vertices)} vertices, {count} face units")
         elif obj is not None:
             layout.label(text=f"{obj.name}: not an avatar yet", icon='INFO')

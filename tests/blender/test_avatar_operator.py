@@ -19,7 +19,7 @@ def test_add_default_avatar_builds_head_eyes_and_shape_keys(ext, empty_scene):
     head.data.vertices.foreach_get("co", co)
     assert np.allclose(co.reshape(-1, 3), avatar.head.vertices, atol=1e-5)   # mesh data == core arrays
     keys = head.data.shape_keys.key_blocks
-    assert len(keys) == 53 and keys[0].name == "Basis"
+    assert len(keys) == 55 and keys[0].name == "Basis"                      # 52 face units and the 2 blinks
     jaw = np.empty(len(co), dtype=np.float32)
     keys["jawOpen"].data.foreach_get("co", jaw)
     assert np.allclose(jaw.reshape(-1, 3) - co.reshape(-1, 3), avatar.face_unit_dense("jawOpen"), atol=1e-5)
