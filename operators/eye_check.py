@@ -20,9 +20,10 @@ IRIS_DEGREES = 24.5                 # the iris's edge from the front pole: the e
 OPEN_IRIS = 0.02                    # of the eye's disc: an eye whose iris covers more is open
 CLOSED_EYE = 0.005                  # of the disc: an eye showing less eyeball (iris and sclera) is closed
 DARKER = 0.6                        # an iris pixel is "dark" below this share of the sclera's median brightness
-#: an iris is drawn when more of its pixels are dark: the default avatar's measure 0.55-0.63 (Cycles, 0-18 degrees
-#: of head turn; the rest is the limbal ring's light edge and the light's highlight), the object-coordinate
-#: shader it replaced 0.58 at rest but 0.00-0.05 once the head turned 4 degrees or more
+#: an iris is drawn when more of its pixels are dark: the default avatar's open eyes measure 0.38-0.63 (Cycles,
+#: bench/eye_renders.py: 0-18 degrees of head turn, gazes, expressions; the rest is the limbal ring's light edge
+#: and the light's highlight), the object-coordinate shader it replaced 0.58 at rest but 0.00-0.05 once the
+#: head turned 4 degrees or more
 IRIS_DRAWN = 0.3
 
 

@@ -67,8 +67,8 @@ def gaze_offsets(vertices: np.ndarray, degrees: float) -> dict[str, np.ndarray]:
     each of ``GAZE_DIRECTIONS``: direction name -> offsets.
 
     A shape key is linear in its value, so at 0.5 the sphere is a blend half-way, not a turn by half the
-    angle: the pole at 0.5 points ~degrees/2 away, the sphere shrinks by 1 - cos(degrees/2) (1.7% at 30
-    degrees) at most, which the lids hide.
+    angle: the pole points degrees/2 away, and the sphere is cos(degrees/2) of its radius there (3.4% smaller
+    at 30 degrees: a hair further behind the lids, never through them).
     """
     v = np.asarray(vertices, dtype=np.float64)
     return {name: v @ _rotation_towards(np.asarray(d), degrees).T - v for name, d in GAZE_DIRECTIONS.items()}
