@@ -5,8 +5,12 @@
 Timed per frame, over every frame of both sample videos (640x360) on their tracked landmarks (tracking itself
 is not timed): the two eye crops alone; the network's full path (crops + iris network on both eyes in one
 batch + mapping back + openness and gaze maths); the neutral-relative state (maths alone); and the
-``EyeTracker`` settings that run the network on some frames only, with what they cost in blink fidelity
-(the shut-eye frames of the every-frame reading that they read open, even 2 frames later).
+``EyeTracker`` settings that run the network on some frames only (their time includes everything on the
+per-frame path: crops, lid profiles, the trigger, the network where it runs, the maths), with what they cost
+in blink fidelity: the shut-eye frames of the every-frame reading that they read open, even 2 frames later,
+and the open frames they read shut (a reopening seen late). The default's lid-change threshold was chosen on
+the crying video's first half (frames 0-235, the development part: the sweep printed); the crying video's
+second half and the smile video are held out. Last, the gaze on the crying video where she looks aside.
 """
 
 from __future__ import annotations
@@ -22,6 +26,11 @@ from common import SHARED, VIDEOS, one_thread, track_video
 #: shut and open frames checked on the eye crops (tests/core/test_eyes.py uses the same)
 SAD_CLOSED, SAD_OPEN = range(30, 86), range(150, 240)
 SMILE_NEUTRAL, SMILE_BLINK = range(0, 16), 27
+#: where the crying woman looks to the image's left and to its right (tests/core/test_eyes.py uses the same)
+SAD_LOOKS_LEFT = range(146, 171)
+SAD_LOOKS_RIGHT = (*range(190, 196), *range(226, 232), *range(298, 303))
+#: the crying video's frames the default lid-change threshold was chosen on; the rest of it is held out
+DEVELOPMENT = range(0, 236)
 
 
 def timed(fn, items, repeats: int) -> np.ndarray:
@@ -41,14 +50,23 @@ def show(name: str, ms: np.ndarray, key: str | None = None, what: str | None = N
     print(f"{name:<58} median {np.median(ms):6.3f} ms  mean {ms.mean():6.3f} ms  p95 {np.percentile(ms, 95):6.3f} ms")
 
 
-def shut_frames_missed(reading: np.ndarray, truth: np.ndarray, neutral, lag: int = 2) -> tuple[int, int]:
-    """(shut frames of ``truth`` that ``reading`` does not read shut within ``lag`` frames, shut frames)."""
+def blink_errors(reading: np.ndarray, truth: np.ndarray, neutral, frames, lag: int = 2) -> tuple[int, int, int]:
+    """Over ``frames``: (shut frames of ``truth`` that ``reading`` does not read shut within ``lag`` frames, shut
+    frames, open frames of ``truth`` that ``reading`` reads shut)."""
     from emotional_avatar.landmarks.eyes import eye_state
 
     shut_truth = np.array([eye_state(r, neutral).blink.min() > 0.5 for r in truth])
     shut = np.array([eye_state(r, neutral).blink.min() > 0.5 for r in reading])
-    missed = sum(1 for i in np.flatnonzero(shut_truth) if not shut[i:i + lag + 1].any())
-    return missed, int(shut_truth.sum())
+    frames = np.asarray(list(frames))
+    missed = sum(1 for i in frames[shut_truth[frames]] if not shut[i:i + lag + 1].any())
+    return missed, int(shut_truth[frames].sum()), int((shut[frames] & ~shut_truth[frames]).sum())
+
+
+def tracked(tracker, items) -> tuple[np.ndarray, np.ndarray]:
+    """The tracker's readings (n, 2, 3) and whether the network ran (n,) over a video, from a fresh start."""
+    tracker.reset()
+    out = [tracker.update(r, m) for r, m in items]
+    return np.array([reading for reading, _ in out]), np.array([fresh for _, fresh in out])
 
 
 def main() -> None:
@@ -57,7 +75,8 @@ def main() -> None:
     repeats = parser.parse_args().repeats
     one_thread()
     from emotional_avatar.capture import VideoSource
-    from emotional_avatar.landmarks.eyes import EyeTracker, eye_state, make_eye_neutral, read_eyes
+    from emotional_avatar.landmarks.eyes import (IRIS_EVERY, LID_CHANGE, EyeTracker, eye_state, make_eye_neutral,
+                                                 read_eyes)
     from emotional_avatar.landmarks.iris import IrisModel, eye_crop_maps
 
     model = IrisModel()
@@ -78,24 +97,39 @@ def main() -> None:
     show("neutral-relative state only (blink, gaze)", timed(lambda r: eye_state(r, neutral), [(r,) for r in
          readings[VIDEOS[1]]], repeats))
 
+    parts = {"crying 0-235 (development)": (VIDEOS[1], DEVELOPMENT),
+             "crying 236-471 (held out)": (VIDEOS[1], range(236, len(videos[VIDEOS[1]]))),
+             "smile (held out)": (VIDEOS[0], range(len(videos[VIDEOS[0]])))}
+    neutrals = {video: make_eye_neutral(readings[video][:5]) for video in VIDEOS}
+
+    print("\nthe lid-change threshold on the development part (network at least every 10th frame, untimed):")
+    for change in (0.2, 0.25, 0.3, 0.35, 0.4):
+        reading, ran = tracked(EyeTracker(model, every=10, change=change), videos[VIDEOS[1]])
+        missed, shut, late = blink_errors(reading, readings[VIDEOS[1]], neutrals[VIDEOS[1]], DEVELOPMENT)
+        print(f"  change > {change:.2f}: network on {ran[list(DEVELOPMENT)].mean():.0%} of frames, shut frames "
+              f"read open (even 2 frames later) {missed} of {shut}, open frames read shut {late}")
+
     print("\nrunning the network on some frames only (EyeTracker), both videos in a row:")
-    for label, every, change in (("adaptive (default): crop change > 4 grey levels, or every 6th", 6, 4.0),
-                                 ("fixed: every 4th frame", 4, None), ("fixed: every 5th frame", 5, None)):
-        costs, ran, missed, shut = [], [], 0, 0
+    for label, every, change in (("network every frame (every=1)", 1, None),
+                                 (f"default: lid profile change > {LID_CHANGE}, or every {IRIS_EVERY}th",
+                                  IRIS_EVERY, LID_CHANGE),
+                                 ("fixed: every 5th frame", 5, None), ("fixed: every 10th frame", 10, None)):
+        eyes = EyeTracker(model, every=every, change=change)
+        costs, outs = [], {}
         for video in VIDEOS:
-            eyes = EyeTracker(model, every=every, change=change)
-            costs.append(timed(eyes.update, videos[video], 1))
             eyes.reset()
-            out = [eyes.update(r, m) for r, m in videos[video]]
-            ran += [fresh for _, fresh in out]
-            m, s = shut_frames_missed(np.array([reading for reading, _ in out]), readings[video],
-                                      make_eye_neutral(readings[video][:5]))
-            missed, shut = missed + m, shut + s
+            costs.append(timed(eyes.update, videos[video], repeats))
+            outs[video] = tracked(eyes, videos[video])
         ms = np.concatenate(costs)
-        key = "eyes_adaptive_ms" if change else f"eyes_every_{every}_ms"
+        key = "eyes_default_ms" if change else f"eyes_every_{every}_ms"
         show(f"  {label}", ms, key, f"blink + gaze, {label}; the mean is the cost a frame over a sequence")
-        print(f"    network on {np.mean(ran):.0%} of frames; shut frames read open (even 2 frames later): "
-              f"{missed} of {shut}")
+        ran = np.concatenate([outs[video][1] for video in VIDEOS])
+        print(f"    network on {ran.mean():.0%} of frames (smile {outs[VIDEOS[0]][1].mean():.0%}, crying "
+              f"{outs[VIDEOS[1]][1].mean():.0%})")
+        for part, (video, frames) in parts.items():
+            missed, shut, late = blink_errors(outs[video][0], readings[video], neutrals[video], frames)
+            print(f"    {part:<28} shut frames read open (even 2 frames later) {missed} of {shut}, "
+                  f"open frames read shut {late}")
 
     print("\nopenness (lid gap / eye width), both eyes; FaceMesh's own lids (159/145, 386/374) beside:")
     for video, name, frames in ((VIDEOS[0], "smile: neutral frames 0-15", SMILE_NEUTRAL),
@@ -111,6 +145,13 @@ def main() -> None:
               f"p95 {np.percentile(open_, 95):.3f})   FaceMesh lids median {np.median(lids):.3f}")
         figures.value(f"openness_{name.split(':')[0]}_{frames[0]}", float(np.median(open_)), "eye widths",
                       f"median openness, {name}")
+
+    print("\ngaze on the crying video (network every frame, the eyes' mean, degrees relative to her first 5 frames):")
+    gaze = readings[VIDEOS[1]][:, :, 1:].mean(axis=1) - neutrals[VIDEOS[1]].reading[:, 1:].mean(axis=0)
+    for name, frames in (("looking to the image's left, 146-170", SAD_LOOKS_LEFT),
+                         ("looking to the image's right, 190-302", SAD_LOOKS_RIGHT)):
+        yaw, pitch = np.median(gaze[list(frames)], axis=0)
+        print(f"  {name:<40} yaw median {yaw:6.1f}   pitch median {pitch:6.1f}")
 
 
 if __name__ == "__main__":

@@ -8,13 +8,16 @@ does not enter):
   video 0.28-0.35 of the width open and closed alike, against 0.03-0.06 closed and 0.25-0.34 open from the
   iris network's contour), so openness comes from the iris network only.
 - gaze: yaw and pitch in degrees relative to the head, from an eyeball model. The iris centre turns on a
-  circle about the eyeball's centre, so its offset from the eye's centre (the corners' midpoint, where the
-  iris sits when the eye looks straight out of the head) is ``R sin(angle)``. The radius is taken from
-  anatomy as a share of the eye's width: the apparent iris centre (the entrance pupil, seen through the
-  cornea) lies about 10.5 mm in front of the eye's centre of rotation, the eye is about 30 mm from corner
-  to corner, so ``R = EYEBALL_RADIUS_PER_WIDTH * width`` with 0.35. Head yaw shortens the offset and the
-  width alike, so the ratio holds with the head turned (the small parallax between the iris, in front of
-  the corners, and the corners is not modelled).
+  circle about the eyeball's centre, so its offset from the eye's centre (the corners' midpoint: the corners
+  do not move with the gaze, the lid contour's middle does on people, whose lids follow vertical gaze) is
+  ``R sin(angle)``, with ``R`` a share of the corner-to-corner width per axis. Anatomy gives one radius for
+  both (the entrance pupil ~10.5 mm in front of the centre of rotation, ~30 mm from corner to corner: 0.35),
+  but the network's iris centre moves less than the iris: across the eye a little (the iris slides under
+  the corners' skin), up and down about half (the lids cover the top or bottom of the iris and the network
+  places the centre between them). So the radii are those the network's points follow, fitted on renders of
+  the default avatar with its eyes turned by known angles (``bench/eye_renders.py``'s development set: one
+  light, the head straight; its other lights and head poses are the check). Head yaw shortens the offset and
+  the width alike, so the ratio holds with the head turned.
 
 Relative to the neutral (``EyeNeutral``, a few frames of the user looking at the screen): blink is 0 at the
 neutral openness and 1 at ``CLOSED_OPENNESS`` (the lid contour's gap when the lids touch: the lashes keep it
@@ -33,22 +36,26 @@ import numpy as np
 from .iris import (CONTOUR_INNER, CONTOUR_LOWER, CONTOUR_OUTER, CONTOUR_UPPER, EyePoints, IrisModel,
                    eye_crop_maps, to_image)
 
-#: the eyeball model's radius of the iris centre's circle, as a share of the corner-to-corner eye width
-#: (anatomy: ~10.5 mm from the centre of rotation to the entrance pupil, ~30 mm palpebral fissure)
-EYEBALL_RADIUS_PER_WIDTH = 0.35
+#: the eyeball model's radius of the network's iris centre's circle per axis, as a share of the
+#: corner-to-corner eye width: least squares of the iris centre's offset against the sine of the angle over
+#: the development renders of ``bench/eye_renders.py`` (anatomy alone would say 0.35 for both)
+YAW_RADIUS_PER_WIDTH = 0.30
+PITCH_RADIUS_PER_WIDTH = 0.18
 #: openness (lid gap / width) of closed lids as the iris network's contour gives it: 0.03-0.06 on the
 #: crying video's closed frames (24-88, 448-471 of sad_to_happy; checked on the crops), lashes included
 CLOSED_OPENNESS = 0.05
 #: below this blink an eye's iris is too covered for its gaze to be read
 GAZE_BLINK_LIMIT = 0.5
 #: the network runs at least on one frame in this many (``EyeTracker``), whatever the crops do
-IRIS_EVERY = 6
-#: ... and on every frame where either eye's crop differs from the one of the last network run by more than
-#: this mean absolute grey level (0-255) around the eye (``CHANGE_WINDOW``)
-CROP_CHANGE = 4.0
-#: (rows, columns) of the 64x64 crop compared: the eye itself (the crop is 2.3 eye widths wide, the eye
-#: spans columns ~18-46), not the brow above or the cheek below, which move with expressions
-CHANGE_WINDOW = (slice(22, 42), slice(14, 50))
+IRIS_EVERY = 10
+#: ... and on every frame where either eye's lid profile (``lid_profiles``) differs from the one of the
+#: network's last run by more than this (mean absolute difference, in the profile's standard
+#: deviations). Chosen on the crying video's first half (frames 0-235): 0.20-0.30 miss no shut frame there,
+#: 0.35 misses one; the crying video's second half and the smile video are the held-out check
+LID_CHANGE = 0.30
+#: (rows, columns) of the 64x64 crop the lid profile spans: the eye's height with the lids' travel (the eye's
+#: centre row is 32; a wide-open eye spans rows ~24-40), over the iris's columns (the eye spans ~18-46)
+LID_ROWS, LID_COLUMNS = slice(20, 44), slice(22, 42)
 
 OPENNESS, YAW, PITCH = 0, 1, 2
 
@@ -76,9 +83,9 @@ def measure(points: EyePoints) -> np.ndarray:
     lower = points.contour[:, CONTOUR_LOWER, :2]
     gap = np.einsum("eki,ei->ek", upper - lower, normal).mean(axis=1)
     offset = points.iris[:, 0, :2] - centre
-    radius = EYEBALL_RADIUS_PER_WIDTH * np.maximum(width, 1e-9)
-    sin_yaw = np.einsum("ei,ei->e", offset, axis) / radius
-    sin_pitch = np.einsum("ei,ei->e", offset, normal) / radius
+    width = np.maximum(width, 1e-9)
+    sin_yaw = np.einsum("ei,ei->e", offset, axis) / (YAW_RADIUS_PER_WIDTH * width)
+    sin_pitch = np.einsum("ei,ei->e", offset, normal) / (PITCH_RADIUS_PER_WIDTH * width)
     yaw = np.degrees(np.arcsin(np.clip(sin_yaw, -1.0, 1.0)))
     pitch = np.degrees(np.arcsin(np.clip(sin_pitch, -1.0, 1.0)))
     return np.stack([np.maximum(gap, 0.0) / np.maximum(width, 1e-9), yaw, pitch], axis=1)
@@ -136,18 +143,33 @@ def eye_state(reading: np.ndarray, neutral: EyeNeutral, fresh: bool = True) -> E
     return EyeState(reading, blink, gaze, blink < GAZE_BLINK_LIMIT, fresh)
 
 
-class EyeTracker:
-    """Reads both eyes frame by frame, running the iris network only where the eyes change.
+def lid_profiles(crops: np.ndarray) -> np.ndarray:
+    """Per eye crop (2, 64, 64, 3) uint8: the grey level of each row over the iris's columns, as (2, 24) float32
+    standard scores.
 
-    The eye crops cost ~0.05 ms, the network ~4 ms a frame on one core. The network runs when the eye crops
-    (head motion removed: they follow the landmarks) differ from those of its last run by more than
-    ``change`` grey levels on average (a blink, a saccade), and at least once every ``every`` frames; on
-    other frames its last reading is reused. ``every=1`` runs it on every frame; ``change=None`` on one frame
-    in ``every`` exactly (the cheapest, but a blink between two runs is missed).
+    A blink moves the lids across these rows: the dark band of the iris and lashes narrows to the lash line,
+    skin covers the rest. Head motion barely changes the profile: the crops follow the eye corners, so a turn
+    or a tilt moves the eye inside the crop by a pixel or so; a horizontal saccade moves the iris along the
+    rows, not across them; the standard scores take out the light's brightness and contrast.
+    """
+    rows = crops[:, LID_ROWS, LID_COLUMNS].mean(axis=(2, 3), dtype=np.float32)
+    rows -= rows.mean(axis=1, keepdims=True)
+    return rows / (rows.std(axis=1, keepdims=True) + 1e-3)
+
+
+class EyeTracker:
+    """Reads both eyes frame by frame, running the iris network only where the lids may have moved.
+
+    The eye crops and their lid profiles cost ~0.1 ms, the network ~3.6 ms (both eyes) on one core. The
+    network runs when either eye's lid profile (``lid_profiles``) differs from the one of the network's last
+    run by more than ``change`` (a blink, lids drooping), and at least once every ``every`` frames (a saccade,
+    which leaves the lid profile alone, is seen within ``every`` frames); on other frames its last reading is
+    reused. ``every=1`` runs the network on every frame; ``change=None`` on one frame in ``every`` exactly
+    (a blink between two runs is missed).
     """
 
     def __init__(self, model: IrisModel | None = None, every: int = IRIS_EVERY,
-                 change: float | None = CROP_CHANGE):
+                 change: float | None = LID_CHANGE):
         if int(every) != every or every < 1:
             raise ValueError(f"every must be a whole number of frames >= 1, got {every}")
         self.model = model or IrisModel()
@@ -157,7 +179,7 @@ class EyeTracker:
 
     def reset(self) -> None:
         """Forget the last reading (the face was lost)."""
-        self._grey: np.ndarray | None = None     # eye bands of the crops the network last saw
+        self._profiles: np.ndarray | None = None     # lid profiles of the crops the network last saw
         self._reading: np.ndarray | None = None
         self._age = 0
 
@@ -165,11 +187,11 @@ class EyeTracker:
         """Per eye (openness, yaw, pitch) (2, 3) of this frame, and whether the network ran on it."""
         maps = eye_crop_maps(landmarks)
         crops = self.model.crops(rgb, maps)
-        grey = crops[:, CHANGE_WINDOW[0], CHANGE_WINDOW[1]].mean(axis=3, dtype=np.float32)
+        profiles = lid_profiles(crops)
         if self._reading is not None and self._age + 1 < self.every:
-            if self.change is None or float(np.abs(grey - self._grey).mean(axis=(1, 2)).max()) <= self.change:
+            if self.change is None or float(np.abs(profiles - self._profiles).mean(axis=1).max()) <= self.change:
                 self._age += 1
                 return self._reading, False
         points = to_image(*self.model.run_crops(crops), maps)
-        self._reading, self._grey, self._age = measure(points), grey, 0
+        self._reading, self._profiles, self._age = measure(points), profiles, 0
         return self._reading, True
