@@ -119,21 +119,70 @@ def test_blink_is_relative_to_the_users_neutral():
     np.testing.assert_allclose(eye_state(neutral.reading, neutral).gaze, 0.0)
 
 
-def test_the_tracker_catches_the_blink_while_skipping_still_frames():
+def _shut(reading, neutral) -> np.ndarray:
+    from emotional_avatar.landmarks.eyes import eye_state
+
+    return np.array([eye_state(r, neutral).blink.min() > 0.5 for r in reading])
+
+
+def _tracked(eyes, video: str) -> tuple[np.ndarray, np.ndarray]:
+    out = [eyes.update(rgb, marks) for rgb, marks in zip(frames(video), landmarks(video))]
+    return np.array([reading for reading, _ in out]), np.array([fresh for _, fresh in out])
+
+
+def _shut_frames_missed(video: str, reading: np.ndarray) -> list[int]:
+    """Frames both eyes are shut on (the network on every frame) that ``reading`` does not read shut, even 2
+    frames later (bench/eye_tracking.py's measure)."""
+    from emotional_avatar.landmarks.eyes import make_eye_neutral
+
+    neutral = make_eye_neutral(readings(video)[:5])
+    truth, shut = _shut(readings(video), neutral), _shut(reading, neutral)
+    return [int(i) for i in np.flatnonzero(truth) if not shut[i:i + 3].any()]
+
+
+def test_the_lid_profile_sees_a_blink_and_not_the_light():
+    from emotional_avatar.landmarks.eyes import LID_CHANGE, lid_profiles
+    from emotional_avatar.landmarks.iris import eye_crop_maps
+
+    model = iris_model()
+    crops = [model.crops(rgb, eye_crop_maps(marks)) for rgb, marks in zip(frames(SMILE), landmarks(SMILE))]
+    profiles = np.array([lid_profiles(c) for c in crops])
+    change = np.abs(profiles - profiles[0]).mean(axis=2).max(axis=1)
+    assert change[1:16].max() < LID_CHANGE / 1.5          # the man sits still, eyes open
+    assert change[SMILE_BLINK - 1] > 2 * LID_CHANGE        # and blinks
+    # a dimmer, flatter light leaves the profile alone (standard scores)
+    dimmed = (crops[5].astype(np.float32) * 0.6 + 30.0).astype(np.uint8)
+    np.testing.assert_allclose(lid_profiles(dimmed), lid_profiles(crops[5]), atol=0.03)
+
+
+@pytest.mark.parametrize("video", [SMILE, SAD])
+def test_the_tracker_reads_every_shut_frame_on_a_fraction_of_frames(video):
     from emotional_avatar.landmarks.eyes import EyeTracker
 
-    eyes = EyeTracker(iris_model())
-    out = [eyes.update(rgb, marks) for rgb, marks in zip(frames(SMILE), landmarks(SMILE))]
-    ran = np.array([fresh for _, fresh in out])
-    openness = np.array([reading[:, 0] for reading, _ in out])
-    assert ran[SMILE_BLINK - 1:SMILE_BLINK + 2].all()
-    assert ran.mean() < 0.6
-    np.testing.assert_allclose(openness, readings(SMILE)[..., 0], atol=0.03)
+    reading, ran = _tracked(EyeTracker(iris_model()), video)
+    assert _shut_frames_missed(video, reading) == []
+    assert ran.mean() < 0.3
+    # what the trigger is for: the same refresh without it misses the smile video's blink and some of the
+    # crying video's closings
+    fixed, _ = _tracked(EyeTracker(iris_model(), every=10, change=None), video)
+    assert len(_shut_frames_missed(video, fixed)) >= 2
+
+
+def test_the_tracker_reuses_the_networks_reading_between_runs():
+    from emotional_avatar.landmarks.eyes import EyeTracker
+
+    reading, ran = _tracked(EyeTracker(iris_model()), SMILE)
+    assert ran[0] and ran[SMILE_BLINK - 1] and not ran.all()
+    last = np.maximum.accumulate(np.where(ran, np.arange(len(ran)), 0))      # the network's last run
+    np.testing.assert_allclose(reading, readings(SMILE)[last], atol=1e-3)
+    assert np.diff(np.flatnonzero(ran)).max() <= 10                         # at least every 10th frame
     every = EyeTracker(iris_model(), every=1)
     assert all(fresh for _, fresh in (every.update(rgb, m) for rgb, m in zip(frames(SMILE)[:8], landmarks(SMILE))))
     fixed = EyeTracker(iris_model(), every=3, change=None)
     assert [fresh for _, fresh in (fixed.update(rgb, m) for rgb, m in zip(frames(SMILE)[:7], landmarks(SMILE)))] \
         == [True, False, False, True, False, False, True]
+    with pytest.raises(ValueError, match="every"):
+        EyeTracker(iris_model(), every=0)
 
 
 @functools.lru_cache(maxsize=None)
