@@ -33,6 +33,8 @@ DEVELOPMENT_DIRECTIONS = ((0, 0), (-20, 0), (-10, 0), (10, 0), (20, 0), (0, 15),
 TEST_DIRECTIONS = ((0, 0), (-25, 0), (-15, 0), (-5, 0), (5, 0), (15, 0), (25, 0), (0, 20), (0, 10), (0, -10),
                    (0, -20), (10, -12), (-10, 12), (20, 15), (-20, -15))
 EYE_WHITE, IRIS = (0.9, 0.9, 0.88, 1.0), (0.12, 0.07, 0.035, 1.0)
+#: the radius anatomy gives both axes (the model's before the per-axis fit), printed for comparison
+ANATOMY_RADIUS = 0.35
 
 
 @dataclass(frozen=True)
@@ -122,35 +124,53 @@ def fitted_radii(views, points: dict) -> tuple[float, float]:
     return float(du @ sy / (sy @ sy)), float(dv @ sp / (sp @ sp))
 
 
-def report(label: str, views, points: dict) -> np.ndarray:
-    """Print each render's reading; return the errors (yaw error on renders turned aside, pitch on turned up or
-    down; NaN elsewhere) as rows (yaw, pitch, yaw error, pitch error)."""
+def errors_of(views, points: dict, radii=None) -> dict:
+    """{view name: rows (yaw, pitch, read yaw, read pitch, per-eye yaw (2), per-eye pitch (2), openness (2))}
+    of each render the face was found on, read relative to the view's straight render."""
     from emotional_avatar.landmarks.eyes import measure
 
+    def read(found):
+        return measure(found) if radii is None else measure(found, radii)
+
+    out = {}
+    for view in views:
+        straight, rows = read(points[(view.name, 0, 0)]), []
+        for yaw, pitch in view.directions[1:]:
+            if points[(view.name, yaw, pitch)] is not None:
+                reading = read(points[(view.name, yaw, pitch)])
+                d = reading - straight
+                rows.append((yaw, pitch, d[:, 1].mean(), d[:, 2].mean(), *d[:, 1], *d[:, 2], *reading[:, 0]))
+        out[view.name] = np.array(rows)
+    return out
+
+
+def summary(rows: np.ndarray) -> str:
+    """Median and worst |error| of the eyes' mean, each axis over the renders turned along it."""
+    parts = []
+    for axis, column in (("yaw", 0), ("pitch", 1)):
+        turned = rows[:, column] != 0
+        e = np.abs(rows[turned, column + 2] - rows[turned, column])
+        parts.append(f"{axis} median {np.median(e):.1f}, worst {e.max():.1f} deg over {len(e)}")
+    return "; ".join(parts)
+
+
+def report(label: str, views, points: dict) -> np.ndarray:
+    """Print each render's reading and the errors per view and over the set; return the set's rows."""
     print(f"\n{label}")
     print(f"{'true yaw, pitch':>16}   openness (R, L)   read yaw (R, L, mean)   read pitch (R, L, mean)")
-    errors = []
+    errors = errors_of(views, points)
     for view in views:
         print(f"  {view.name}")
-        straight = measure(points[(view.name, 0, 0)])
-        for yaw, pitch in view.directions[1:]:
-            found = points[(view.name, yaw, pitch)]
-            if found is None:
-                print(f"{yaw:>7}, {pitch:>6}   no face found")
-                continue
-            reading = measure(found)
-            d = reading - straight
-            errors.append((yaw, pitch, d[:, 1].mean() - yaw if yaw else np.nan,
-                           d[:, 2].mean() - pitch if pitch else np.nan))
-            print(f"{yaw:>7}, {pitch:>6}   {reading[0, 0]:.3f}, {reading[1, 0]:.3f}      "
-                  f"{d[0, 1]:6.1f} {d[1, 1]:6.1f} {d[:, 1].mean():6.1f}      "
-                  f"{d[0, 2]:6.1f} {d[1, 2]:6.1f} {d[:, 2].mean():6.1f}")
-    errors = np.array(errors)
-    for axis, column in (("yaw", 2), ("pitch", 3)):
-        e = np.abs(errors[:, column][~np.isnan(errors[:, column])])
-        print(f"  {axis}: median |error| of the eyes' mean {np.median(e):.1f} deg, worst {e.max():.1f} deg "
-              f"over {len(e)} renders turned along it")
-    return errors
+        for yaw, pitch, my, mp, yr, yl, pr, pl, opr, opl in errors[view.name]:
+            print(f"{yaw:>7.0f}, {pitch:>6.0f}   {opr:.3f}, {opl:.3f}      {yr:6.1f} {yl:6.1f} {my:6.1f}      "
+                  f"{pr:6.1f} {pl:6.1f} {mp:6.1f}")
+        print(f"  -> {summary(errors[view.name])}")
+        missing = len(view.directions) - 1 - len(errors[view.name])
+        if missing:
+            print(f"  ({missing} renders: no face found)")
+    rows = np.concatenate(list(errors.values()))
+    print(f"  the set: {summary(rows)}")
+    return rows
 
 
 def main() -> None:
@@ -169,12 +189,15 @@ def main() -> None:
     print(f"development set's least-squares radii: yaw {yaw_radius:.3f}, pitch {pitch_radius:.3f} eye widths "
           f"(the model's: {YAW_RADIUS_PER_WIDTH}, {PITCH_RADIUS_PER_WIDTH})")
     report("development set (the radii were fitted here)", DEVELOPMENT, points)
-    errors = report("test set (other angles, lights and head poses)", TEST, points)
-    for axis, column in (("yaw", 2), ("pitch", 3)):
-        e = np.abs(errors[:, column][~np.isnan(errors[:, column])])
-        figures.value(f"gaze_render_{axis}_error_median", float(np.median(e)), "deg",
+    rows = report("test set (other angles, lights and head poses)", TEST, points)
+    for label, views in (("development", DEVELOPMENT), ("test", TEST)):
+        anatomy = np.concatenate(list(errors_of(views, points, (ANATOMY_RADIUS, ANATOMY_RADIUS)).values()))
+        print(f"{label} set with one radius for both axes ({ANATOMY_RADIUS}, anatomy): {summary(anatomy)}")
+    for axis, column in (("yaw", 0), ("pitch", 1)):
+        turned = rows[:, column] != 0
+        figures.value(f"gaze_render_{axis}_error_median", float(np.median(np.abs(rows[turned, column + 2]
+                      - rows[turned, column]))), "deg",
                       f"median |{axis} error| of the eyes' mean over the test set's renders turned along it")
-
 
 if __name__ == "__main__":
     main()

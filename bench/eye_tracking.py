@@ -33,21 +33,25 @@ SAD_LOOKS_RIGHT = (*range(190, 196), *range(226, 232), *range(298, 303))
 DEVELOPMENT = range(0, 236)
 
 
-def timed(fn, items, repeats: int) -> np.ndarray:
-    """Per-item wall time in ms of ``fn(*item)``, ``repeats`` passes in order (state carries between items)."""
-    times = []
+def timed(fn, items, repeats: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-item wall time and this thread's CPU time in ms of ``fn(*item)``, ``repeats`` passes in order (state
+    carries between items). The CPU time leaves out the time other processes take the core (a busy machine)."""
+    wall, cpu = [], []
     for _ in range(repeats):
         for item in items:
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.thread_time()
             fn(*item)
-            times.append(time.perf_counter() - start)
-    return np.array(times) * 1000
+            wall.append(time.perf_counter() - start)
+            cpu.append(time.thread_time() - start_cpu)
+    return np.array(wall) * 1000, np.array(cpu) * 1000
 
 
-def show(name: str, ms: np.ndarray, key: str | None = None, what: str | None = None) -> None:
+def show(name: str, times: tuple[np.ndarray, np.ndarray], key: str | None = None, what: str | None = None) -> None:
+    ms, cpu = times
     if key:
         figures.samples(key, ms, "ms", what or name)
-    print(f"{name:<58} median {np.median(ms):6.3f} ms  mean {ms.mean():6.3f} ms  p95 {np.percentile(ms, 95):6.3f} ms")
+    print(f"{name:<58} median {np.median(ms):6.3f} ms  mean {ms.mean():6.3f} ms  p95 {np.percentile(ms, 95):6.3f} ms"
+          f"   (CPU time: mean {cpu.mean():6.3f} ms)")
 
 
 def blink_errors(reading: np.ndarray, truth: np.ndarray, neutral, frames, lag: int = 2) -> tuple[int, int, int]:
@@ -75,8 +79,8 @@ def main() -> None:
     repeats = parser.parse_args().repeats
     one_thread()
     from emotional_avatar.capture import VideoSource
-    from emotional_avatar.landmarks.eyes import (IRIS_EVERY, LID_CHANGE, EyeTracker, eye_state, make_eye_neutral,
-                                                 read_eyes)
+    from emotional_avatar.landmarks.eyes import (IRIS_EVERY, LID_CHANGE, EyeTracker, eye_state, lid_profiles,
+                                                 make_eye_neutral, read_eyes)
     from emotional_avatar.landmarks.iris import IrisModel, eye_crop_maps
 
     model = IrisModel()
@@ -89,6 +93,8 @@ def main() -> None:
     print(f"{len(items)} tracked frames of {', '.join(VIDEOS)} (640x360), cv2.setNumThreads(1)")
 
     show("eye crops only (2 x 64x64 warps)", timed(lambda r, m: model.crops(r, eye_crop_maps(m)), items, repeats))
+    show("eye crops + lid profiles (a frame the network skips)",
+         timed(lambda r, m: lid_profiles(model.crops(r, eye_crop_maps(m))), items, repeats))
     show("iris network path: crops + network (both eyes) + maths", timed(lambda r, m: read_eyes(model, r, m), items,
          repeats), "eyes_every_frame_ms", "blink + gaze with the iris network on every frame: 2 eye crops, one "
          "batch of 2 through the network, points back to the image, openness and gaze")
@@ -120,7 +126,7 @@ def main() -> None:
             eyes.reset()
             costs.append(timed(eyes.update, videos[video], repeats))
             outs[video] = tracked(eyes, videos[video])
-        ms = np.concatenate(costs)
+        ms = tuple(np.concatenate([cost[i] for cost in costs]) for i in (0, 1))
         key = "eyes_default_ms" if change else f"eyes_every_{every}_ms"
         show(f"  {label}", ms, key, f"blink + gaze, {label}; the mean is the cost a frame over a sequence")
         ran = np.concatenate([outs[video][1] for video in VIDEOS])

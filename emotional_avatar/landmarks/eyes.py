@@ -72,10 +72,12 @@ def _eye_frames(points: EyePoints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return (left + right) / 2, d / np.maximum(width, 1e-9)[:, None], width
 
 
-def measure(points: EyePoints) -> np.ndarray:
+def measure(points: EyePoints, radii: tuple[float, float] = (YAW_RADIUS_PER_WIDTH, PITCH_RADIUS_PER_WIDTH)
+            ) -> np.ndarray:
     """Per eye (openness, yaw, pitch): (2, 3) float64; yaw and pitch in degrees (see the module's conventions).
 
-    Eye 0 is FaceMesh's right eye (33/133), eye 1 its left (362/263).
+    Eye 0 is FaceMesh's right eye (33/133), eye 1 its left (362/263). ``radii``: the eyeball model's (yaw,
+    pitch) radii in eye widths.
     """
     centre, axis, width = _eye_frames(points)
     normal = np.stack([axis[:, 1], -axis[:, 0]], axis=1)          # the eye line turned towards the image's -y: up
@@ -84,8 +86,8 @@ def measure(points: EyePoints) -> np.ndarray:
     gap = np.einsum("eki,ei->ek", upper - lower, normal).mean(axis=1)
     offset = points.iris[:, 0, :2] - centre
     width = np.maximum(width, 1e-9)
-    sin_yaw = np.einsum("ei,ei->e", offset, axis) / (YAW_RADIUS_PER_WIDTH * width)
-    sin_pitch = np.einsum("ei,ei->e", offset, normal) / (PITCH_RADIUS_PER_WIDTH * width)
+    sin_yaw = np.einsum("ei,ei->e", offset, axis) / (radii[0] * width)
+    sin_pitch = np.einsum("ei,ei->e", offset, normal) / (radii[1] * width)
     yaw = np.degrees(np.arcsin(np.clip(sin_yaw, -1.0, 1.0)))
     pitch = np.degrees(np.arcsin(np.clip(sin_pitch, -1.0, 1.0)))
     return np.stack([np.maximum(gap, 0.0) / np.maximum(width, 1e-9), yaw, pitch], axis=1)
