@@ -10,7 +10,7 @@
                    of the face's shape-free texture; ``face_template.json`` is its symmetric template.
 - ``iris.py``      MediaPipe Iris on the two eye crops -> 71 eye-contour and 5 iris points per eye.
 - ``eyes.py``      openness and gaze (eyeball model) per eye; blink and gaze relative to the user's neutral;
-                   ``EyeTracker`` runs the iris network where the eye crops change.
+                   ``EyeTracker`` runs the iris network where the lids may have moved.
 - ``indices.py``   named FaceMesh landmark indices used across the package.
 """
 

@@ -12,12 +12,14 @@ does not enter):
   do not move with the gaze, the lid contour's middle does on people, whose lids follow vertical gaze) is
   ``R sin(angle)``, with ``R`` a share of the corner-to-corner width per axis. Anatomy gives one radius for
   both (the entrance pupil ~10.5 mm in front of the centre of rotation, ~30 mm from corner to corner: 0.35),
-  but the network's iris centre moves less than the iris: across the eye a little (the iris slides under
-  the corners' skin), up and down about half (the lids cover the top or bottom of the iris and the network
-  places the centre between them). So the radii are those the network's points follow, fitted on renders of
-  the default avatar with its eyes turned by known angles (``bench/eye_renders.py``'s development set: one
-  light, the head straight; its other lights and head poses are the check). Head yaw shortens the offset and
-  the width alike, so the ratio holds with the head turned.
+  but the network's iris centre moves less than the iris: across the eye a little, up and down about half
+  (on the avatar's renders the lids, which do not follow the gaze, cover the iris's top looking up and its
+  bottom looking down, and the network places the centre in the part it sees). So the radii are those the
+  network's points follow, fitted on renders of the default avatar with its eyes turned by known angles
+  (``bench/eye_renders.py``'s development set: one light, the head straight; its other lights and head
+  poses are the check). People's lids follow vertical gaze and cover less of the iris, so on people the
+  pitch may read larger than it is (not measured: no video with known angles). Head yaw shortens the
+  offset and the width alike, so the ratio holds with the head turned.
 
 Relative to the neutral (``EyeNeutral``, a few frames of the user looking at the screen): blink is 0 at the
 neutral openness and 1 at ``CLOSED_OPENNESS`` (the lid contour's gap when the lids touch: the lashes keep it
@@ -53,8 +55,9 @@ IRIS_EVERY = 10
 #: deviations). Chosen on the crying video's first half (frames 0-235): 0.20-0.30 miss no shut frame there,
 #: 0.35 misses one; the crying video's second half and the smile video are the held-out check
 LID_CHANGE = 0.30
-#: (rows, columns) of the 64x64 crop the lid profile spans: the eye's height with the lids' travel (the eye's
-#: centre row is 32; a wide-open eye spans rows ~24-40), over the iris's columns (the eye spans ~18-46)
+#: (rows, columns) of the 64x64 crop the lid profile spans: the lids' travel about the eye line (row 32; a
+#: wide-open eye's lids are ~9 rows apart), not the brow above nor the cheek below, which move with
+#: expressions; over the iris's columns (the eye spans ~18-46)
 LID_ROWS, LID_COLUMNS = slice(20, 44), slice(22, 42)
 
 OPENNESS, YAW, PITCH = 0, 1, 2
