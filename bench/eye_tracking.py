@@ -66,6 +66,15 @@ def blink_errors(reading: np.ndarray, truth: np.ndarray, neutral, frames, lag: i
     return missed, int(shut_truth[frames].sum()), int((shut[frames] & ~shut_truth[frames]).sum())
 
 
+def gaze_lag(reading: np.ndarray, truth: np.ndarray, neutral) -> np.ndarray:
+    """|(yaw, pitch)| difference in degrees of the eyes' mean gaze between ``reading`` and ``truth`` (n, 2), on
+    the frames both read an open eye on."""
+    from emotional_avatar.landmarks.eyes import eye_state
+
+    pairs = [(eye_state(r, neutral).mean_gaze, eye_state(t, neutral).mean_gaze) for r, t in zip(reading, truth)]
+    return np.array([np.abs(a - b) for a, b in pairs if a is not None and b is not None])
+
+
 def tracked(tracker, items) -> tuple[np.ndarray, np.ndarray]:
     """The tracker's readings (n, 2, 3) and whether the network ran (n,) over a video, from a fresh start."""
     tracker.reset()
@@ -134,8 +143,11 @@ def main() -> None:
               f"{outs[VIDEOS[1]][1].mean():.0%})")
         for part, (video, frames) in parts.items():
             missed, shut, late = blink_errors(outs[video][0], readings[video], neutrals[video], frames)
+            lag = gaze_lag(outs[video][0][list(frames)], readings[video][list(frames)], neutrals[video])
+            median, p90 = np.median(lag, axis=0), np.percentile(lag, 90, axis=0)
             print(f"    {part:<28} shut frames read open (even 2 frames later) {missed} of {shut}, "
-                  f"open frames read shut {late}")
+                  f"open frames read shut {late}; gaze off the every-frame reading (yaw, pitch) median "
+                  f"{median[0]:.1f}, {median[1]:.1f} deg, p90 {p90[0]:.1f}, {p90[1]:.1f}")
 
     print("\nopenness (lid gap / eye width), both eyes; FaceMesh's own lids (159/145, 386/374) beside:")
     for video, name, frames in ((VIDEOS[0], "smile: neutral frames 0-15", SMILE_NEUTRAL),
