@@ -3,7 +3,7 @@
     .venv/blender45/bin/python bench/animation_speed.py [--video PATH] [--repeats N] [--no-bake]
 
 The default avatar with Add Default Accessories' defaults (topknot and eyebrows today), set up, in the
-bpy module (one core when run by bench/run_all.py). The sample video is analysed once; then, per frame
+bpy module (one core when run by bench/run_all.py). The sample video is analyzed once; then, per frame
 (median / p95), as a user's frame costs:
 - driver.step: analysis result -> smoothed weights, detail coefficients, live handles, head rotation;
 - apply: shape-key values, the live key (``u = B u_H``) through ``points.foreach_set`` on the face and
@@ -54,7 +54,7 @@ def avatar_with_accessories():
 
 
 def frame_times(live, analyses, repeats: int) -> dict:
-    """Seconds of step, apply, depsgraph and the whole frame for every analysed frame, ``repeats`` times."""
+    """Seconds of step, apply, depsgraph and the whole frame for every analyzed frame, ``repeats`` times."""
     import bpy
 
     depsgraph = bpy.context.evaluated_depsgraph_get()
@@ -99,7 +99,7 @@ def main() -> int:
     times = frame_times(live, analyses, args.repeats)
     worn = (f"default avatar ({len(head.data.vertices)} vertices) + {len(accessories)} accessories "
             f"({', '.join(c.name for c in accessories)}: {sum(len(c.data.vertices) for c in accessories)} vertices)")
-    what = (f"{worn}, mirror mix 0.5, the 472 analysed frames "
+    what = (f"{worn}, mirror mix 0.5, the 472 analyzed frames "
             f"of the sample x {args.repeats}, bpy {__import__('bpy').app.version_string} module")
     for key, label in (("step", "driver.step (weights, detail, live handles, head rotation)"),
                        ("apply", "apply: key values, live key on face and accessories, pose, templates"),

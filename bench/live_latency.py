@@ -4,7 +4,7 @@ Measures, over ``--seconds`` of live mode on the default avatar (set up, with it
 - latency from a frame coming off the source to its DriveFrame applied to the mesh (target: median <= 33 ms);
 - main-thread work per timer tick (``live_tick`` through ``modal()``; target <= 5 ms), and separately the
   depsgraph update Blender's redraw does afterwards (``view_layer.update()``, evaluating the shape keys);
-- backlog: results the main thread skipped and frames the worker never analysed (newest-only capture);
+- backlog: results the main thread skipped and frames the worker never analyzed (newest-only capture);
 - memory: resident set size every 10 s; after a 30 s warm-up (models, first previews) it must stay within
   5 MB, and the slope is printed in MB per minute. The bench keeps its own timings in arrays allocated up
   front (``Samples``), so they do not count in that growth.
@@ -170,7 +170,7 @@ def main() -> int:
     checks = {"latency median <= 33 ms": figures["latency_ms"]["median"] <= 33.0,
               "tick median <= 5 ms": figures["tick_ms"]["median"] <= 5.0,
               "tick p95 <= 5 ms": figures["tick_ms"]["p95"] <= 5.0,
-              "no backlog (skipped + not analysed <= 2% of frames)":
+              "no backlog (skipped + not analyzed <= 2% of frames)":
                   run.skipped + dropped <= 0.02 * max(seen + dropped, 1),
               f"memory flat (growth after {WARM_UP:.0f} s warm-up <= 5 MB)":
                   memory[-1][1] - warm[0][1] <= 5.0}

@@ -101,7 +101,7 @@ def main() -> int:
                     trim("warm-up")
                 types0 = type_counts()
                 snapshot0 = tracemalloc.take_snapshot() if args.trace else None
-    print(f"results {run.session.frames}, skipped {run.skipped}, not analysed {run.session.dropped}")
+    print(f"results {run.session.frames}, skipped {run.skipped}, not analyzed {run.session.dropped}")
     types1 = type_counts()
     grown = sorted(((types1[k] - types0.get(k, 0), k) for k in types1), reverse=True)[:10]
     print("object types grown since the warm-up:", [(k, n) for n, k in grown if n > 0])

@@ -1,6 +1,6 @@
 """Person-independent recognition on the labelled photos, leave-subjects-out (issue 19).
 
-Every photo of ../shared/data/faces/labelled is analysed as ``analyze`` reads photos (stills: a fresh
+Every photo of ../shared/data/faces/labelled is analyzed as ``analyze`` reads photos (stills: a fresh
 detection each, no tracking, no filter). Protocol:
 - Options for the network's input (test-time augmentation: mirror, crop scales; crop alignment) were
   chosen on the *dev* half of the muxspace subjects (even-indexed in name order) only. The *test*

@@ -8,7 +8,7 @@ them (the homography K R K^-1 of a rotation about the camera's centre, focal len
 so that the face stays where it was).
 Calibration: as ``calibrate`` makes it by default, the product's ``UserClassifier`` on the pose-compensated
 geometry and the expression network's output of the even 12-frame blocks of the original video (the
-blocks are its takes). Test: the odd blocks of the relit video, analysed in sequence by the product's
+blocks are its takes). Test: the odd blocks of the relit video, analyzed in sequence by the product's
 ``ExpressionAnalyzer`` (raw per-frame label), with ``adapt_neutral`` off and on. Also printed: the same
 test on the original light (what the calibration gives within its session). sad_to_happy has no neutral
 class (its calm frames are only the reference), so the adaptation, which learns from frames called

@@ -110,7 +110,7 @@ BENCHMARKS = (
               note="as avatar_sessions, calibrated on the geometry alone (`calibrate --geometry-only`)"),
     Benchmark("real_blender", "real_blender.py", repeats=1, one_core=False,
               note="figures of the last real-Blender scenario run (build/real_blender/report.json)"),
-    Benchmark("test_run", "test_run.py", repeats=1, one_core=False,
+    Benchmark("test_run", "suite_durations.py", repeats=1, one_core=False,
               note="durations of the last scripts/test.sh run (build/test_run.json, written by it)"),
     Benchmark("recognition_photos", "recognition_photos.py", repeats=1, one_core=False, timeout=1800,
               note="person-independent recognition on the labelled photos, stills mode, leave-subjects-out: "

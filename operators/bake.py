@@ -3,7 +3,7 @@
 Both paths are ``drive.bake_video``'s two halves: ``analyse_video`` (analysis and the per-frame step,
 pure array work) then ``write_bake`` (keyframes, main thread). The modal path runs the first half on
 the "emotional-avatar-bake" thread while a window-manager timer shows progress; Esc or Cancel sets
-the run's cancel event. Nothing touches Blender data before the whole video is analysed, so a
+the run's cancel event. Nothing touches Blender data before the whole video is analyzed, so a
 cancelled or failed bake leaves the scene as it was.
 
 At most one bake runs, kept in the job registry (``running``) for the reason live.py gives: file-load
@@ -38,7 +38,7 @@ class BakeRun:
         self.cancel = threading.Event()
         self.done = 0
         self.total = max(int(getattr(source, "frame_count", 0) or 0), 1)
-        self.report = None                # the analysed BakeReport, when the worker succeeded
+        self.report = None                # the analyzed BakeReport, when the worker succeeded
         self.analyzer = None              # the worker's ExpressionAnalyzer, once made
         self.error: BaseException | None = None
         self.timer = None
@@ -106,7 +106,7 @@ def _publish(run: BakeRun) -> None:
     settings.bake_running = True
     settings.bake_frames_done, settings.bake_frames_total = run.done, run.total
     settings.bake_progress = min(run.done / run.total, 1.0)
-    settings.bake_message = "analysing the video..." if run.done else "loading the models..."
+    settings.bake_message = "analyzing the video..." if run.done else "loading the models..."
     try:
         bpy.context.window_manager.progress_update(run.done)
         for window in bpy.context.window_manager.windows:
@@ -161,7 +161,7 @@ def baked_text(report, analyzer=None) -> str:
 
 
 class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
-    """Analyse a video and bake the avatar's expression, detail, mirror and head keys for every frame"""
+    """Analyze a video and bake the avatar's expression, detail, mirror and head keys for every frame"""
 
     bl_idname = "avatar.bake_video"
     bl_label = "Bake Video"

@@ -283,7 +283,7 @@ def bake_video(obj: bpy.types.Object, source, analyzer, settings: DriveSettings 
     Keys: every "EA" shape-key value, the head's turn (the head-turn empty's quaternion; an avatar set up
     without one: the object's location + quaternion about the neck pivot) and,
     when ``mirror_mix`` > 0, the live motion as "EA mirror NN" keys. Nothing is written before the
-    whole video has been analysed, so a failure or a cancel leaves the object as it was. The modal
+    whole video has been analyzed, so a failure or a cancel leaves the object as it was. The modal
     operator runs the same two halves, ``analyse_video`` on a worker and ``write_bake`` here.
     """
     avatar = LiveAvatar(obj, settings)
@@ -339,7 +339,7 @@ def analyse_video(driver: AvatarDriver, source, analyzer, cancel=None, progress=
 
 def write_bake(obj: bpy.types.Object, avatar: LiveAvatar, report: BakeReport, frame_start: int = 1,
                scene: bpy.types.Scene | None = None) -> BakeReport:
-    """Keyframe an analysed ``report`` onto ``obj`` (main thread): the only half of a bake that writes.
+    """Keyframe an analyzed ``report`` onto ``obj`` (main thread): the only half of a bake that writes.
 
     ``scene`` is the one the bake started in (its frame rate and range; default: the current one). What
     an earlier bake keyed is cleared first (see ``clear_baked_channels``): the new bake owns the channels.

@@ -56,7 +56,7 @@ def bake_onto(obj: bpy.types.Object, video: Path, calibration: Path | None = Non
               crop_shifts: tuple[float, ...] | None = None, network_frames: int | None = None):
     """Bake ``video`` onto a set-up ``obj`` in the current file; returns the BakeReport.
 
-    ``progress(done, total)`` follows the analysed frames; ``adapt_neutral`` (with a calibration) re-estimates
+    ``progress(done, total)`` follows the analyzed frames; ``adapt_neutral`` (with a calibration) re-estimates
     the calibration's neutral slowly from frames it calls neutral. ``crop_shifts`` (the tracker's crops) and
     ``network_frames`` (frames per network reading, ``ExpressionAnalyzer(network_every=...)``): None = as the
     preferences say (*Precise Landmarks*, *Fast Expression Network*)."""

@@ -35,8 +35,8 @@ def main() -> int:
     from emotional_avatar.capture import VideoSource
     from emotional_avatar.landmarks import FaceMesh, FaceTracker
     from emotional_avatar.landmarks import indices as ix
-    from emotional_avatar.landmarks.mesh import CROP_SIZE, N_LANDMARKS
-    from emotional_avatar.landmarks.network import outputs_by_size
+    from emotional_avatar.landmarks.facemesh import CROP_SIZE, N_LANDMARKS
+    from emotional_avatar.landmarks.tflite import outputs_by_size
     from emotional_avatar.landmarks.roi import roi_from_landmarks
     from emotional_avatar.landmarks.visibility import TEMPLATE_PATH
 

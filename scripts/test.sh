@@ -35,7 +35,7 @@ else
   took[real_blender]=$(( $(date +%s) - t0 ))
   echo "== real-Blender scenario took ${took[real_blender]} s (screenshots: build/real_blender)"
 fi
-# the durations of this run, for bench/test_run.py (docs/testing.md quotes the last run's, not hand-typed ones)
+# the durations of this run, for bench/suite_durations.py (docs/testing.md quotes the last run's, not hand-typed ones)
 mkdir -p build
 printf '{"date_utc": "%s", "commit": "%s", "fresh_venvs": %s, "exit_status": %d, "cpus": %d, "setup_s": %d, "blender45_s": %s, "blender53_s": %s, "real_blender_s": %s, "total_s": %d}\n' \
   "$(date -u '+%Y-%m-%d %H:%M UTC')" "$(git rev-parse --short=10 HEAD 2>/dev/null || echo unknown)" "$fresh" "$status" \

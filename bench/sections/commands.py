@@ -1,5 +1,5 @@
 """How long `scripts/test.sh` takes (docs/testing.md, and the README's rounded figure): from its last run, which
-bench/test_run.py reads from build/test_run.json (the script writes it)."""
+bench/suite_durations.py reads from build/test_run.json (the script writes it)."""
 
 from __future__ import annotations
 

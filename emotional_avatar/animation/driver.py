@@ -1,4 +1,4 @@
-"""The per-frame step: one analysed frame -> shape-key values, live handle motion and head rotation.
+"""The per-frame step: one analyzed frame -> shape-key values, live handle motion and head rotation.
 
 Everything that can be is prepared in ``AvatarDriver.__init__`` and ``set_user_neutral``; ``step`` is
 array work on 100 handles. Two ways to animate, mixed by ``mirror_mix``:

@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 
 from ..landmarks import indices as ix
-from .network import INPUT_SIZE
+from .expression_net import INPUT_SIZE
 
 #: side of the crop as a share of the landmarks' larger extent; 1.0-1.2 scored alike on the dev half of the
 #: labelled photos (bench/photos.py), 1.1 is the middle of that plateau

@@ -11,7 +11,7 @@ import numpy as np
 from ..assets.paths import MODEL_FILES, data_dir, require_file
 from ..expression import CLASSES
 from .crop import face_crop
-from .network import NET_LABELS, ExpressionNet
+from .expression_net import NET_LABELS, ExpressionNet
 
 MANIFEST_FILE = MODEL_FILES["expression_net_manifest"]
 WEIGHTS_FILE = MODEL_FILES["expression_net_weights"]

@@ -53,7 +53,7 @@ def image_files(spec) -> list[Path]:
 class ImageFolderSource:
     """The images of a folder in name order, one image file, or a list of them; time advances by 1/fps per image.
 
-    ``stills`` is True: every image is analysed on its own (see the module docstring).
+    ``stills`` is True: every image is analyzed on its own (see the module docstring).
     """
 
     stills = True

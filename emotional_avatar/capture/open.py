@@ -15,7 +15,7 @@ def open_source(spec):
     if isinstance(spec, (list, tuple)):
         if len(spec) == 1:
             return open_source(spec[0])
-        return ImageFolderSource(list(spec))      # several inputs: photos, each analysed on its own
+        return ImageFolderSource(list(spec))      # several inputs: photos, each analyzed on its own
     if isinstance(spec, int) or (isinstance(spec, str) and spec.isdigit()):
         from .camera import CameraSource
 

@@ -18,7 +18,7 @@ HELP = "track the face in a video and write per-frame landmarks, AU features, pr
 def add_arguments(parser):
     parser.add_argument("--video", required=True, nargs="+", metavar="INPUT",
                         help="video file, camera index (0, 1, ...), or photos: an image, a folder of images or "
-                        "several of either. Photos are analysed one by one (a fresh detection each, no "
+                        "several of either. Photos are analyzed one by one (a fresh detection each, no "
                         "tracking, smoothing or temporal filter); videos and cameras are tracked and filtered")
     parser.add_argument("--max-frames", type=int, default=0,
                         help="stop after this many frames (0 = all; a camera runs until Ctrl-C without it)")
@@ -75,7 +75,7 @@ def _inputs(video) -> list:
 
 
 def source_mode(source) -> str:
-    """How a source is analysed: 'stills' (photos, each on its own), 'camera' or 'video' (tracked, filtered)."""
+    """How a source is analyzed: 'stills' (photos, each on its own), 'camera' or 'video' (tracked, filtered)."""
     from ..capture import CameraSource
 
     if getattr(source, "stills", False):
@@ -125,7 +125,7 @@ def run(args) -> int:
         source.release()
         raise InvalidInputError("--video: several inputs must all be images or folders of images")
     if mode == "stills" and args.smooth:
-        print("photos: --smooth ignored (each photo is analysed on its own)")
+        print("photos: --smooth ignored (each photo is analyzed on its own)")
     if mode == "stills" and args.rules:
         print("photos with --rules: the first face found is the neutral of every photo (the rules need the "
               "person's neutral; photos of different people have none)")
@@ -136,7 +136,7 @@ def run(args) -> int:
                                   network_every=getattr(args, "network_every", 1))
     live = isinstance(source, CameraSource)
     if live:
-        # live: analyse the newest frame, never a backlog, and free the camera however this ends
+        # live: analyze the newest frame, never a backlog, and free the camera however this ends
         capture = LatestFrameCapture(source).start()
         read = lambda: capture.latest(timeout=CAMERA_TIMEOUT)     # noqa: E731
         release = capture.stop
@@ -156,17 +156,17 @@ def run(args) -> int:
                 caption = f"{frame.index} {result.label or 'no face'}"
                 kept.append(draw(frame.rgb, result.landmarks, caption))
             if total:
-                console.progress("analysing", len(frames), total)
+                console.progress("analyzing", len(frames), total)
             if args.max_frames and len(frames) >= args.max_frames:
                 break
     except KeyboardInterrupt:
         if not live:
             raise
-        print("stopped: writing the frames analysed so far")     # Ctrl-C is how a live run ends
+        print("stopped: writing the frames analyzed so far")     # Ctrl-C is how a live run ends
     finally:
         release()
     kind = ("user_svc" if args.calibration else "prototype_rules" if args.rules else "expression_network")
-    # mode: 'stills' = each photo analysed on its own ('label' is the photo's own, 'filtered' its raw
+    # mode: 'stills' = each photo analyzed on its own ('label' is the photo's own, 'filtered' its raw
     # probabilities); 'video' / 'camera' = tracked, and 'label' / 'filtered' come from the temporal filter;
     # network_every: frames per expression-network reading (photos: every one)
     doc = {"schema": 1, "kind": "emotional_avatar.analysis", "source": " ".join(str(v) for v in videos),

@@ -10,7 +10,7 @@ from .options import integer, number
 MAX_GAIN = 100.0          # an emotion weight times the gain drives shape keys; beyond this it is a typo
 MAX_FRAME = 1_048_574     # Blender's frame range (MAXFRAME)
 
-HELP = "analyse a video and bake the avatar's expression, detail, mirror and head keyframes (needs Blender)"
+HELP = "analyze a video and bake the avatar's expression, detail, mirror and head keyframes (needs Blender)"
 
 
 def add_arguments(parser):

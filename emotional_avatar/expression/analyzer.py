@@ -71,7 +71,7 @@ class ExpressionAnalyzer:
     smoothing : One Euro filter for the landmarks, or None to switch it off.
     appearance : the expression network on the face crop; None = loaded when the classifier needs it.
     visibility : the face-visibility estimator (0.4 ms a frame); None = a new one, False = none.
-    stills : True for photos (``ImageFolderSource.stills``): every image is analysed on its own, with a
+    stills : True for photos (``ImageFolderSource.stills``): every image is analyzed on its own, with a
         fresh detection, no landmark smoothing, no temporal filter (the label is the image's own) and a
         visibility with no memory; False (default) for videos and cameras, which keep all three.
         Why: photos of different moments or people are not a sequence; filtering them as one let the
@@ -151,7 +151,7 @@ class ExpressionAnalyzer:
         return False
 
     def analyze(self, rgb: np.ndarray, time: float = 0.0, index: int = 0) -> FrameAnalysis:
-        """Analyse one RGB frame (h, w, 3) uint8 taken at ``time`` seconds."""
+        """Analyze one RGB frame (h, w, 3) uint8 taken at ``time`` seconds."""
         landmarks, seen = self._landmarks(rgb, time)
         eyes = self._eyes(rgb, landmarks)
         if landmarks is None or not self._ensure_neutral(landmarks):

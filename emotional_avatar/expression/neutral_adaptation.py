@@ -30,7 +30,7 @@ MAX_SHIFT = 0.03
 
 
 class NeutralAdaptation:
-    """Running neutral: ``update(landmarks, probabilities)`` per analysed frame, ``neutral`` to measure against.
+    """Running neutral: ``update(landmarks, probabilities)`` per analyzed frame, ``neutral`` to measure against.
 
     ``base`` is the calibration's neutral; ``neutral_index`` the position of "neutral" in the probabilities.
     """

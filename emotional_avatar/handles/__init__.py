@@ -1,12 +1,12 @@
 """Handle vertices: the ~100 points of the FaceMesh layout placed on an avatar's face.
 
 - ``layout.py``     which FaceMesh landmarks are handles, grouped by face part.
-- ``camera.py``     a pinhole camera model (pixels <-> rays), built from any renderer's camera.
+- ``pinhole.py``    a pinhole camera model (pixels <-> rays), built from any renderer's camera.
 - ``raycast.py``    vectorised ray/triangle intersection (Moller-Trumbore) over a whole mesh.
 - ``placement.py``  render-detect-raycast: 2D landmarks of a render -> handle vertex indices.
 """
 
-from .camera import PinholeCamera
+from .pinhole import PinholeCamera
 from .layout import HANDLE_LANDMARKS, HANDLE_PARTS
 from .placement import HandlePlacement, place_handles
 from .raycast import raycast

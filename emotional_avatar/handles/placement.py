@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import AvatarError
-from .camera import PinholeCamera
+from .pinhole import PinholeCamera
 from .layout import HANDLE_LANDMARKS
 from .raycast import raycast
 from .refine import choose_vertices, refine_handles

@@ -1,7 +1,7 @@
 """Face landmarks: BlazeFace detection, FaceMesh 468-point landmarks, tracking, smoothing, head pose.
 
 - ``detector.py``  BlazeFace short range (128x128, 896 anchors) -> face boxes and 6 keypoints.
-- ``mesh.py``      FaceMesh v1 on a rotated 192x192 crop -> 468x3 landmarks and a presence score.
+- ``facemesh.py``  FaceMesh v1 on a rotated 192x192 crop -> 468x3 landmarks and a presence score.
 - ``roi.py``       the rotated square crop (from a detection or from the previous landmarks).
 - ``tracker.py``   MediaPipe-style tracking: landmarks of frame t give the crop of frame t+1.
 - ``smoothing.py`` One Euro filter for landmarks (switchable).
@@ -15,7 +15,7 @@
 """
 
 from .detector import Detection, FaceDetector
-from .mesh import FaceMesh
+from .facemesh import FaceMesh
 from .tracker import FaceTracker, TrackResult
 from .visibility import LOW_VISIBILITY, Visibility, VisibilityEstimator
 

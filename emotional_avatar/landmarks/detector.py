@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..assets.paths import model_path
-from .network import load_tflite, outputs_by_size
+from .tflite import load_tflite, outputs_by_size
 
 INPUT_SIZE = 128
 #: (stride, anchors per cell) of the short-range model: 16x16x2 at stride 8, then 8x8x6 at stride 16

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..assets.paths import model_path
 from . import indices as ix
-from .network import load_tflite, outputs_by_size
+from .tflite import load_tflite, outputs_by_size
 
 CROP_SIZE = 64
 #: MediaPipe's eye crop: a square 2.3 times the corner-to-corner width, rotated by the eye line

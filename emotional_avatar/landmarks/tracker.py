@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .detector import Detection, FaceDetector
-from .mesh import FaceMesh
+from .facemesh import FaceMesh
 from .roi import roi_from_detection, roi_from_landmarks
 
 

@@ -33,7 +33,7 @@ def failure_message(stage: str, exc: Exception) -> str:
     if stage == "models":
         return f"the expression models could not be loaded: {exc}"
     if stage == "analysis":
-        return f"analysing a frame failed: {type(exc).__name__}: {exc}"
+        return f"analyzing a frame failed: {type(exc).__name__}: {exc}"
     return str(exc)
 
 
@@ -107,7 +107,7 @@ class LiveSession:
         self.error_stage: str | None = None   # where it failed: "source", "models" or "analysis"
         self._stage = "source"
         self.frames = 0                  # results produced
-        self.dropped = 0                 # source frames never analysed (newest-only capture)
+        self.dropped = 0                 # source frames never analyzed (newest-only capture)
         self.analyzer = None
         self.capture: LatestFrameCapture | None = None
         self._stamped: StampedSource | None = None
@@ -217,7 +217,7 @@ class LiveSession:
             self._set_state("running")
 
     def _loop(self) -> None:
-        from .preview import preview_rgb, to_blender_pixels
+        from .camera_preview import preview_rgb, to_blender_pixels
 
         capture = self.capture                 # released only after this thread ends (see stop)
         last_frame_at = self.clock()

@@ -134,7 +134,7 @@ class CalibrationWizard:
     def _record(self) -> bool:
         from ..appearance import AppearanceModel
         from ..landmarks.tracker import FaceTracker
-        from .preview import preview_rgb, to_blender_pixels
+        from .camera_preview import preview_rgb, to_blender_pixels
 
         if self._appearance_model is True:
             self._appearance_model = AppearanceModel()

@@ -200,7 +200,7 @@ def test_bake_panel_shows_progress_and_cancel_while_baking(ext, avatar_file, bak
     assert running.operators() == ["avatar.bake_cancel"]
     progress = [text for kind, text in running.calls if kind == "progress"]
     assert len(progress) == 1 and progress[0].endswith(" / 72 frames") and not progress[0].startswith("0 ")
-    assert "analysing the video" in running.labels()
+    assert "analyzing the video" in running.labels()
     assert bpy.ops.avatar.bake_cancel('EXEC_DEFAULT') == {'FINISHED'}
     after = draw(bpy.types.VIEW3D_PT_emotional_avatar_bake)
     assert after.operators() == ["avatar.bake_video"] and "nothing was written" in after.labels()

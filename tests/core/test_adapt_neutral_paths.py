@@ -1,4 +1,4 @@
-"""The neutral adaptation on the paths that use it (issue 19, part 4): each analysed frame says how many frames
+"""The neutral adaptation on the paths that use it (issue 19, part 4): each analyzed frame says how many frames
 have adapted the neutral (what the Live panel shows), and ``bake --adapt-neutral`` reaches the bake."""
 
 from __future__ import annotations

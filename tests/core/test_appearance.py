@@ -11,7 +11,7 @@ import pytest
 
 from emotional_avatar.appearance import NET_LABELS, ExpressionNet, NetworkClassifier, face_crop, pool_probabilities
 from emotional_avatar.appearance.model import expression_net_paths
-from emotional_avatar.appearance.network import read_weights
+from emotional_avatar.appearance.expression_net import read_weights
 from emotional_avatar.capture.images import read_rgb
 from emotional_avatar.errors import AvatarError, MissingAssetError
 from emotional_avatar.expression import CLASSES

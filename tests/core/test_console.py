@@ -90,7 +90,7 @@ def test_analyze_shows_one_progress_line_on_a_terminal(tmp_path):
         output += chunk
     assert child.wait(timeout=120) == 0, child.stderr.read()
     text = output.decode()
-    assert "\ranalysing: 72/72 (100%)" in text and "72 frames (video)" in text
+    assert "\ranalyzing: 72/72 (100%)" in text and "72 frames (video)" in text
     assert text.count("\n") == 2                                  # the summary and "wrote ...", nothing else
     piped = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=120)
-    assert "analysing" not in piped.stdout and len(piped.stdout.splitlines()) == 2
+    assert "analyzing" not in piped.stdout and len(piped.stdout.splitlines()) == 2

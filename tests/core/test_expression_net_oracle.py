@@ -16,7 +16,7 @@ import pytest
 
 from emotional_avatar.appearance.crop import face_crop
 from emotional_avatar.appearance.model import expression_net_paths
-from emotional_avatar.appearance.network import INPUT_SIZE, ExpressionNet
+from emotional_avatar.appearance.expression_net import INPUT_SIZE, ExpressionNet
 from emotional_avatar.capture.images import read_rgb
 from emotional_avatar.landmarks import FaceTracker
 from testdata import ROOT, shared

@@ -1,4 +1,4 @@
-"""Photos are analysed one by one (issue 19): a fresh detection each, no tracking, no filter, no smoothing."""
+"""Photos are analyzed one by one (issue 19): a fresh detection each, no tracking, no filter, no smoothing."""
 
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ def test_a_folder_of_photos_gives_each_photo_its_own_result(tmp_path):
     assert together["mode"] == "stills" and len(together["frames"]) == len(PHOTOS)
     for k, frame in enumerate(together["frames"]):
         alone = _analyze(tmp_path, f"alone{k}", folder / frame["image"])["frames"][0]
-        # the same numbers as the photo analysed on its own: nothing leaks from the photos before it
+        # the same numbers as the photo analyzed on its own: nothing leaks from the photos before it
         assert np.allclose(frame["landmarks"], alone["landmarks"], atol=1e-3)
         assert frame["probabilities"] == alone["probabilities"]
         # the label is the photo's own, not a filtered one

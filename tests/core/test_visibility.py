@@ -73,7 +73,7 @@ def test_template_is_symmetric_and_pairs_points_like_facemesh():
     re-indexed by the pairing, lands on the plain run's points (a wrong pair would be off by the mouth's
     or an eye's width)."""
     from emotional_avatar.capture import VideoSource
-    from emotional_avatar.landmarks.mesh import CROP_SIZE
+    from emotional_avatar.landmarks.facemesh import CROP_SIZE
     from emotional_avatar.landmarks.roi import roi_from_landmarks
     from emotional_avatar.landmarks.visibility import load_template
 
@@ -100,8 +100,8 @@ def test_template_is_symmetric_and_pairs_points_like_facemesh():
 
 
 def _run_crop(mesh, crop: np.ndarray) -> np.ndarray:
-    from emotional_avatar.landmarks.mesh import N_LANDMARKS
-    from emotional_avatar.landmarks.network import outputs_by_size
+    from emotional_avatar.landmarks.facemesh import N_LANDMARKS
+    from emotional_avatar.landmarks.tflite import outputs_by_size
 
     blob = crop.astype(np.float32).transpose(2, 0, 1)[None] / 255.0
     out = outputs_by_size(mesh.net, blob, {"landmarks": N_LANDMARKS * 3, "presence": 1})

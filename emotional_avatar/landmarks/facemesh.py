@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..assets.paths import model_path
-from .network import load_tflite, outputs_by_size
+from .tflite import load_tflite, outputs_by_size
 from .roi import Roi
 
 CROP_SIZE = 192

@@ -1,7 +1,7 @@
 """Durations of the last `scripts/test.sh` run (what CI runs): set-up, each suite, the real-Blender scenario.
 
-    python bench/test_run.py                       # reads build/test_run.json, written by scripts/test.sh
-    python bench/test_run.py --file /tmp/ci/main/build/test_run.json
+    python bench/suite_durations.py                       # reads build/test_run.json, written by scripts/test.sh
+    python bench/suite_durations.py --file /tmp/ci/main/build/test_run.json
 
 Not a timed benchmark: it reports the wall-clock stages of one real run of the test command (on a fresh clone
 when ``fresh_venvs`` is true, i.e. the venvs and wheels were made by that run), so the documents' "how long it takes"
