@@ -184,13 +184,15 @@ class AvatarDriver:
 
     def _eye_values(self, analysis, found: bool, s: DriveSettings) -> dict[str, float]:
         """Blink and gaze key values. No face (or no eye reading): eyes open, the gaze relaxes to straight
-        ahead. Low confidence: both hold. Both eyes closed: the gaze holds (the iris is hidden)."""
+        ahead. Both eyes closed: the gaze holds (the iris is hidden). A face seen only in part still drives
+        the eyes: the eyes are read from their own crops, and the face's visibility speaks of the mouth (a hand
+        over it held a crying woman's shut eyes shut for the 100 frames she looked up, eyes open)."""
         eyes = getattr(analysis, "eyes", None)
         if not found or eyes is None:
             self._blink[:] = 0.0
             self._gaze *= 1.0 - GAZE_RELAX
             self._gaze_filter.reset()            # a face found again must not glide in from the old gaze
-        elif not getattr(analysis, "low_confidence", False):
+        else:
             self._blink = np.asarray(eyes.blink, dtype=np.float64).copy()
             gaze = eyes.mean_gaze
             if gaze is not None:

@@ -242,7 +242,7 @@ def test_the_driver_writes_the_blink_and_gaze_keys():
     assert all(off.step(a).values[k] == 0.0 for a in analyses for k in keys)
 
 
-def test_the_driver_opens_the_eyes_without_a_face_and_holds_on_low_confidence():
+def test_the_driver_opens_the_eyes_without_a_face_and_follows_them_on_low_confidence():
     analyses, _ = smile_analyses()
     driver = _driver()
     for a in analyses[:SMILE_BLINK + 1]:
@@ -251,10 +251,13 @@ def test_the_driver_opens_the_eyes_without_a_face_and_holds_on_low_confidence():
                                   eyes=dataclasses.replace(analyses[10].eyes, gaze=np.full((2, 2), 15.0)))
     seen = driver.step(looking).values
     assert seen["EA gaze left"] > 0.0 and seen["EA gaze up"] > 0.0
+    # a hand over the mouth (the face's visibility low) does not hide the eyes: they still drive their keys
     hidden = dataclasses.replace(analyses[SMILE_BLINK], visibility=0.0)
-    held = driver.step(hidden).values
-    assert held["EA blink L"] == seen["EA blink L"] and held["EA gaze left"] == seen["EA gaze left"]
+    assert hidden.low_confidence
+    followed = driver.step(hidden).values
+    assert followed["EA blink L"] > 0.8 and seen["EA blink L"] < 0.5
     assert shut["EA blink L"] > 0.8
+    driver.step(looking)
     gone = dataclasses.replace(analyses[SMILE_BLINK], face_found=False, landmarks=None, probabilities=None,
                                eyes=None)
     relaxed = [driver.step(gone).values for _ in range(20)]
