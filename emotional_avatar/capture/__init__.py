@@ -2,6 +2,7 @@
 latest frame of a live source.
 
 - ``frame.py``    the Frame record every source yields (RGB uint8, time, index).
+- ``source.py``   FrameSource, the base every source shares (read, release, iteration, ``with``).
 - ``camera.py``   webcam by index, with the OpenCV backend chosen per platform and a fallback.
 - ``video.py``    video file.
 - ``images.py``   a single image or a folder of images.
@@ -13,7 +14,9 @@ from .camera import CameraSource
 from .frame import Frame
 from .images import ImageFolderSource
 from .open import open_source
+from .source import FrameSource
 from .threaded import LatestFrameCapture
 from .video import VideoSource
 
-__all__ = ["CameraSource", "Frame", "ImageFolderSource", "LatestFrameCapture", "VideoSource", "open_source"]
+__all__ = ["CameraSource", "Frame", "FrameSource", "ImageFolderSource", "LatestFrameCapture", "VideoSource",
+           "open_source"]

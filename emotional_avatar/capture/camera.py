@@ -8,6 +8,7 @@ import time
 
 from ..errors import InvalidInputError
 from .frame import Frame
+from .source import FrameSource
 
 log = logging.getLogger(__name__)
 
@@ -30,7 +31,7 @@ def backend_order(platform: str | None = None) -> list[str]:
     return names + ["CAP_ANY"]
 
 
-class CameraSource:
+class CameraSource(FrameSource):
     """A webcam. ``read()`` returns the next Frame; ``release()`` frees the device (also on errors).
 
     Raises InvalidInputError when no backend can open the camera or it gives no first frame.
@@ -79,9 +80,3 @@ class CameraSource:
         if self.capture is not None:
             self.capture.release()
             self.capture = None
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.release()

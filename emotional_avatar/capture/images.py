@@ -13,6 +13,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from .frame import Frame
+from .source import FrameSource
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 
@@ -50,7 +51,7 @@ def image_files(spec) -> list[Path]:
     raise InvalidInputError(f"image or folder not found: {path}")
 
 
-class ImageFolderSource:
+class ImageFolderSource(FrameSource):
     """The images of a folder in name order, one image file, or a list of them; time advances by 1/fps per image.
 
     ``stills`` is True: every image is analyzed on its own (see the module docstring).
@@ -71,17 +72,6 @@ class ImageFolderSource:
         frame = Frame(read_rgb(path), self._next / self.fps, self._next, path.name)
         self._next += 1
         return frame
-
-    def __iter__(self):
-        while (frame := self.read()) is not None:
-            yield frame
-
     def release(self) -> None:
         """Stop: later reads return None."""
         self._next = len(self.files)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.release()

@@ -7,20 +7,23 @@ import threading
 
 from ..errors import InvalidInputError
 from .frame import Frame
+from .source import FrameSource
 
 log = logging.getLogger(__name__)
 
 
-class LatestFrameCapture:
+class LatestFrameCapture(FrameSource):
     """Reads ``source`` on its own thread; ``latest()`` returns the newest frame and drops older ones.
 
     A slow consumer therefore never falls behind (no growing queue), and the source is released when
     ``stop()`` is called, when it ends, or when it fails (the error is re-raised by ``latest()``).
-    ``source`` needs ``read() -> Frame | None`` and ``release()``.
+    ``source`` needs ``read() -> Frame | None`` and ``release()``. The capture is itself a source once
+    started: ``read()`` is ``latest(read_timeout)`` and ``release()`` is ``stop()``.
     """
 
-    def __init__(self, source):
+    def __init__(self, source, read_timeout: float = 2.0):
         self.source = source
+        self.read_timeout = read_timeout
         self._frame: Frame | None = None
         self._error: Exception | None = None
         self._ended = False
@@ -73,6 +76,14 @@ class LatestFrameCapture:
                 raise InvalidInputError(f"no frame from the source within {timeout:.1f} s")
             return None
 
+    def read(self) -> Frame | None:
+        """``latest(read_timeout)``: the newest frame, None when the source ended."""
+        return self.latest(self.read_timeout)
+
+    def release(self) -> None:
+        """``stop()``: the capture thread ends and releases the source."""
+        self.stop()
+
     def stop(self, timeout: float = 2.0) -> None:
         """Stop the thread and release the source.
 
@@ -90,6 +101,3 @@ class LatestFrameCapture:
 
     def __enter__(self):
         return self.start()
-
-    def __exit__(self, *exc):
-        self.stop()

@@ -7,11 +7,12 @@ from pathlib import Path
 
 from ..errors import InvalidInputError
 from .frame import Frame
+from .source import FrameSource
 
 log = logging.getLogger(__name__)
 
 
-class VideoSource:
+class VideoSource(FrameSource):
     """Frames of a video file in order. Iterate it, or call ``read()`` until it returns None.
 
     A missing, unreadable or truncated file raises InvalidInputError when opened (the first frame
@@ -57,19 +58,8 @@ class VideoSource:
         if frame is None:
             return self._decode()
         return frame
-
-    def __iter__(self):
-        while (frame := self.read()) is not None:
-            yield frame
-
     def release(self) -> None:
         """Close the file; safe to call twice."""
         if self.capture is not None:
             self.capture.release()
             self.capture = None
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.release()

@@ -104,6 +104,7 @@ def run(args) -> int:
 
     from .console import Console
 
+    from ..animation.pipeline import run_frames
     from ..capture import CameraSource, LatestFrameCapture, open_source
     from ..expression import CLASSES
     from ..expression.analyzer import ExpressionAnalyzer
@@ -135,20 +136,16 @@ def run(args) -> int:
                                   adapt_neutral=getattr(args, "adapt_neutral", False),
                                   network_every=getattr(args, "network_every", 1))
     live = isinstance(source, CameraSource)
-    if live:
-        # live: analyze the newest frame, never a backlog, and free the camera however this ends
-        capture = LatestFrameCapture(source).start()
-        read = lambda: capture.latest(timeout=CAMERA_TIMEOUT)     # noqa: E731
-        release = capture.stop
-    else:
-        read, release = source.read, source.release
+    if live:                             # live: analyze the newest frame, never a backlog
+        source = LatestFrameCapture(source, read_timeout=CAMERA_TIMEOUT).start()
     frames, kept = [], []
     total = getattr(source, "frame_count", 0) or 0
     console = Console()                  # a progress line on a terminal: a long video is not silent
     step = max(1, total // max(args.sheet_frames, 1)) if total else 1
+    results = run_frames(source, analyzer)       # releases the source (the camera) however this ends
     try:
-        while (frame := read()) is not None:
-            result = analyzer.analyze(frame.rgb, frame.time, frame.index)
+        for frame_result in results:
+            frame, result = frame_result.frame, frame_result.analysis
             frames.append(_frame_json(result))
             if frame.name:
                 frames[-1]["image"] = frame.name
@@ -164,7 +161,7 @@ def run(args) -> int:
             raise
         print("stopped: writing the frames analyzed so far")     # Ctrl-C is how a live run ends
     finally:
-        release()
+        results.close()
     kind = ("user_svc" if args.calibration else "prototype_rules" if args.rules else "expression_network")
     # mode: 'stills' = each photo analyzed on its own ('label' is the photo's own, 'filtered' its raw
     # probabilities); 'video' / 'camera' = tracked, and 'label' / 'filtered' come from the temporal filter;

@@ -5,10 +5,11 @@ from __future__ import annotations
 import time
 
 from ..capture.frame import Frame
+from ..capture.source import FrameSource
 from ..capture.video import VideoSource
 
 
-class PacedSource:
+class PacedSource(FrameSource):
     """Frames of ``path`` released no faster than ``fps``; ``loop`` restarts the video at its end.
 
     Frame times and indices keep counting across loops, as a camera's would. ``duration`` (seconds of

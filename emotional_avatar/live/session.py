@@ -15,7 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..animation.pipeline import run_frames
 from ..capture.frame import Frame
+from ..capture.source import FrameSource
 from ..capture.threaded import LatestFrameCapture
 from ..errors import InvalidInputError
 
@@ -44,7 +46,7 @@ class StampedFrame(Frame):
     captured: float = 0.0
 
 
-class StampedSource:
+class StampedSource(FrameSource):
     """Wraps a source: stamps each frame with the clock time of its read and remembers a read error."""
 
     def __init__(self, source, clock=time.perf_counter):
@@ -217,47 +219,61 @@ class LiveSession:
             self._set_state("running")
 
     def _loop(self) -> None:
-        from .camera_preview import preview_rgb, to_blender_pixels
-
-        capture = self.capture                 # released only after this thread ends (see stop)
-        last_frame_at = self.clock()
         last_index = -1
         next_preview = 0.0
-        while not self._stop.is_set():
-            try:
-                frame = capture.latest(timeout=0.1)
-            except InvalidInputError:
-                if self._stamped.error is not None:
-                    raise
-                if self.clock() - last_frame_at > self.lost_after:
-                    raise InvalidInputError(f"no frame from the source for {self.lost_after:.0f} s") from None
-                continue
-            if frame is None:
-                self._set_state("ended")
-                return
-            started = self.clock()
-            last_frame_at = started
+        for result in run_frames(_SessionReader(self), self.analyzer, self.driver, self._stop, clock=self.clock):
+            frame, analysis = result.frame, result.analysis
             self.dropped += max(0, frame.index - last_index - 1)
             last_index = frame.index
-            self._stage = "analysis"
-            analysis = self.analyzer.analyze(frame.rgb, frame.time, frame.index)
-            if self.driver._neutral is None and self.analyzer.neutral is not None:
-                self.driver.set_user_neutral(self.analyzer.neutral.landmarks)
-            if self._stop.is_set():          # the analysis is the slow step of a frame
-                return
-            drive = self.driver.step(analysis)
-            self._stage = "source"
             preview = None
-            if self.preview_interval > 0 and started >= next_preview:
-                next_preview = started + self.preview_interval
-                caption = analysis.label or ("no face" if not analysis.face_found else "...")
-                if analysis.face_found and analysis.low_confidence:
-                    caption += " (face hidden)"
-                small = preview_rgb(frame.rgb, analysis.landmarks, caption)
-                preview = (to_blender_pixels(small), (small.shape[1], small.shape[0]))
+            if self.preview_interval > 0 and result.started >= next_preview:
+                next_preview = result.started + self.preview_interval
+                preview = self._preview_of(frame, analysis)
             with self._lock:
                 self.frames += 1
-                self._result = LiveResult(self.frames, frame.index, frame.time, frame.captured, started,
-                                          self.clock(), drive, analysis)
+                self._result = LiveResult(self.frames, frame.index, frame.time, frame.captured, result.started,
+                                          self.clock(), result.drive, analysis)
                 if preview is not None:
                     self._preview = preview
+        if not self._stop.is_set():
+            self._set_state("ended")
+
+    def _preview_of(self, frame, analysis) -> tuple[np.ndarray, tuple[int, int]]:
+        """The captioned preview image of a frame, as Blender pixels and its size."""
+        from .camera_preview import preview_rgb, to_blender_pixels
+
+        caption = analysis.label or ("no face" if not analysis.face_found else "...")
+        if analysis.face_found and analysis.low_confidence:
+            caption += " (face hidden)"
+        small = preview_rgb(frame.rgb, analysis.landmarks, caption)
+        return to_blender_pixels(small), (small.shape[1], small.shape[0])
+
+
+class _SessionReader(FrameSource):
+    """The session's capture as the frame loop's source: waits for the newest frame, says when the source
+    is lost (no frame for ``lost_after`` s), keeps the session's failure stage, and releases through it."""
+
+    def __init__(self, session: LiveSession):
+        self.session = session
+        self.last_frame_at = session.clock()
+
+    def read(self) -> StampedFrame | None:
+        session = self.session
+        session._stage = "source"
+        while not session._stop.is_set():
+            try:
+                frame = session.capture.latest(timeout=0.1)
+            except InvalidInputError:
+                if session._stamped.error is not None:
+                    raise
+                if session.clock() - self.last_frame_at > session.lost_after:
+                    raise InvalidInputError(f"no frame from the source for {session.lost_after:.0f} s") from None
+                continue
+            if frame is not None:
+                self.last_frame_at = session.clock()
+                session._stage = "analysis"    # the analysis and the step of this frame
+            return frame
+        return None
+
+    def release(self) -> None:
+        self.session._release()
