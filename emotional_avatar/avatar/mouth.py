@@ -27,23 +27,12 @@ def ray_hits_within(origins: np.ndarray, directions: np.ndarray, p: np.ndarray, 
                     min_depth: float = 1e-4) -> np.ndarray:
     """Whether each ray (origins, directions (m, 3)) meets a triangle of ``p`` (t, 3, 3) between the depths.
 
-    Any wall counts, not only the nearest (``handles.raycast`` keeps the nearest hit, and a ray through a
+    Any wall counts, not only the nearest (``geometry.rays.nearest_hits`` keeps the nearest hit, and a ray through a
     shared edge can round the other way there: the bag's polygons were chosen with this test).
     """
-    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
-    hit = np.zeros(len(origins), bool)
-    for i, (o, d) in enumerate(zip(origins, directions)):          # Moller-Trumbore against all triangles
-        h = np.cross(d, e2)
-        a = np.einsum("ij,ij->i", e1, h)
-        ok = np.abs(a) > 1e-12
-        f = np.where(ok, 1.0 / np.where(ok, a, 1.0), 0.0)
-        s = o - p[:, 0]
-        u = f * np.einsum("ij,ij->i", s, h)
-        q = np.cross(s, e1)
-        v = f * (q @ d)
-        t = f * np.einsum("ij,ij->i", e2, q)
-        hit[i] = np.any(ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > min_depth) & (t < max_depth))
-    return hit
+    from ..geometry.rays import hits_within
+
+    return hits_within(origins, directions, p, min_depth, max_depth)
 
 
 def mouth_interior(mesh: PolyMesh, low: np.ndarray, high: np.ndarray, margin: float = MARGIN,

@@ -1,4 +1,4 @@
-"""Geometry shared by several concerns: similarity transforms (Umeyama fit)."""
+"""Geometry shared by several concerns: similarity transforms (Umeyama fit), ray / triangle intersection."""
 
 from .similarity import Similarity, umeyama
 

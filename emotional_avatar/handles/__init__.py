@@ -2,13 +2,11 @@
 
 - ``layout.py``     which FaceMesh landmarks are handles, grouped by face part.
 - ``pinhole.py``    a pinhole camera model (pixels <-> rays), built from any renderer's camera.
-- ``raycast.py``    vectorised ray/triangle intersection (Moller-Trumbore) over a whole mesh.
 - ``placement.py``  render-detect-raycast: 2D landmarks of a render -> handle vertex indices.
 """
 
 from .pinhole import PinholeCamera
 from .layout import HANDLE_LANDMARKS, HANDLE_PARTS
 from .placement import HandlePlacement, place_handles
-from .raycast import raycast
 
-__all__ = ["PinholeCamera", "HANDLE_LANDMARKS", "HANDLE_PARTS", "HandlePlacement", "place_handles", "raycast"]
+__all__ = ["PinholeCamera", "HANDLE_LANDMARKS", "HANDLE_PARTS", "HandlePlacement", "place_handles"]

@@ -7,9 +7,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import AvatarError
+from ..geometry.rays import nearest_hits
 from .pinhole import PinholeCamera
 from .layout import HANDLE_LANDMARKS
-from .raycast import raycast
 from .refine import choose_vertices, refine_handles
 
 #: refuse the placement when more handle rays than this miss the mesh (the face was not really found)
@@ -53,7 +53,7 @@ def place_handles(landmarks_px: np.ndarray, camera: PinholeCamera, vertices: np.
     if landmarks_px.ndim != 2 or landmarks_px.shape[0] != 468:
         raise AvatarError(f"expected 468 FaceMesh landmarks, got shape {landmarks_px.shape}")
     origins, directions = camera.rays(landmarks_px[HANDLE_LANDMARKS, :2])
-    tri, _, bary = raycast(origins, directions, vertices, triangles)
+    tri, _, bary = nearest_hits(origins, directions, vertices, triangles)
     missed = tri < 0
     if missed.mean() > MAX_MISS_FRACTION:
         raise AvatarError(f"{missed.sum()} of {len(missed)} handle rays missed the mesh: the face was "

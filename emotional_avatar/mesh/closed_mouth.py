@@ -37,6 +37,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
 from ..errors import AvatarError
+from ..geometry.rays import segments_cross
 from .polymesh import PolyMesh
 
 #: FaceMesh inner-lip pairs (upper, lower), and the inner corners (subject's right, left)
@@ -375,25 +376,6 @@ def _bag_polygons(line: np.ndarray, copies: np.ndarray, first: int, rows: int, u
     return polygons
 
 
-def _crossings(starts: np.ndarray, ends: np.ndarray, triangles: np.ndarray) -> bool:
-    """Whether any segment start -> end passes through one of the triangles (t, 3, 3), ends excluded."""
-    e1, e2 = triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0]
-    for o, q in zip(starts, ends):
-        d = q - o
-        h = np.cross(d, e2)
-        a = np.einsum("ij,ij->i", e1, h)
-        ok = np.abs(a) > 1e-18
-        f = np.where(ok, 1.0 / np.where(ok, a, 1.0), 0.0)
-        s = o - triangles[:, 0]
-        u = f * np.einsum("ij,ij->i", s, h)
-        qv = np.cross(s, e1)
-        v = f * (qv @ d)
-        t = f * np.einsum("ij,ij->i", e2, qv)
-        if np.any(ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 1e-6) & (t < 1 - 1e-6)):
-            return True
-    return False
-
-
 def open_closed_mouth(mesh: PolyMesh, handles: np.ndarray, landmarks: np.ndarray, rows: int = BAG_ROWS,
                       scales=BAG_SCALES) -> MouthCut:
     """Cut a closed mouth's lips apart along their line and add a mouth bag behind the slit.
@@ -421,7 +403,7 @@ def open_closed_mouth(mesh: PolyMesh, handles: np.ndarray, landmarks: np.ndarray
         columns = [np.concatenate([V[line[1:-1], None], sheet, seam[:, None]], axis=1) for sheet in (top, bottom)]
         starts = np.concatenate([c[:, :-1].reshape(-1, 3) for c in columns])
         ends = np.concatenate([c[:, 1:].reshape(-1, 3) for c in columns])
-        if not _crossings(starts, ends, skin):
+        if not segments_cross(starts, ends, skin):
             break
     else:
         raise AvatarError("no room behind the lips for a mouth bag")

@@ -10,7 +10,7 @@ import pytest
 
 from emotional_avatar.avatar import load_default_avatar
 from emotional_avatar.handles.layout import HANDLE_LANDMARKS
-from emotional_avatar.handles.raycast import raycast
+from emotional_avatar.geometry.rays import nearest_hits
 from emotional_avatar.handles.refine import (INNER_CORNERS, LOWER_INNER, LOWER_OUTER, MIDLINE, MIRROR_PAIRS,
                                              UPPER_INNER, UPPER_OUTER, refine_handles, rows)
 from emotional_avatar.templates.avatar import default_handle_vertices
@@ -53,7 +53,7 @@ def _noisy_hits(V, F, seed, through_gap=True):
         for row, side in zip(rows((178, 402)), (-1, 1)):
             targets[row] = middle + [side * 0.03, 0.0, 0.0]
     origins, directions = _rays_through(targets)
-    tri, dist, _ = raycast(origins, directions, V, F)
+    tri, dist, _ = nearest_hits(origins, directions, V, F)
     hits = origins + dist[:, None] * directions
     hits[tri < 0] = targets[tri < 0]
     return hits, origins, directions
@@ -112,7 +112,7 @@ def test_a_mouth_slit_is_an_opening_too():
     targets = (avatar.head.vertices[default_handle_vertices()]
                + np.random.default_rng(4).normal(0, 0.002, (100, 3)) * [1, 1, 0])
     origins, directions = _rays_through(targets)
-    tri, dist, _ = raycast(origins, directions, V, F)
+    tri, dist, _ = nearest_hits(origins, directions, V, F)
     hits = np.where((tri >= 0)[:, None], origins + dist[:, None] * directions, targets)
     chosen, report = refine_handles(hits, V, F, origins, directions)
     assert report["mouth_opening"]
