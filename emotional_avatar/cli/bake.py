@@ -48,17 +48,26 @@ def add_arguments(parser):
     add_output_options(parser, str(default_log("bake")))
 
 
-def run(args) -> int:
+def drive_settings(args):
+    """The DriveSettings the options ask for (each checked; the field list is DriveSettings' own)."""
     from ..animation.driver import DriveSettings
+
+    number(args.gain, "--gain", 0.0, MAX_GAIN)
+    number(args.mirror_mix, "--mirror-mix", 0.0, 1.0)
+    number(args.smoothing, "--smoothing", 0.0, 1.0, high_open=True)
+    number(args.key_tolerance, "--key-tolerance", 0.0)
+    return DriveSettings(gain=args.gain, mirror_mix=args.mirror_mix, smoothing=args.smoothing,
+                         head_rotation=not args.no_head_rotation, key_tolerance=args.key_tolerance,
+                         blink=not args.no_blink, gaze=not args.no_gaze)
+
+
+def run(args) -> int:
     from ..landmarks.tracker import ONE_CROP
     from .blender_layer import import_blender_module
 
     if not args.video.exists():
         raise InvalidInputError(f"no such video: {args.video}")
-    number(args.gain, "--gain", 0.0, MAX_GAIN)
-    number(args.mirror_mix, "--mirror-mix", 0.0, 1.0)
-    number(args.smoothing, "--smoothing", 0.0, 1.0, high_open=True)
-    number(args.key_tolerance, "--key-tolerance", 0.0)
+    settings = drive_settings(args)
     integer(args.frame_start, "--frame-start", -MAX_FRAME, MAX_FRAME)
     integer(args.network_every, "--network-every", 1, 1000)
     if args.adapt_neutral and not args.calibration:
@@ -68,9 +77,6 @@ def run(args) -> int:
     blend = None if args.blend == "default" else Path(args.blend)
     check_outputs({"--out": args.out, "--render-preview": args.render_preview},
                   inputs=(args.video, blend, args.calibration))
-    settings = DriveSettings(gain=args.gain, mirror_mix=args.mirror_mix, smoothing=args.smoothing,
-                             head_rotation=not args.no_head_rotation, key_tolerance=args.key_tolerance,
-                             blink=not args.no_blink, gaze=not args.no_gaze)
     with blender_console(args.verbose, args.log or default_log("bake")) as console:
         jobs = import_blender_module("operators.jobs")
         jobs.run_bake(args.video, args.out, blend, args.object, args.calibration, settings, args.frame_start,
