@@ -33,6 +33,21 @@ def edge_list_graph(n: int, edges: np.ndarray, V: np.ndarray | None = None) -> s
     return g.maximum(g.T)
 
 
+def shortest_path(graph: sp.csr_matrix, start: int, end: int, banned: np.ndarray | None = None) -> np.ndarray | None:
+    """Vertex indices (k,) int64 of the shortest path ``start`` -> ``end`` in ``graph``, avoiding the ``banned``
+    vertices (mask), or None when there is none."""
+    if banned is not None and banned.any():
+        keep = sp.diags((~banned).astype(float))
+        graph = keep @ graph @ keep
+    _, predecessors = dijkstra(graph, directed=False, indices=start, return_predecessors=True)
+    if predecessors[end] < 0:
+        return None
+    path = [end]
+    while path[-1] != start:
+        path.append(int(predecessors[path[-1]]))
+    return np.array(path[::-1], dtype=np.int64)
+
+
 def components(n: int, F: np.ndarray) -> np.ndarray:
     """Connected-component label ``(n,) int64`` of each vertex; a loose vertex is a component of its own."""
     _, labels = connected_components(edge_graph(n, F), directed=False)

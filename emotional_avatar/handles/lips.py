@@ -25,7 +25,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components, dijkstra
 
-from ..deform.regions import edge_graph, edge_list_graph
+from ..deform.regions import edge_graph, edge_list_graph, shortest_path
 
 #: the mouth region: the inner-lip points' box grown by this fraction of the face height
 BOX_MARGIN = 0.12
@@ -59,17 +59,6 @@ def _contour_edges(V, F, front: np.ndarray, in_box: np.ndarray) -> tuple[np.ndar
     return unique[keep], (counts == 1)[keep]
 
 
-def _path(graph: sp.csr_matrix, start: int, end: int) -> np.ndarray | None:
-    """Shortest path (vertex indices) from ``start`` to ``end`` in ``graph``, or None."""
-    _, predecessors = dijkstra(graph, directed=False, indices=start, return_predecessors=True)
-    if predecessors[end] < 0:
-        return None
-    path = [end]
-    while path[-1] != start:
-        path.append(int(predecessors[path[-1]]))
-    return np.array(path[::-1], dtype=np.int64)
-
-
 def _arcs(V, edges: np.ndarray, lateral: np.ndarray, up: np.ndarray):
     """(arc, arc, corners) of one contour component: two disjoint paths between its lateral extremes.
 
@@ -81,11 +70,11 @@ def _arcs(V, edges: np.ndarray, lateral: np.ndarray, up: np.ndarray):
     right, left = int(members[np.argmin(s)]), int(members[np.argmax(s)])
     corners = np.array([right, left])
     graph = edge_list_graph(len(V), edges, V)
-    first = _path(graph, right, left)
+    first = shortest_path(graph, right, left)
     if first is None:
         return None
     cut = np.isin(edges, first[1:-1]).any(axis=1)
-    second = _path(edge_list_graph(len(V), edges[~cut], V), right, left)
+    second = shortest_path(edge_list_graph(len(V), edges[~cut], V), right, left)
     if second is not None and len(second) >= 3 and len(first) >= 3:
         return first, second, corners
     t = (s - s.min()) / max(np.ptp(s), 1e-12)

@@ -36,6 +36,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
+from ..deform.regions import shortest_path
 from ..errors import AvatarError
 from ..geometry.rays import segments_cross
 from .polymesh import PolyMesh
@@ -127,20 +128,6 @@ def _concavity(V: np.ndarray, edges: np.ndarray, normals: np.ndarray) -> np.ndar
     return np.einsum("ij,ij->i", mean - V, normals) / np.maximum(length, 1e-300)
 
 
-def _path(graph: sp.csr_matrix, start: int, end: int, banned: np.ndarray) -> list[int] | None:
-    """Shortest path start -> end avoiding the ``banned`` vertices (mask), or None."""
-    if banned.any():
-        keep = sp.diags((~banned).astype(float))
-        graph = keep @ graph @ keep
-    _, pred = dijkstra(graph, directed=False, indices=start, return_predecessors=True)
-    if pred[end] < 0:
-        return None
-    path = [end]
-    while path[-1] != start:
-        path.append(int(pred[path[-1]]))
-    return path[::-1]
-
-
 def mouth_frame(V: np.ndarray, handle_of: dict[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """(right, up, forward, mouth width) of the face from its handle vertices (FaceMesh landmark -> vertex)."""
     p = {k: V[v] for k, v in handle_of.items()}
@@ -217,10 +204,10 @@ def lip_line(mesh: PolyMesh, handle_of: dict[int, int]) -> np.ndarray:
     cost *= 1.0 + ((stray[edges[:, 0]] + stray[edges[:, 1]]) / 2) ** 2
     banned = boundary.copy()
     banned[corners] = False
-    line = _path(_graph(len(V), edges, cost), corners[0], corners[1], banned)
+    line = shortest_path(_graph(len(V), edges, cost), corners[0], corners[1], banned)
     if line is None or len(line) < len(INNER_PAIRS) + 2:
         raise AvatarError("no path along the lips from one corner of the mouth to the other")
-    return _extend(np.array(line, dtype=np.int64), V, edges, cost, boundary, CORNER_EDGES)
+    return _extend(line, V, edges, cost, boundary, CORNER_EDGES)
 
 
 def _extend(line: np.ndarray, V: np.ndarray, edges: np.ndarray, cost: np.ndarray, boundary: np.ndarray,
