@@ -36,7 +36,9 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
+from ..deform.regions import shortest_path
 from ..errors import AvatarError
+from ..geometry.rays import segments_cross
 from .polymesh import PolyMesh
 
 #: FaceMesh inner-lip pairs (upper, lower), and the inner corners (subject's right, left)
@@ -126,20 +128,6 @@ def _concavity(V: np.ndarray, edges: np.ndarray, normals: np.ndarray) -> np.ndar
     return np.einsum("ij,ij->i", mean - V, normals) / np.maximum(length, 1e-300)
 
 
-def _path(graph: sp.csr_matrix, start: int, end: int, banned: np.ndarray) -> list[int] | None:
-    """Shortest path start -> end avoiding the ``banned`` vertices (mask), or None."""
-    if banned.any():
-        keep = sp.diags((~banned).astype(float))
-        graph = keep @ graph @ keep
-    _, pred = dijkstra(graph, directed=False, indices=start, return_predecessors=True)
-    if pred[end] < 0:
-        return None
-    path = [end]
-    while path[-1] != start:
-        path.append(int(pred[path[-1]]))
-    return path[::-1]
-
-
 def mouth_frame(V: np.ndarray, handle_of: dict[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """(right, up, forward, mouth width) of the face from its handle vertices (FaceMesh landmark -> vertex)."""
     p = {k: V[v] for k, v in handle_of.items()}
@@ -216,10 +204,10 @@ def lip_line(mesh: PolyMesh, handle_of: dict[int, int]) -> np.ndarray:
     cost *= 1.0 + ((stray[edges[:, 0]] + stray[edges[:, 1]]) / 2) ** 2
     banned = boundary.copy()
     banned[corners] = False
-    line = _path(_graph(len(V), edges, cost), corners[0], corners[1], banned)
+    line = shortest_path(_graph(len(V), edges, cost), corners[0], corners[1], banned)
     if line is None or len(line) < len(INNER_PAIRS) + 2:
         raise AvatarError("no path along the lips from one corner of the mouth to the other")
-    return _extend(np.array(line, dtype=np.int64), V, edges, cost, boundary, CORNER_EDGES)
+    return _extend(line, V, edges, cost, boundary, CORNER_EDGES)
 
 
 def _extend(line: np.ndarray, V: np.ndarray, edges: np.ndarray, cost: np.ndarray, boundary: np.ndarray,
@@ -375,25 +363,6 @@ def _bag_polygons(line: np.ndarray, copies: np.ndarray, first: int, rows: int, u
     return polygons
 
 
-def _crossings(starts: np.ndarray, ends: np.ndarray, triangles: np.ndarray) -> bool:
-    """Whether any segment start -> end passes through one of the triangles (t, 3, 3), ends excluded."""
-    e1, e2 = triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0]
-    for o, q in zip(starts, ends):
-        d = q - o
-        h = np.cross(d, e2)
-        a = np.einsum("ij,ij->i", e1, h)
-        ok = np.abs(a) > 1e-18
-        f = np.where(ok, 1.0 / np.where(ok, a, 1.0), 0.0)
-        s = o - triangles[:, 0]
-        u = f * np.einsum("ij,ij->i", s, h)
-        qv = np.cross(s, e1)
-        v = f * (qv @ d)
-        t = f * np.einsum("ij,ij->i", e2, qv)
-        if np.any(ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 1e-6) & (t < 1 - 1e-6)):
-            return True
-    return False
-
-
 def open_closed_mouth(mesh: PolyMesh, handles: np.ndarray, landmarks: np.ndarray, rows: int = BAG_ROWS,
                       scales=BAG_SCALES) -> MouthCut:
     """Cut a closed mouth's lips apart along their line and add a mouth bag behind the slit.
@@ -421,7 +390,7 @@ def open_closed_mouth(mesh: PolyMesh, handles: np.ndarray, landmarks: np.ndarray
         columns = [np.concatenate([V[line[1:-1], None], sheet, seam[:, None]], axis=1) for sheet in (top, bottom)]
         starts = np.concatenate([c[:, :-1].reshape(-1, 3) for c in columns])
         ends = np.concatenate([c[:, 1:].reshape(-1, 3) for c in columns])
-        if not _crossings(starts, ends, skin):
+        if not segments_cross(starts, ends, skin):
             break
     else:
         raise AvatarError("no room behind the lips for a mouth bag")
