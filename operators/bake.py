@@ -1,6 +1,6 @@
 """Bake Video: synchronous for scripts (EXEC), modal from the UI (INVOKE) with the work on a thread.
 
-Both paths are ``drive.bake_video``'s two halves: ``analyse_video`` (analysis and the per-frame step,
+Both paths are ``drive.bake_video``'s two halves: ``analyze_for_bake`` (analysis and the per-frame step,
 pure array work) then ``write_bake`` (keyframes, main thread). The modal path runs the first half on
 the "emotional-avatar-bake" thread while a window-manager timer shows progress; Esc or Cancel sets
 the run's cancel event. Nothing touches Blender data before the whole video is analyzed, so a
@@ -51,7 +51,7 @@ class BakeRun:
 
     def _work(self) -> None:
         """Worker: the basis fits, the analyser's models, analysis + step. Never touches bpy."""
-        from .drive import analyse_video
+        from ..emotional_avatar.animation.bake import analyze_for_bake
 
         try:
             for job in self.jobs:
@@ -59,7 +59,7 @@ class BakeRun:
                     break
                 job()
             analyzer = self.analyzer = self.make_analyzer()
-            self.report = analyse_video(self.driver, self.source, analyzer, self.cancel, self._progress)
+            self.report = analyze_for_bake(self.driver, self.source, analyzer, self.cancel, self._progress)
         except BaseException as exc:  # noqa: BLE001 - handed to the main thread
             self.error = exc
         finally:

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 import bpy
 from mathutils import Matrix, Quaternion, Vector
 
 from ..emotional_avatar.animation.defaults import expression_library
+from ..emotional_avatar.animation.bake import BakeReport, analyze_for_bake
 from ..emotional_avatar.animation.driver import AvatarDriver, DriveSettings
 from ..emotional_avatar.animation.patterns import BLINK_KEYS, DETAIL_KEYS, GAZE_KEYS, LIVE_KEY, avatar_patterns
 from ..emotional_avatar.errors import AvatarError
@@ -231,30 +231,6 @@ class LiveAvatar:
         self.templates.set({name: 0.0 for name in self.keys})
 
 
-@dataclass
-class BakeReport:
-    """What a bake did: counts, timings, and the baked channels for checks and contact sheets."""
-
-    frames: int = 0
-    faces: int = 0
-    seconds: float = 0.0
-    stage_seconds: dict = field(default_factory=dict)
-    labels: dict = field(default_factory=dict)
-    times: np.ndarray | None = None               # (T,) video time of each baked frame
-    values: list = field(default_factory=list)    # per frame: shape-key name -> value
-    label_per_frame: list = field(default_factory=list)
-    live: np.ndarray | None = None                # (T, 100, 3) live handle motion (held through lost faces)
-    quats: np.ndarray | None = None               # (T, 4) head quaternion (held likewise)
-
-    def channel(self, name: str) -> np.ndarray:
-        """One baked shape-key channel over the frames."""
-        return np.array([v[name] for v in self.values])
-
-    @property
-    def fps(self) -> float:
-        return self.frames / self.seconds if self.seconds else 0.0
-
-
 MIRROR_KEY_PREFIX = "EA mirror "
 #: key tolerance is given for 0..1 weights; the head's channels scale it: metres (a 0.01 weight
 #: tolerance keeps the head within 0.1 mm) and quaternion components (0.001 ~ 0.1 degree)
@@ -284,57 +260,11 @@ def bake_video(obj: bpy.types.Object, source, analyzer, settings: DriveSettings 
     without one: the object's location + quaternion about the neck pivot) and,
     when ``mirror_mix`` > 0, the live motion as "EA mirror NN" keys. Nothing is written before the
     whole video has been analyzed, so a failure or a cancel leaves the object as it was. The modal
-    operator runs the same two halves, ``analyse_video`` on a worker and ``write_bake`` here.
+    operator runs the same two halves, ``analyze_for_bake`` on a worker and ``write_bake`` here.
     """
     avatar = LiveAvatar(obj, settings)
-    report = analyse_video(avatar.driver, source, analyzer, cancel, progress)
+    report = analyze_for_bake(avatar.driver, source, analyzer, cancel, progress)
     return write_bake(obj, avatar, report, frame_start)
-
-
-def analyse_video(driver: AvatarDriver, source, analyzer, cancel=None, progress=None) -> BakeReport:
-    """Analysis and the per-frame step for every frame of ``source``: the report with the baked arrays.
-
-    Pure array work (no bpy), so it may run on a worker thread. ``progress(done, total)`` follows each
-    frame; a set ``cancel`` event raises AvatarError, as does a video without frames.
-    """
-    from ..emotional_avatar.animation.pipeline import analyze_stream
-
-    report = BakeReport()
-    total = max(int(getattr(source, "frame_count", 0) or 0), 1)
-    times, values, live, quats = [], [], [], []
-    t0 = time.perf_counter()
-    step_seconds = 0.0
-    last_live = np.zeros((len(driver.avatar_handles), 3), dtype=np.float32)
-    last_quat = np.array([1.0, 0.0, 0.0, 0.0])
-    for frame, analysis in analyze_stream(source, analyzer, cancel):
-        if cancel is not None and cancel.is_set():
-            break                                   # do not step the frames still queued
-        s0 = time.perf_counter()
-        if not driver.has_neutral and getattr(analyzer, "neutral", None) is not None:
-            driver.set_user_neutral(analyzer.neutral.landmarks)
-        drive = driver.step(analysis)
-        last_live = drive.live_handles if drive.live_handles is not None else last_live
-        last_quat = drive.head_quaternion if drive.head_quaternion is not None else last_quat
-        times.append(frame.time)
-        values.append(drive.values)
-        live.append(last_live)
-        quats.append(last_quat)
-        report.faces += drive.face_found
-        report.labels[drive.label] = report.labels.get(drive.label, 0) + 1
-        report.label_per_frame.append(drive.label)
-        step_seconds += time.perf_counter() - s0
-        if progress is not None:
-            progress(min(len(times), total), total)
-    if cancel is not None and cancel.is_set():
-        raise AvatarError("bake cancelled: nothing was written")
-    if not times:
-        raise AvatarError("the video has no frames")
-    report.frames = len(times)
-    report.times, report.values = np.array(times), values
-    report.live, report.quats = np.array(live), np.array(quats)
-    report.seconds = time.perf_counter() - t0
-    report.stage_seconds = {"analysis+step (overlapped)": report.seconds, "step": step_seconds}
-    return report
 
 
 def write_bake(obj: bpy.types.Object, avatar: LiveAvatar, report: BakeReport, frame_start: int = 1,

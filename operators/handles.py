@@ -7,7 +7,8 @@ import bpy
 from mathutils import Vector
 
 from ..emotional_avatar.errors import AvatarError
-from ..emotional_avatar.handles import HandlePlacement, place_handles, raycast
+from ..emotional_avatar.geometry.rays import nearest_hits
+from ..emotional_avatar.handles import HandlePlacement, place_handles
 from .face_render import render_rest_shape
 
 FACE_MARGIN = 1.8          # second render frames the face's height times this
@@ -51,7 +52,7 @@ def find_face(obj: bpy.types.Object) -> tuple[np.ndarray, object]:
     # zoom on the face: its centre on the surface and its height, from the first view
     vertices, triangles = _triangles(obj)
     origin, direction = camera.rays(landmarks[:, :2].mean(axis=0, keepdims=True))
-    tri, dist, _ = raycast(origin, direction, vertices, triangles)
+    tri, dist, _ = nearest_hits(origin, direction, vertices, triangles)
     if tri[0] < 0:
         raise AvatarError(f"the face found on '{obj.name}' does not lie on its mesh")
     centre = obj.matrix_world @ Vector(origin[0] + dist[0] * direction[0])

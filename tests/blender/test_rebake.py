@@ -12,10 +12,11 @@ CLIP = ("video", "smile_neutral_640x360.mp4")
 def _bake(head, settings, scene=None):
     from emotional_avatar.capture import open_source
     from emotional_avatar.expression.analyzer import ExpressionAnalyzer
-    from emotional_avatar_extension.operators.drive import LiveAvatar, analyse_video, write_bake
+    from emotional_avatar.animation.bake import analyze_for_bake
+    from emotional_avatar_extension.operators.drive import LiveAvatar, write_bake
 
     avatar = LiveAvatar(head, settings)
-    report = analyse_video(avatar.driver, open_source(str(shared(*CLIP))), ExpressionAnalyzer())
+    report = analyze_for_bake(avatar.driver, open_source(str(shared(*CLIP))), ExpressionAnalyzer())
     return write_bake(head, avatar, report, 1, scene)
 
 
