@@ -10,6 +10,9 @@ import bpy
 from bpy.props import (BoolProperty, BoolVectorProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty,
                        PointerProperty, StringProperty)
 
+from .emotional_avatar.assets.paths import MODEL_FILES, data_dir
+from .emotional_avatar.landmarks.tracker import CROP_SHIFTS
+
 # "//" paths (relative to the .blend) need this option from Blender 4.5 on; older versions take them as they are
 RELATIVE = {'PATH_SUPPORTS_BLEND_RELATIVE'} if bpy.app.version >= (4, 5, 0) else set()
 
@@ -23,8 +26,6 @@ BACKENDS = (('AUTO', "Automatic", "The platform's native API first (V4L2, AVFoun
 
 def landmark_crop_shifts(context=None) -> tuple[float, ...]:
     """The tracker's crops from the preferences: two (the default) or one ("Precise Landmarks" off)."""
-    from .emotional_avatar.landmarks.tracker import CROP_SHIFTS
-
     prefs = preferences(context)
     return CROP_SHIFTS if prefs is None or prefs.precise_landmarks else (0.0,)
 
@@ -44,6 +45,12 @@ def preferences(context=None):
     context = context or bpy.context
     addon = context.preferences.addons.get(__package__)
     return addon.preferences if addon is not None else None
+
+
+def model_status() -> list[tuple[str, bool, str]]:
+    """(file name, present, folder) for every landmark model file."""
+    folder = data_dir() / "models"
+    return [(name, (folder / name).is_file(), str(folder)) for name in MODEL_FILES.values()]
 
 
 def _apply_model_dir(self, context):
@@ -70,8 +77,6 @@ class AvatarPreferences(bpy.types.AddonPreferences):
                                            "Precise Landmarks off, over 100 frames/s (photos always read it)")
 
     def draw(self, context):
-        from .panels.status import model_status
-
         layout = self.layout
         layout.prop(self, "model_dir")
         for name, ok, where in model_status():

@@ -45,7 +45,7 @@ def _select(accessory, face):
 
 def _object(name, polymesh, matrix, colour):
     import bpy
-    from emotional_avatar_extension.operators.meshes import mesh_from_polymesh
+    from emotional_avatar_extension.operators.adapters.meshes import mesh_from_polymesh
 
     obj = bpy.data.objects.new(name, mesh_from_polymesh(name, polymesh))
     obj.matrix_world = matrix
@@ -68,7 +68,7 @@ def default_scene(bench):
     """The default avatar with imported hair and brows and rigid glasses."""
     import bpy
     from emotional_avatar.avatar.default import load_default_avatar
-    from emotional_avatar_extension.operators.meshes import polymesh_from_mesh
+    from emotional_avatar_extension.operators.adapters.meshes import polymesh_from_mesh
 
     bpy.ops.avatar.add_default_avatar('EXEC_DEFAULT')
     head = bpy.context.active_object
@@ -116,7 +116,7 @@ def _carry_face_units(bench, face, names) -> None:
     """Shape keys on the foreign head: the default avatar's face units carried through its warp."""
     from emotional_avatar.avatar.default import load_default_avatar
     from emotional_avatar.deform import mesh_triangles
-    from emotional_avatar_extension.operators.meshes import add_shape_keys
+    from emotional_avatar_extension.operators.adapters.meshes import add_shape_keys
 
     avatar = load_default_avatar()
     V, F = avatar.head.vertices, mesh_triangles(avatar.head)

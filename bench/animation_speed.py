@@ -41,16 +41,16 @@ def avatar_with_accessories():
     from emotional_avatar.animation.defaults import expression_library
     from emotional_avatar.cli.blender_layer import import_blender_module
 
-    accessories = import_blender_module("operators.accessories")
+    accessories = import_blender_module("operators.adapters.accessories")
     avatar_ops = import_blender_module("operators.avatar")
-    rig_ops = import_blender_module("operators.rig")
+    rig_ops = import_blender_module("operators.adapters.rig_setup")
     bpy.ops.wm.read_factory_settings(use_empty=True)
     head = avatar_ops.add_default_avatar(bpy.context.scene.collection)
     accessories.add_default_accessories(head)
     rig_ops.write_setup(head, *rig_ops.compute_setup(head, expression_library())[:4])
     print(f"avatar: {len(head.data.vertices)} face vertices, accessories "
-          + ", ".join(f"{c.name} {len(c.data.vertices)}" for c in accessories.accessories_of(head)))
-    return head, accessories.accessories_of(head)
+          + ", ".join(f"{c.name} {len(c.data.vertices)}" for c in import_blender_module("operators.adapters.accessory_binding").accessories_of(head)))
+    return head, import_blender_module("operators.adapters.accessory_binding").accessories_of(head)
 
 
 def frame_times(live, analyses, repeats: int) -> dict:
@@ -90,7 +90,7 @@ def main() -> int:
 
     cv2.setNumThreads(1)
     register_extension()
-    drive = import_blender_module("operators.drive")
+    drive = import_blender_module("operators.adapters.live_avatar")
     head, accessories = avatar_with_accessories()
     analyzer = ExpressionAnalyzer()
     analyses = [a for _, a in analyze_stream(open_source(args.video), analyzer)]

@@ -68,7 +68,7 @@ def studio_module():
     """The Blender-layer helper (operators/expression_render.py), imported without registering anything."""
     from emotional_avatar.cli.blender_layer import import_blender_module
 
-    return import_blender_module("operators.expression_render")
+    return import_blender_module("operators.adapters.expression_render")
 
 
 def unit_weights(label: str, intensity: float) -> dict[str, float]:

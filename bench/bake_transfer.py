@@ -73,7 +73,7 @@ def avatar_classes(obj, indices, frame_start, engine, size, out: Path, tracker, 
     import cv2
     from emotional_avatar.cli.blender_layer import import_blender_module
 
-    preview = import_blender_module("operators.preview")
+    preview = import_blender_module("operators.adapters.preview")
     scene = bpy.context.scene
     if scene.camera is None:
         preview.add_camera_and_lights(scene, obj)

@@ -56,7 +56,7 @@ def build_scene(accessories: tuple[str, ...]):
     if accessories:
         flags = {n: n in accessories for n in ("beard", "moustache", "topknot", "eyebrows")}
         assert bpy.ops.avatar.add_default_accessories(**flags) == {'FINISHED'}
-    preview = import_blender_module("operators.preview")
+    preview = import_blender_module("operators.adapters.preview")
     preview.add_camera_and_lights(bpy.context.scene, face)
     return face, preview
 

@@ -62,7 +62,7 @@ def render_views(views, folder: Path, size: int) -> dict:
 
     from emotional_avatar.cli.blender_layer import import_blender_module
 
-    studio_module = import_blender_module("operators.expression_render")
+    studio_module = import_blender_module("operators.adapters.expression_render")
     studio = studio_module.ExpressionStudio("workbench", size)
     eyes = [o for o in studio.head.children if o.name.startswith("Avatar Eye")]
     rest = {eye.name: eye.matrix_basis.copy() for eye in eyes}

@@ -83,7 +83,7 @@ def render_blink_video(path: Path, engine: str, size: int, schedule: dict[str, n
     import cv2
     from emotional_avatar.cli.blender_layer import import_blender_module
 
-    studio = import_blender_module("operators.expression_render").ExpressionStudio(engine, size, samples=8)
+    studio = import_blender_module("operators.adapters.expression_render").ExpressionStudio(engine, size, samples=8)
     path.parent.mkdir(parents=True, exist_ok=True)
     writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), FPS, (size, size))
     try:
@@ -111,7 +111,7 @@ def gaze_renders(engine: str, size: int, gazes=GAZES):
     """RGB stills of the default avatar looking straight ahead, then at each (yaw, pitch) of ``gazes``."""
     from emotional_avatar.cli.blender_layer import import_blender_module
 
-    studio = import_blender_module("operators.expression_render").ExpressionStudio(engine, size, samples=16)
+    studio = import_blender_module("operators.adapters.expression_render").ExpressionStudio(engine, size, samples=16)
     eyes = [c for c in studio.head.children if c.name.startswith("Avatar Eye")]
     try:
         images = []

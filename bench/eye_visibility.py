@@ -64,8 +64,8 @@ class EyeScene:
         from emotional_avatar.cli.blender_layer import import_blender_module, register_extension
 
         register_extension()
-        jobs, preview = import_blender_module("operators.jobs"), import_blender_module("operators.preview")
-        self.check = import_blender_module("operators.eye_check")
+        jobs, preview = import_blender_module("operators.jobs"), import_blender_module("operators.adapters.preview")
+        self.check = import_blender_module("operators.adapters.eye_check")
         self.head = jobs.default_scene(accessories=True)
         self.scene = bpy.context.scene
         camera = preview.add_camera_and_lights(self.scene, self.head)
@@ -75,7 +75,7 @@ class EyeScene:
         middle = sum((e.matrix_world.translation for e in eyes), Vector()) / 2
         camera.location = middle + Vector((0.0, -0.35, 0.0))           # 35 cm in front, 85 mm: both eyes and brows
         camera.data.sensor_fit = 'HORIZONTAL'
-        self.control = import_blender_module("operators.head_turn").control_of(self.head)
+        self.control = import_blender_module("operators.adapters.head_turn").control_of(self.head)
         self.keys = [*self.head.data.shape_keys.key_blocks, *eyes[0].data.shape_keys.key_blocks]
         self.render_png = preview.render_png
 

@@ -57,7 +57,7 @@ def hand_over(name: str, head, measures: dict) -> None:
     figures.value(f"{name}_fixed", head.fixed_fraction, "fraction", f"share of the vertices set-up holds fixed, {made}")
     from emotional_avatar.cli.blender_layer import import_blender_module
 
-    figures.value(f"{name}_ks", import_blender_module("operators.rig").read_rig(head.obj).ks, "weight", "the thin-shell "
+    figures.value(f"{name}_ks", import_blender_module("operators.adapters.rig").read_rig(head.obj).ks, "weight", "the thin-shell "
                   "stretching weight set-up kept (0.1 unless a key folded with it: emotional_avatar/animation/"
                   f"fold_free.py), {made}")
     figures.value(f"{name}_neck_vertices", len(head.neck), "vertices", f"the neck cut (a mask's rim), {made}")

@@ -1,48 +1,20 @@
-"""Blender operators: read Blender data, call the core, write results back, report errors.
+"""Blender operators, the upper floor of the Blender layer: one module per user action or job, each thin,
+reading its inputs, calling the core and the adapters (``adapters/``, the lower floor, which reads and
+writes Blender data and never imports an operator), and reporting.
 
-Heavy work (and the core's scipy/OpenCV imports) happens inside ``execute``; registering stays light.
+The modal jobs (live mode, calibration, a modal bake) share one lifecycle (modal.py) and one registry of
+running jobs (running.py). Heavy work (and the core's OpenCV and scikit-learn imports) happens inside
+``execute``; registering stays light. ``jobs.py`` and ``demo.py`` are the command line's batch jobs.
 """
 
 import bpy
 
-from .base import AvatarOperator
+from . import (accessories, bake, calibrate, default_avatar, handle_markers, live, live_view, setup,
+               templates)
+from .adapters import caches
 
-
-class AVATAR_OT_add_default_avatar(AvatarOperator):
-    """Add the bundled MakeHuman head (CC0) with eyes and ARKit face-unit shape keys"""
-
-    bl_idname = "avatar.add_default_avatar"
-    bl_label = "Add Default Avatar"
-    bl_options = {'REGISTER', 'UNDO'}
-
-    def run(self, context):
-        from .avatar import add_default_avatar
-
-        head = add_default_avatar(context.collection)
-        for obj in context.selected_objects:
-            obj.select_set(False)
-        head.select_set(True)
-        context.view_layer.objects.active = head
-        units = sum(not k.name.startswith("EA ") for k in head.data.shape_keys.key_blocks[1:])   # the blinks are ours
-        self.report({'INFO'}, f"Added {head.name} ({len(head.data.vertices)} vertices, {units} face units)")
-        return {'FINISHED'}
-
-
-from .setup import (AVATAR_OT_add_default_accessories,  # noqa: E402
-                    AVATAR_OT_resnap_handles, AVATAR_OT_setup_avatar, AVATAR_OT_show_handle_markers)
-from .accessory_ops import (AVATAR_OT_import_makehuman_asset, AVATAR_OT_register_accessory,  # noqa: E402
-                            AVATAR_OT_set_accessory_motion)
-
-from . import bake, caches, calibrate, live, live_view  # noqa: E402
-
-classes = (AVATAR_OT_add_default_avatar, AVATAR_OT_add_default_accessories, AVATAR_OT_register_accessory,
-           AVATAR_OT_setup_avatar, AVATAR_OT_show_handle_markers, AVATAR_OT_resnap_handles,
-           AVATAR_OT_import_makehuman_asset, AVATAR_OT_set_accessory_motion,
-           *bake.classes, *live.classes, *live_view.classes, *calibrate.classes)
-
-from .templates import classes as template_classes  # noqa: E402
-
-classes += template_classes
+classes = (*default_avatar.classes, *accessories.classes, *setup.classes, *handle_markers.classes,
+           *bake.classes, *live.classes, *live_view.classes, *calibrate.classes, *templates.classes)
 MODULES = (caches, live, calibrate, bake)    # their register()/unregister() add and remove handlers
 
 

@@ -1,6 +1,6 @@
 """Bake Video: synchronous for scripts (EXEC), modal from the UI (INVOKE) with the work on a thread.
 
-Both paths are ``drive.bake_video``'s two halves: ``analyse_video`` (analysis and the per-frame step,
+Both paths are ``bake_writer.bake_video``'s two halves: ``analyze_video`` (analysis and the per-frame step,
 pure array work) then ``write_bake`` (keyframes, main thread). The modal path runs the first half on
 the "emotional-avatar-bake" thread while a window-manager timer shows progress; Esc or Cancel sets
 the run's cancel event. Nothing touches Blender data before the whole video is analyzed, so a
@@ -18,20 +18,27 @@ import time
 import bpy
 from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 
+from ..emotional_avatar.capture import open_source
+from ..emotional_avatar.errors import AvatarError, InvalidInputError
 from ..properties import landmark_crop_shifts, network_every
 from . import running
-from .base import AvatarOperator, add_app_handlers, end_orphaned_modal_handlers, remove_app_handlers, SetUpAvatarPoll, WhileRunningPoll
+from .adapters.bake_writer import analyze_video, bake_video, write_bake
+from .adapters.live_avatar import LiveAvatar, bake_driver, preparation_jobs
+from .adapters.job_status import baked_text, publish_progress
+from .adapters.scene_settings import drive_settings
+from .base import SetUpAvatarPoll
+from .modal import ModalJob, ModalJobOperator, StopJobOperator, add_app_handlers, end_modal, remove_app_handlers, take
 
 TIMER_STEP = 0.1                      # s; progress needs no more, and the finish waits at most this
 JOIN_TIMEOUT = 10.0                   # s; a basis fit in progress cannot be interrupted
 CANCELLED = "Bake cancelled: nothing was written"
 
 
-
-class BakeRun:
+class BakeRun(ModalJob):
     """A running modal bake: the worker, its inputs and results, the timer and the progress."""
 
     def __init__(self, obj, scene, source, make_analyzer, driver, jobs, settings, frame_start: int):
+        super().__init__()
         self.obj_name, self.scene_name = obj.name, scene.name
         self.source, self.make_analyzer, self.driver, self.jobs = source, make_analyzer, driver, jobs
         self.settings, self.frame_start = settings, frame_start
@@ -41,8 +48,6 @@ class BakeRun:
         self.report = None                # the analyzed BakeReport, when the worker succeeded
         self.analyzer = None              # the worker's ExpressionAnalyzer, once made
         self.error: BaseException | None = None
-        self.timer = None
-        self.operator = None              # the modal operator instance, while its handler exists
         self.started = time.perf_counter()
         self.thread = threading.Thread(target=self._work, name="emotional-avatar-bake", daemon=True)
 
@@ -51,15 +56,13 @@ class BakeRun:
 
     def _work(self) -> None:
         """Worker: the basis fits, the analyser's models, analysis + step. Never touches bpy."""
-        from .drive import analyse_video
-
         try:
             for job in self.jobs:
                 if self.cancel.is_set():
                     break
                 job()
             analyzer = self.analyzer = self.make_analyzer()
-            self.report = analyse_video(self.driver, self.source, analyzer, self.cancel, self._progress)
+            self.report = analyze_video(self.driver, self.source, analyzer, self.cancel, self._progress)
         except BaseException as exc:  # noqa: BLE001 - handed to the main thread
             self.error = exc
         finally:
@@ -86,35 +89,14 @@ def refuse_if_busy() -> None:
 
 def start_bake(context, obj, source, make_analyzer, settings, frame_start: int) -> BakeRun:
     """Read what the worker needs (main thread), start it; returns the run (registered as active)."""
-    from .drive import bake_driver, preparation_jobs
-
     refuse_if_busy()
     run = BakeRun(obj, context.scene, source, make_analyzer, bake_driver(obj, settings), preparation_jobs(obj),
                   settings, frame_start)
     running.claim(running.BAKE, run)
     run.thread.start()
     context.window_manager.progress_begin(0, run.total)
-    _publish(run)
+    publish_progress(run)
     return run
-
-
-def _publish(run: BakeRun) -> None:
-    """Progress for the panel and the status bar (every tick: a few properties, cheap)."""
-    settings = run.panel_settings()
-    if settings is None:
-        return
-    settings.bake_running = True
-    settings.bake_frames_done, settings.bake_frames_total = run.done, run.total
-    settings.bake_progress = min(run.done / run.total, 1.0)
-    settings.bake_message = "analyzing the video..." if run.done else "loading the models..."
-    try:
-        bpy.context.window_manager.progress_update(run.done)
-        for window in bpy.context.window_manager.windows:
-            for area in window.screen.areas:
-                if area.type == 'VIEW_3D':
-                    area.tag_redraw()
-    except AttributeError:                # no window manager (exit)
-        pass
 
 
 def stop_bake(message: str = "", at_exit: bool = False) -> BakeRun | None:
@@ -122,25 +104,17 @@ def stop_bake(message: str = "", at_exit: bool = False) -> BakeRun | None:
 
     ``at_exit``: Blender is quitting, its windows are going and need no event.
     """
-    run = active_bake()
+    run = take(running.BAKE)
     if run is None:
         return None
-    running.release(running.BAKE, run)
     if run.thread.is_alive():
         run.cancel.set()
         run.thread.join(timeout=JOIN_TIMEOUT)
     try:
-        wm = bpy.context.window_manager
-        if run.timer is not None:
-            wm.event_timer_remove(run.timer)
-        wm.progress_end()
+        bpy.context.window_manager.progress_end()
     except (ReferenceError, AttributeError, RuntimeError):
         pass
-    run.timer = None
-    if run.operator is not None:          # its handler may still wait for an event
-        run.operator = None
-        if not at_exit:
-            end_orphaned_modal_handlers()
+    end_modal(run, at_exit)
     try:
         settings = run.panel_settings()
         if settings is not None:
@@ -151,16 +125,7 @@ def stop_bake(message: str = "", at_exit: bool = False) -> BakeRun | None:
     return run
 
 
-def baked_text(report, analyzer=None) -> str:
-    """The report line of a finished bake (the same from both paths); with the neutral adapted, on how many frames."""
-    text = f"Baked {report.frames} frames ({report.faces} with a face) at {report.fps:.0f} frames/s"
-    if getattr(analyzer, "adapt_neutral", False):
-        adaptation = analyzer.adaptation          # None until the first face
-        text += f"; the neutral adapted on {adaptation.frames if adaptation is not None else 0} frames"
-    return text
-
-
-class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
+class AVATAR_OT_bake_video(SetUpAvatarPoll, ModalJobOperator):
     """Analyze a video and bake the avatar's expression, detail, mirror and head keys for every frame"""
 
     bl_idname = "avatar.bake_video"
@@ -185,24 +150,22 @@ class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
                             description="Bake in the background of the UI as invoke does (for scripts and "
                                         "tests without a window)")
 
+    kind = running.BAKE
+    timer_step = TIMER_STEP
+
     @classmethod
     def poll(cls, context):
-        from .live import active_run
-
         if active_bake() is not None:
             cls.poll_message_set("A bake is running: wait for it or cancel it")
             return False
-        if active_run() is not None:
+        if running.running(running.LIVE) is not None:
             cls.poll_message_set("Live mode is running: stop it before baking")
             return False
         return super().poll(context)
 
     def _inputs(self):
         """(source, analyzer factory, drive settings); a bad video or calibration fails here, at once."""
-        from ..emotional_avatar.animation.driver import DriveSettings
-        from ..emotional_avatar.capture import open_source
-        from ..emotional_avatar.errors import InvalidInputError
-        from ..emotional_avatar.expression.persist import load
+        from ..emotional_avatar.expression.persist import load      # scikit-learn: not at add-on load
 
         if not self.filepath:
             raise InvalidInputError("no video to bake: choose one in the Bake panel or pass filepath")
@@ -210,19 +173,15 @@ class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
         crop_shifts, every = landmark_crop_shifts(), network_every()
         adapt = self.adapt_neutral and classifier is not None     # it adapts a calibration's neutral
 
-        def make_analyzer():               # loads the models: on the worker in the modal path
+        def make_analyzer():               # loads the models (and OpenCV): on the worker in the modal path
             from ..emotional_avatar.expression.analyzer import ExpressionAnalyzer
 
             return ExpressionAnalyzer(classifier=classifier, crop_shifts=crop_shifts, adapt_neutral=adapt,
                                       network_every=every)
-        settings = DriveSettings(gain=self.gain, mirror_mix=self.mirror_mix, smoothing=self.smoothing,
-                                 head_rotation=self.head_rotation, blink=self.blink, gaze=self.gaze)
-        return open_source(bpy.path.abspath(self.filepath)), make_analyzer, settings
+        return open_source(bpy.path.abspath(self.filepath)), make_analyzer, drive_settings(self)
 
     def run(self, context):
         """EXEC: the whole bake here (background and pipeline use); ``run_modal`` takes the modal path."""
-        from .drive import bake_video
-
         if self.run_modal:
             return self._start_modal(context)
         refuse_if_busy()
@@ -255,32 +214,24 @@ class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
         except BaseException:
             source.release()
             raise
-        wm = context.window_manager
-        run.timer = wm.event_timer_add(TIMER_STEP, window=context.window)
-        run.operator = self
-        wm.modal_handler_add(self)
-        return {'RUNNING_MODAL'}
+        return self.start_modal(context, run)
 
-    def modal(self, context, event):
-        run = active_bake()
-        if run is None or run.operator is not self:
-            return {'CANCELLED'}              # cancelled by the button, a file load or disabling
-        if event.type == 'ESC' and event.value == 'PRESS':
-            stop_bake(CANCELLED)
-            self.report({'INFO'}, CANCELLED)
-            return {'CANCELLED'}
-        if event.type != 'TIMER':
-            return {'PASS_THROUGH'}
+    def stop_job(self):
+        stop_bake(CANCELLED)
+
+    def escape(self, context, run):
+        stop_bake(CANCELLED)
+        self.report({'INFO'}, CANCELLED)
+        return {'CANCELLED'}
+
+    def tick(self, context, run):
         if run.thread.is_alive():
-            _publish(run)
+            publish_progress(run)
             return {'PASS_THROUGH'}
         return self.guarded(lambda ctx: self._finish(ctx, run), context)
 
     def _finish(self, context, run: BakeRun):
         """The worker ended: write the keys here, on the main thread, or report why not."""
-        from ..emotional_avatar.errors import AvatarError
-        from .drive import LiveAvatar, write_bake
-
         stop_bake(f"failed: {run.error}" if run.error is not None else "")
         if run.error is not None:
             raise run.error if isinstance(run.error, Exception) else AvatarError(str(run.error))
@@ -299,17 +250,14 @@ class AVATAR_OT_bake_video(SetUpAvatarPoll, AvatarOperator):
         self.report({'INFO'}, text)
         return {'FINISHED'}
 
-    def cancel(self, context):
-        stop_bake(CANCELLED)
 
-
-class AVATAR_OT_bake_cancel(WhileRunningPoll, AvatarOperator):
+class AVATAR_OT_bake_cancel(StopJobOperator):
     """Cancel the running bake: nothing is written"""
 
     bl_idname = "avatar.bake_cancel"
     bl_label = "Cancel Bake"
 
-    running = staticmethod(active_bake)
+    kind = running.BAKE
 
     def run(self, context):
         stop_bake(CANCELLED)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import atexit
 import logging
 
 import bpy
@@ -58,63 +57,6 @@ class SetUpAvatarPoll:
     def poll(cls, context):
         obj = active_mesh(context)
         return obj is not None and "emotional_avatar_rig" in obj
-
-
-class WhileRunningPoll:
-    """Poll mixin for the Stop / Cancel operators: enabled while ``running()`` finds a running job.
-
-    Set ``running`` to the module's ``active_...`` function as a staticmethod.
-    """
-
-    running = staticmethod(lambda: None)
-
-    @classmethod
-    def poll(cls, context):
-        return cls.running() is not None
-
-
-def end_orphaned_modal_handlers(seconds: float = 0.5) -> None:
-    """Give every window an event soon, so a stopped modal operator's handler ends before it is reused.
-
-    A modal operator stopped from outside (Stop, a file load, disabling the extension) keeps its window
-    handler until an event reaches it. When the extension is disabled its class goes away at once, and if
-    no event came first (a Preferences window has the mouse, say), adding the next modal handler after
-    re-enabling crashed Blender 4.3 (seen in tests/real_blender). A window timer sends that event; an app
-    timer, which outlives the extension's classes, removes it again.
-    """
-    try:
-        wm = bpy.context.window_manager
-        timers = [wm.event_timer_add(0.05, window=window) for window in wm.windows] if wm is not None else []
-    except (AttributeError, ReferenceError, RuntimeError):     # no window manager (exit)
-        return
-    if not timers:
-        return
-
-    def remove_timers():
-        for timer in timers:
-            try:
-                wm.event_timer_remove(timer)
-            except (ReferenceError, RuntimeError, ValueError):
-                pass
-        return None                      # run once
-    bpy.app.timers.register(remove_timers, first_interval=seconds)
-
-
-def add_app_handlers(handlers, at_exit=None) -> None:
-    """Append ``(handler list name, function)`` pairs to ``bpy.app.handlers`` (and an atexit hook)."""
-    for name, handler in handlers:
-        getattr(bpy.app.handlers, name).append(handler)
-    if at_exit is not None:
-        atexit.register(at_exit)
-
-
-def remove_app_handlers(handlers, at_exit=None) -> None:
-    """Undo ``add_app_handlers``; safe when some were never added."""
-    if at_exit is not None:
-        atexit.unregister(at_exit)
-    for name, handler in handlers:
-        if handler in getattr(bpy.app.handlers, name):
-            getattr(bpy.app.handlers, name).remove(handler)
 
 
 def avatar_of(context):

@@ -12,18 +12,22 @@ from pathlib import Path
 
 import bpy
 
+from ..emotional_avatar.errors import AvatarError
+from ..emotional_avatar.files import check_output, unique_temp_file
+from ..emotional_avatar.live.wizard import CalibrationWizard
 from ..properties import CLASS_NAMES, landmark_crop_shifts
 from . import running
-from .base import AvatarOperator, add_app_handlers, end_orphaned_modal_handlers, remove_app_handlers, WhileRunningPoll
-from .live import TIMER_STEP, source_factory, write_preview
+from .adapters.camera_image import write_preview
+from .adapters.scene_settings import source_factory
+from .modal import FAST_TICK, ModalJob, ModalJobOperator, StopJobOperator, add_app_handlers, end_modal, remove_app_handlers, take
+
+TIMER_STEP = 4 * FAST_TICK            # s; the wizard's status changes a few times a second
 
 
-
-class CalibrationRun:
+class CalibrationRun(ModalJob):
     def __init__(self, wizard):
+        super().__init__()
         self.wizard = wizard
-        self.timer = None
-        self.operator = None
 
 
 def active_calibration() -> CalibrationRun | None:
@@ -36,8 +40,6 @@ def default_calibration_path() -> Path:
     Not one fixed temp name: that was shared by every unsaved file (each overwrote the other's) and
     could be planted by another user as a symlink the write followed.
     """
-    from ..emotional_avatar.files import unique_temp_file
-
     if bpy.data.filepath:
         blend = Path(bpy.data.filepath)
         return blend.with_name(blend.stem + "_calibration.json")
@@ -45,10 +47,6 @@ def default_calibration_path() -> Path:
 
 
 def start_calibration(context) -> CalibrationRun:
-    from ..emotional_avatar.errors import AvatarError
-    from ..emotional_avatar.files import check_output
-    from ..emotional_avatar.live.wizard import CalibrationWizard
-
     running.refuse(running.CALIBRATION)   # live mode has the webcam, or a calibration runs already
     settings = context.scene.emotional_avatar
     labels = [name for name, on in zip(CLASS_NAMES, settings.calibration_classes) if on]
@@ -106,20 +104,11 @@ def calibration_tick(run: CalibrationRun, scene) -> str:
 
 
 def stop_calibration() -> CalibrationRun | None:
-    run = active_calibration()
+    run = take(running.CALIBRATION)
     if run is None:
         return None
-    running.release(running.CALIBRATION, run)
     run.wizard.stop()
-    if run.timer is not None:
-        try:
-            bpy.context.window_manager.event_timer_remove(run.timer)
-        except (ReferenceError, AttributeError, RuntimeError):
-            pass
-        run.timer = None
-    if run.operator is not None:          # its handler may still wait for an event
-        run.operator = None
-        end_orphaned_modal_handlers()
+    end_modal(run)
     try:
         bpy.context.scene.emotional_avatar.calibration_running = False
     except AttributeError:
@@ -127,11 +116,14 @@ def stop_calibration() -> CalibrationRun | None:
     return run
 
 
-class AVATAR_OT_calibrate(AvatarOperator):
+class AVATAR_OT_calibrate(ModalJobOperator):
     """Record each expression from the capture source (with a countdown), then train your own classifier"""
 
     bl_idname = "avatar.calibrate"
     bl_label = "Calibrate"
+
+    kind = running.CALIBRATION
+    timer_step = TIMER_STEP
 
     @classmethod
     def poll(cls, context):
@@ -141,24 +133,18 @@ class AVATAR_OT_calibrate(AvatarOperator):
         return True
 
     def run(self, context):
-        run = start_calibration(context)
-        wm = context.window_manager
-        run.timer = wm.event_timer_add(TIMER_STEP * 4, window=context.window)
-        run.operator = self
-        wm.modal_handler_add(self)
-        return {'RUNNING_MODAL'}
+        return self.start_modal(context, start_calibration(context))
 
-    def modal(self, context, event):
-        run = active_calibration()
-        if run is None or run.operator is not self:
-            return {'CANCELLED'}
-        if event.type == 'ESC' and event.value == 'PRESS':
-            stop_calibration()
-            calibration_tick(run, context.scene)
-            self.report({'INFO'}, "Calibration stopped")
-            return {'CANCELLED'}
-        if event.type != 'TIMER':
-            return {'PASS_THROUGH'}
+    def stop_job(self):
+        stop_calibration()
+
+    def escape(self, context, run):
+        stop_calibration()
+        calibration_tick(run, context.scene)
+        self.report({'INFO'}, "Calibration stopped")
+        return {'CANCELLED'}
+
+    def tick(self, context, run):
         stage = calibration_tick(run, context.scene)
         # every tick, the last one included: the panel must show the report (or the error) the moment the
         # run ends, not when the pointer next moves over it
@@ -178,17 +164,14 @@ class AVATAR_OT_calibrate(AvatarOperator):
             return {'CANCELLED'}
         return {'PASS_THROUGH'}
 
-    def cancel(self, context):
-        stop_calibration()
 
-
-class AVATAR_OT_calibrate_stop(WhileRunningPoll, AvatarOperator):
+class AVATAR_OT_calibrate_stop(StopJobOperator):
     """Stop the calibration and release the camera"""
 
     bl_idname = "avatar.calibrate_stop"
     bl_label = "Stop Calibration"
 
-    running = staticmethod(active_calibration)
+    kind = running.CALIBRATION
 
     def run(self, context):
         run = stop_calibration()

@@ -1,70 +1,56 @@
-"""Manual correction of the handles: one empty per handle to move by hand, then re-snap.
-
-Markers live in the collection "EA Handle Markers", parented to the face so they move with it.
-Re-snapping takes each marker's position, snaps it to the nearest free vertex and reruns set-up
-with those handles (the render-detect-raycast step is skipped).
-"""
+"""Operators: show the set-up face's handles as markers, and snap the moved markers back into handles."""
 
 from __future__ import annotations
 
-import numpy as np
-import bpy
-from mathutils import Matrix
+from bpy.props import BoolProperty
 
-from ..emotional_avatar.errors import AvatarError
-from ..emotional_avatar.handles.layout import HANDLE_LANDMARKS
-from .rig import read_rig
-
-MARKER_COLLECTION = "EA Handle Markers"
-MARKER_PROP = "emotional_avatar_handle"
-
-
-def _collection(scene) -> bpy.types.Collection:
-    collection = bpy.data.collections.get(MARKER_COLLECTION)
-    if collection is None:
-        collection = bpy.data.collections.new(MARKER_COLLECTION)
-    if collection.name not in scene.collection.children:
-        scene.collection.children.link(collection)
-    return collection
+from ..emotional_avatar.animation.defaults import expression_library
+from ..emotional_avatar.handles.placement import snap_unique
+from .adapters.handle_markers import marker_positions, remove_markers, show_markers
+from .adapters.meshes import polymesh_from_mesh
+from .adapters.rig import read_rig
+from .adapters.rig_setup import compute_setup, write_setup
+from .base import AvatarOperator, SetUpAvatarPoll
+from .setup import SETS_PROP
 
 
-def markers_of(face: bpy.types.Object) -> list[bpy.types.Object]:
-    """The handle markers of ``face``, in handle order."""
-    found = [o for o in face.children if MARKER_PROP in o]
-    return sorted(found, key=lambda o: o[MARKER_PROP])
+class AVATAR_OT_show_handle_markers(SetUpAvatarPoll, AvatarOperator):
+    """Show one marker per handle on the set-up face; move markers, then Re-snap Handles"""
+
+    bl_idname = "avatar.show_handle_markers"
+    bl_label = "Show Handle Markers"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    def run(self, context):
+        markers = show_markers(context.active_object, context.scene)
+        self.report({'INFO'}, f"{len(markers)} handle markers: move any, then Re-snap Handles")
+        return {'FINISHED'}
 
 
-def show_markers(face: bpy.types.Object, scene) -> list[bpy.types.Object]:
-    """Create (or move back) one small empty at each handle vertex of a set-up face."""
-    rig = read_rig(face)
-    if rig is None:
-        raise AvatarError(f"'{face.name}' is not set up: run Avatar Set-up first")
-    existing = {o[MARKER_PROP]: o for o in markers_of(face)}
-    collection = _collection(scene)
-    size = 0.02 * max(face.dimensions) / max(face.scale)
-    for k, vertex in enumerate(rig.handle_vertices):
-        marker = existing.get(k)
-        if marker is None:
-            marker = bpy.data.objects.new(f"EA handle {k:03d} (landmark {HANDLE_LANDMARKS[k]})", None)
-            marker.empty_display_type = 'SPHERE'
-            marker[MARKER_PROP] = k
-            marker.parent = face
-            marker.matrix_parent_inverse = Matrix.Identity(4)
-            collection.objects.link(marker)
-        marker.empty_display_size = size
-        marker.location = face.data.vertices[int(vertex)].co
-    return markers_of(face)
+class AVATAR_OT_resnap_handles(SetUpAvatarPoll, AvatarOperator):
+    """Snap every handle marker to its nearest free vertex and rebuild the basis and expression keys"""
+
+    bl_idname = "avatar.resnap_handles"
+    bl_label = "Re-snap Handles"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    remove_markers: BoolProperty(name="Remove Markers", default=True)
+
+    def run(self, context):
+        face = context.active_object
+        old = read_rig(face)
+        handles = snap_unique(marker_positions(face), polymesh_from_mesh(face.data).vertices)
+        library = expression_library(face.get(SETS_PROP) or None)
+        rig, basis, offsets, mesh, notes = compute_setup(face, library, handle_vertices=handles)
+        for message in write_setup(face, rig, basis, offsets, mesh):
+            self.report({'WARNING'}, message)
+        for level, message in notes:
+            self.report({level}, message)
+        if self.remove_markers:
+            remove_markers(face)
+        moved = int((old.handle_vertices != rig.handle_vertices).sum()) if old is not None else len(handles)
+        self.report({'INFO'}, f"Re-snapped: {moved} handles moved to other vertices")
+        return {'FINISHED'}
 
 
-def marker_positions(face: bpy.types.Object) -> np.ndarray:
-    """Marker positions in the face's own frame, handle order; every handle must have its marker."""
-    markers = markers_of(face)
-    if [m[MARKER_PROP] for m in markers] != list(range(len(HANDLE_LANDMARKS))):
-        raise AvatarError("handle markers are missing: use Show Handle Markers again")
-    to_local = face.matrix_world.inverted()
-    return np.array([list(to_local @ m.matrix_world.translation) for m in markers])
-
-
-def remove_markers(face: bpy.types.Object) -> None:
-    for marker in markers_of(face):
-        bpy.data.objects.remove(marker)
+classes = (AVATAR_OT_show_handle_markers, AVATAR_OT_resnap_handles)

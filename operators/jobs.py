@@ -6,9 +6,20 @@ from pathlib import Path
 
 import bpy
 
-from ..emotional_avatar.errors import AvatarError, InvalidInputError
+from ..emotional_avatar.animation.defaults import expression_library
+from ..emotional_avatar.capture import open_source
+from ..emotional_avatar.errors import InvalidInputError
+from ..emotional_avatar.files import atomic_path, check_outputs, keep_backup
+from ..emotional_avatar.templates import DEFAULT_FOR_EMOTION, builtin_template
 from ..properties import landmark_crop_shifts, network_every
-from .rig import RIG_PROP
+from .adapters.accessories import add_default_accessories
+from .adapters.bake_writer import bake_video
+from .adapters.contact_sheet import render_contact_sheet
+from .adapters.preview import add_camera_and_lights, configure_render
+from .adapters.rig import RIG_PROP
+from .adapters.rig_setup import compute_setup, write_setup
+from .adapters.template_graph import apply_templates
+from .avatar import add_default_avatar
 
 
 def _find_avatar(name: str | None) -> bpy.types.Object:
@@ -25,11 +36,6 @@ def _find_avatar(name: str | None) -> bpy.types.Object:
 
 def default_scene(accessories: bool = True) -> bpy.types.Object:
     """A new scene with the default avatar (and its default accessories), set up."""
-    from ..emotional_avatar.animation.defaults import expression_library
-    from .accessories import add_default_accessories
-    from .avatar import add_default_avatar
-    from .rig import compute_setup, write_setup
-
     bpy.ops.wm.read_factory_settings(use_empty=True)
     head = add_default_avatar(bpy.context.scene.collection)
     if accessories:
@@ -60,10 +66,9 @@ def bake_onto(obj: bpy.types.Object, video: Path, calibration: Path | None = Non
     the calibration's neutral slowly from frames it calls neutral. ``crop_shifts`` (the tracker's crops) and
     ``network_frames`` (frames per network reading, ``ExpressionAnalyzer(network_every=...)``): None = as the
     preferences say (*Precise Landmarks*, *Fast Expression Network*)."""
-    from ..emotional_avatar.capture import open_source
+    # the analyzer loads OpenCV, a calibration scikit-learn: when a bake runs, not at add-on load
     from ..emotional_avatar.expression.analyzer import ExpressionAnalyzer
     from ..emotional_avatar.expression.persist import load
-    from .drive import bake_video
 
     classifier = load(calibration) if calibration else None
     source = open_source(str(video))
@@ -90,8 +95,6 @@ def save_blend(out: Path, inputs=(), what: str = "--out", backup: bool = True) -
     rotating ``.blend1``, so two runs never lose the original (``backup=False``: outputs the command
     remakes in its own folder, such as the demo's).
     """
-    from ..emotional_avatar.files import atomic_path, keep_backup
-
     made = {}
     with atomic_path(out, inputs, what) as temp:
         bpy.ops.wm.save_as_mainfile(filepath=str(temp), copy=True)
@@ -101,9 +104,6 @@ def save_blend(out: Path, inputs=(), what: str = "--out", backup: bool = True) -
 
 def apply_default_templates(head: bpy.types.Object) -> None:
     """The built-in template of each emotion (kumadori, tears, blush, eye rings) on ``head``'s skin."""
-    from ..emotional_avatar.templates import DEFAULT_FOR_EMOTION, builtin_template
-    from .templates import apply_templates
-
     apply_templates(head, {emotion: builtin_template(name) for emotion, name in DEFAULT_FOR_EMOTION.items()})
 
 
@@ -116,11 +116,9 @@ def run_bake(video: Path, out: Path, blend: Path | None = None, object_name: str
     templates) and save ``out``; optionally render a contact sheet of baked frames to ``preview``.
     ``progress(label, done, total)``, if given, follows the analysis and the contact sheet; ``adapt_neutral``,
     ``crop_shifts`` and ``network_frames`` as ``bake_onto``. Returns the BakeReport."""
-    progress = progress or (lambda label, done, total: None)
-    from ..emotional_avatar.capture import open_source
-    from ..emotional_avatar.expression.persist import load
-    from ..emotional_avatar.files import check_outputs
+    from ..emotional_avatar.expression.persist import load      # scikit-learn: not at add-on load
 
+    progress = progress or (lambda label, done, total: None)
     inputs = (video, blend, calibration)
     check_outputs({"--out": out, "--render-preview": preview}, inputs)   # a bad path fails before any work
     if calibration:
@@ -142,9 +140,6 @@ def run_bake(video: Path, out: Path, blend: Path | None = None, object_name: str
     backup = save_blend(out, inputs)
     log(f"saved {out}" + (f" (the previous file kept as {backup.name})" if backup else ""))
     if preview is not None:
-        from .demo import render_contact_sheet
-        from .preview import add_camera_and_lights, configure_render
-
         scene = bpy.context.scene
         if scene.camera is None:
             add_camera_and_lights(scene, obj)

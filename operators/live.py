@@ -11,18 +11,25 @@ the operator's modal handler is gone; the registry also keeps a calibration off 
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from collections import deque
 
 import bpy
 
-from ..properties import landmark_crop_shifts, network_every
+from ..emotional_avatar.live.session import LiveSession
 from . import running
-from .base import AvatarOperator, add_app_handlers, end_orphaned_modal_handlers, remove_app_handlers, WhileRunningPoll
+from .adapters.camera_image import write_preview
+from .adapters.live_avatar import LiveAvatar
+from .adapters.job_status import publish_status
+from .adapters.scene_settings import (adapts_neutral, analyzer_factory, live_drive_settings, live_drive_values,
+                                      source_factory)
+from .live_view import RedrawTimer
+from .modal import (FAST_TICK, ModalJob, ModalJobOperator, StopJobOperator, add_app_handlers, end_modal,
+                    remove_app_handlers, take)
 
-PREVIEW_IMAGE = "EA Camera Preview"
-TIMER_STEP = 1.0 / 60.0               # s; ticks faster than the camera so a result waits < 17 ms
+TIMER_STEP = FAST_TICK
 PANEL_REFRESH = 0.2                   # s between panel status updates (fps, latency)
 # While live mode runs, threads hand over the GIL after 1 ms instead of Python's 5 ms: the worker's
 # pure-Python stretches otherwise hold up a timer tick by up to 5 ms per hand-over (seen in
@@ -44,88 +51,15 @@ def _limit_blas_threads():
     return threadpool_limits(limits=1, user_api="blas")
 
 
-
-def _settings(context):
-    return context.scene.emotional_avatar
-
-
-def effective_smoothing(settings) -> float:
-    """The scene's smoothing, or the preferences' default when the scene never set it."""
-    from ..properties import preferences
-
-    prefs = preferences()
-    if prefs is not None and not settings.is_property_set("smoothing"):
-        return prefs.default_smoothing
-    return settings.smoothing
-
-
-def source_factory(settings, paced: bool = True):
-    """A callable opening the scene's capture source (called on a worker thread)."""
-    from ..properties import preferences
-
-    prefs = preferences()
-    backend = prefs.camera_backend if prefs is not None else None
-    if settings.source_kind == 'CAMERA':
-        index = settings.camera_index
-
-        def make():
-            from ..emotional_avatar.capture.camera import CameraSource
-
-            return CameraSource(index, backend=backend)
-        return make
-    path = bpy.path.abspath(settings.video_path)
-    if not settings.video_path:
-        from ..emotional_avatar.errors import InvalidInputError
-
-        raise InvalidInputError("choose a video file (or switch the source to Webcam)")
-    loop = settings.loop_video
-
-    def make_video():
-        if paced:
-            from ..emotional_avatar.live.paced import PacedSource
-
-            return PacedSource(path, loop=loop)
-        from ..emotional_avatar.capture import open_source
-
-        return open_source(path)
-    return make_video
-
-
-def adapts_neutral(settings) -> bool:
-    """Whether live mode adapts the neutral: "Adapt Neutral" on and a calibration (it adapts the calibration's
-    neutral; the person-independent network has none to adapt)."""
-    return bool(settings.adapt_neutral and settings.calibration_path)
-
-
-def analyzer_factory(settings):
-    """A callable building the ExpressionAnalyzer (loads the calibration and the models; worker thread)."""
-    path = bpy.path.abspath(settings.calibration_path) if settings.calibration_path else ""
-    use_filter = settings.landmark_filter
-    adapt = adapts_neutral(settings)
-    crop_shifts = landmark_crop_shifts()          # read here: bpy only on the main thread
-    every = network_every()
-
-    def make():
-        from ..emotional_avatar.expression.analyzer import ExpressionAnalyzer
-        from ..emotional_avatar.expression.persist import load
-        from ..emotional_avatar.landmarks.smoothing import OneEuroFilter
-
-        classifier = load(path) if path else None
-        return ExpressionAnalyzer(classifier=classifier, smoothing=OneEuroFilter() if use_filter else None,
-                                  crop_shifts=crop_shifts, adapt_neutral=adapt, network_every=every)
-    return make
-
-
-class LiveRun:
+class LiveRun(ModalJob):
     """A running live session: the worker session, the Blender avatar, the timer and the statistics."""
 
     def __init__(self, obj, session, avatar, show_preview: bool):
+        super().__init__()
         self.obj_name = obj.name
         self.session = session
         self.avatar = avatar
         self.show_preview = show_preview
-        self.timer = None
-        self.operator = None             # the modal operator instance, while its handler exists
         self.started = time.perf_counter()
         self.applied = 0
         self.skipped = 0
@@ -145,38 +79,17 @@ def active_run() -> LiveRun | None:
     return running.running(running.LIVE)
 
 
-def write_preview(pixels, size) -> bpy.types.Image:
-    """Copy flat float32 RGBA ``pixels`` of ``size`` (w, h) into the preview image (made on first use)."""
-    image = bpy.data.images.get(PREVIEW_IMAGE)
-    if image is None:
-        image = bpy.data.images.new(PREVIEW_IMAGE, size[0], size[1], alpha=False)
-    elif tuple(image.size) != tuple(size):
-        image.scale(size[0], size[1])
-    image.pixels.foreach_set(pixels)
-    image.update()
-    return image
-
-
 def start_live(context, obj) -> LiveRun:
     """Build the avatar's LiveAvatar, start the worker session; returns the run (registered as active)."""
-    from ..emotional_avatar.animation.driver import DriveSettings
-    from ..emotional_avatar.live.session import LiveSession
-    from .drive import LiveAvatar
-
     running.refuse(running.LIVE)          # one webcam user, one writer of the keys (before the costly start)
-    settings = _settings(context)
-    drive = DriveSettings(gain=settings.gain, mirror_mix=settings.mirror_mix,
-                          smoothing=effective_smoothing(settings), head_rotation=settings.head_rotation,
-                          blink=settings.blink, gaze=settings.gaze)
-    avatar = LiveAvatar(obj, drive)
+    settings = context.scene.emotional_avatar
+    avatar = LiveAvatar(obj, live_drive_settings(settings))
     session = LiveSession(source_factory(settings), analyzer_factory(settings), avatar.driver,
                           preview_interval=0.2 if settings.show_preview else 0.0)
     run = LiveRun(obj, session, avatar, settings.show_preview)
     running.claim(running.LIVE, run)
     sys.setswitchinterval(min(SWITCH_INTERVAL, run.switch_interval))
     run.blas_limit = _limit_blas_threads()
-    from .live_view import RedrawTimer
-
     run.redraws = RedrawTimer()
     session.start()
     settings.live_running = True
@@ -188,11 +101,8 @@ def start_live(context, obj) -> LiveRun:
 def _update_drive_settings(driver, settings) -> None:
     """The panel's controls into the driver, as one new frozen DriveSettings (the worker's step reads
     ``driver.settings`` once per frame: it never sees half an update)."""
-    import dataclasses
-
     now = driver.settings
-    wanted = dict(gain=settings.gain, mirror_mix=settings.mirror_mix, smoothing=effective_smoothing(settings),
-                  head_rotation=settings.head_rotation, blink=settings.blink, gaze=settings.gaze)
+    wanted = live_drive_values(settings)
     if any(getattr(now, name) != value for name, value in wanted.items()):
         driver.settings = dataclasses.replace(now, **wanted)
 
@@ -225,39 +135,11 @@ def live_tick(run: LiveRun, scene) -> str:
     now = time.perf_counter()
     if now >= run._next_panel:
         run._next_panel = now + PANEL_REFRESH
-        _publish(run, settings, result)
+        publish_status(run, settings, result)
     run.tick_seconds.append(time.perf_counter() - t0)
     if result is None and state in ("ended", "lost", "stopped"):
         return {"ended": "ENDED", "lost": "LOST", "stopped": "ENDED"}[state]
     return "RUNNING"
-
-
-def _publish(run: LiveRun, settings, result) -> None:
-    """Status for the panel (a few times a second: property writes redraw the sidebar)."""
-    times = run.applied_at
-    if len(times) > 1:
-        settings.live_fps = (len(times) - 1) / max(times[-1] - times[0], 1e-6)
-    if run.latencies:
-        settings.live_latency_ms = 1000.0 * sorted(run.latencies)[len(run.latencies) // 2]
-    if run.redraws is not None:
-        settings.live_redraw_ms = 1000.0 * run.redraws.median()
-    if result is not None:
-        analysis = result.analysis
-        settings.live_label = result.drive.label or ("no face" if not result.drive.face_found else "")
-        if result.drive.face_found and result.analysis.low_confidence:
-            settings.live_label += " (face partly hidden: holding)"
-        settings.live_probabilities = tuple(float(v) for v in analysis.filtered)
-        # the worker's count, carried by its result (the analyzer itself is the worker's)
-        settings.live_neutral_adapted = -1 if analysis.adapted is None else analysis.adapted
-        settings.live_message = ""
-    for window in bpy.context.window_manager.windows:        # the panel and the preview, not the viewport:
-        for area in window.screen.areas:                      # the mesh's depsgraph update redraws that
-            if area.type == 'IMAGE_EDITOR':
-                area.tag_redraw()
-            elif area.type == 'VIEW_3D':
-                for region in area.regions:
-                    if region.type == 'UI':
-                        region.tag_redraw()
 
 
 def stop_live(restore: bool = True, at_exit: bool = False) -> LiveRun | None:
@@ -266,26 +148,16 @@ def stop_live(restore: bool = True, at_exit: bool = False) -> LiveRun | None:
     ``restore`` puts the avatar back to neutral (skipped when its data may already be gone); ``at_exit``:
     Blender is quitting, its windows are going and need no event.
     """
-    run = active_run()
+    run = take(running.LIVE)
     if run is None:
         return None
-    running.release(running.LIVE, run)
     run.session.stop()
     sys.setswitchinterval(run.switch_interval)
     if run.blas_limit is not None:
         run.blas_limit.restore_original_limits()
     if run.redraws is not None:
         run.redraws.remove()
-    if run.timer is not None:
-        try:
-            bpy.context.window_manager.event_timer_remove(run.timer)
-        except (ReferenceError, AttributeError, RuntimeError):
-            pass
-        run.timer = None
-    if run.operator is not None:         # its handler may still wait for an event
-        run.operator = None
-        if not at_exit:
-            end_orphaned_modal_handlers()
+    end_modal(run, at_exit)
     if restore:
         try:
             run.avatar.restore()
@@ -301,21 +173,22 @@ def stop_live(restore: bool = True, at_exit: bool = False) -> LiveRun | None:
     return run
 
 
-class AVATAR_OT_live(AvatarOperator):
+class AVATAR_OT_live(ModalJobOperator):
     """Mirror the capture source on the active avatar in real time (Esc or Stop ends it)"""
 
     bl_idname = "avatar.live"
     bl_label = "Start Live"
 
+    kind = running.LIVE
+    timer_step = TIMER_STEP
+
     @classmethod
     def poll(cls, context):
-        from .bake import active_bake
-
         obj = context.active_object
         if active_run() is not None:
             cls.poll_message_set("Live mode is already running")
             return False
-        if active_bake() is not None:
+        if running.running(running.BAKE) is not None:
             cls.poll_message_set("A bake is running: wait for it or cancel it")
             return False
         if obj is None or obj.type != 'MESH' or "emotional_avatar_rig" not in obj:
@@ -324,28 +197,23 @@ class AVATAR_OT_live(AvatarOperator):
         return True
 
     def run(self, context):
-        run = start_live(context, context.active_object)
-        wm = context.window_manager
-        run.timer = wm.event_timer_add(TIMER_STEP, window=context.window)
-        run.operator = self
-        wm.modal_handler_add(self)
+        self.start_modal(context, start_live(context, context.active_object))
         self.report({'INFO'}, "Live mode started (Esc to stop)")
         return {'RUNNING_MODAL'}
+
+    def stop_job(self):
+        stop_live()
 
     def _finish(self, run, level, text):
         run.last_report = (level, text)
         self.report({level}, text)
 
-    def modal(self, context, event):
-        run = active_run()
-        if run is None or run.operator is not self:
-            return {'CANCELLED'}              # stopped by the Stop button, a file load or disabling
-        if event.type == 'ESC' and event.value == 'PRESS':
-            stop_live()
-            self._finish(run, 'INFO', "Live mode stopped")
-            return {'CANCELLED'}
-        if event.type != 'TIMER':
-            return {'PASS_THROUGH'}
+    def escape(self, context, run):
+        stop_live()
+        self._finish(run, 'INFO', "Live mode stopped")
+        return {'CANCELLED'}
+
+    def tick(self, context, run):
         try:
             state = live_tick(run, context.scene)
         except Exception as exc:  # noqa: BLE001 - a failing tick must stop the session, not leave it running
@@ -366,17 +234,14 @@ class AVATAR_OT_live(AvatarOperator):
             return {'FINISHED'}
         return {'PASS_THROUGH'}
 
-    def cancel(self, context):
-        stop_live()
 
-
-class AVATAR_OT_live_stop(WhileRunningPoll, AvatarOperator):
+class AVATAR_OT_live_stop(StopJobOperator):
     """Stop live mode and release the camera"""
 
     bl_idname = "avatar.live_stop"
     bl_label = "Stop Live"
 
-    running = staticmethod(active_run)
+    kind = running.LIVE
 
     def run(self, context):
         run = stop_live()

@@ -1,14 +1,16 @@
-"""Operators for Avatar Set-up, accessories and handles (Bake Video is in bake.py)."""
+"""Avatar Set-up: the operator that rigs the active face (handles, basis, expression keys)."""
 
 from __future__ import annotations
-
-import time
 
 import bpy
 from bpy.props import BoolProperty, StringProperty
 
+from ..emotional_avatar.animation.defaults import expression_library
 from . import running
-from .base import ActiveMeshPoll, AvatarOperator, SetUpAvatarPoll, avatar_of
+from .adapters.handles import place_avatar_handles
+from .adapters.mouth_cut import cut_closed_mouth, plan_cut, restore
+from .adapters.rig_setup import compute_setup, write_setup
+from .base import ActiveMeshPoll, AvatarOperator
 
 SETS_PROP = "emotional_avatar_sets"     # the displacement-set file the face was set up with ("" = defaults)
 
@@ -35,9 +37,6 @@ class AVATAR_OT_setup_avatar(ActiveMeshPoll, AvatarOperator):
         the handles are placed here and a closed mouth is cut open before the basis is fitted."""
         if not self.open_closed_mouth or obj is None or obj.type != 'MESH':
             return None, None, None
-        from .handles import place_avatar_handles
-        from .mouth_cut import cut_closed_mouth, plan_cut
-
         placement = place_avatar_handles(obj)
         cut = plan_cut(obj, placement)
         if cut is None:
@@ -45,9 +44,6 @@ class AVATAR_OT_setup_avatar(ActiveMeshPoll, AvatarOperator):
         return cut.handles, cut, cut_closed_mouth(obj, cut)
 
     def run(self, context):
-        from ..emotional_avatar.animation.defaults import expression_library
-        from .rig import compute_setup, write_setup
-
         obj = context.active_object
         wm = context.window_manager
         running.refuse(running.SETUP)           # live mode or a bake is writing these keys
@@ -63,8 +59,6 @@ class AVATAR_OT_setup_avatar(ActiveMeshPoll, AvatarOperator):
                 renamed = write_setup(obj, rig, basis, offsets, mesh)
             except Exception:
                 if snapshot is not None:            # the mesh as it was, uncut
-                    from .mouth_cut import restore
-
                     restore(obj, *snapshot)
                 raise
             if snapshot is not None:
@@ -84,80 +78,4 @@ class AVATAR_OT_setup_avatar(ActiveMeshPoll, AvatarOperator):
         return {'FINISHED'}
 
 
-class AVATAR_OT_add_default_accessories(ActiveMeshPoll, AvatarOperator):
-    """Make accessories for the active face and bind them to it: topknot and eyebrows, and on request a
-    beard and moustache (off by default: they hide the mouth's expressions)"""
-
-    bl_idname = "avatar.add_default_accessories"
-    bl_label = "Add Default Accessories"
-    bl_options = {'REGISTER', 'UNDO'}
-
-    beard: BoolProperty(name="Beard", default=False, description="A full beard (hides the mouth's expressions)")
-    moustache: BoolProperty(name="Moustache", default=False, description="A moustache over the upper lip")
-    topknot: BoolProperty(name="Topknot", default=True)
-    eyebrows: BoolProperty(name="Eyebrows", default=True)
-
-    def run(self, context):
-        from .accessories import ACCESSORY_NAMES, add_default_accessories
-        from .rig import write_accessory_keys_for
-
-        face = avatar_of(context)
-        names = [n for n in ACCESSORY_NAMES if getattr(self, n)]
-        wm = context.window_manager
-        wm.progress_begin(0, 2 * len(names))        # register each, then write each one's keys
-        try:
-            t0 = time.perf_counter()
-            made = add_default_accessories(face, names, progress=wm.progress_update)
-            if face.data.shape_keys is not None:
-                write_accessory_keys_for(face, progress=lambda done: wm.progress_update(len(names) + done))
-        finally:
-            wm.progress_end()
-        self.report({'INFO'}, f"Added {', '.join(o.name for o in made)} ({time.perf_counter() - t0:.1f} s)")
-        return {'FINISHED'}
-
-
-class AVATAR_OT_show_handle_markers(SetUpAvatarPoll, AvatarOperator):
-    """Show one marker per handle on the set-up face; move markers, then Re-snap Handles"""
-
-    bl_idname = "avatar.show_handle_markers"
-    bl_label = "Show Handle Markers"
-    bl_options = {'REGISTER', 'UNDO'}
-
-    def run(self, context):
-        from .handle_markers import show_markers
-
-        markers = show_markers(context.active_object, context.scene)
-        self.report({'INFO'}, f"{len(markers)} handle markers: move any, then Re-snap Handles")
-        return {'FINISHED'}
-
-
-class AVATAR_OT_resnap_handles(SetUpAvatarPoll, AvatarOperator):
-    """Snap every handle marker to its nearest free vertex and rebuild the basis and expression keys"""
-
-    bl_idname = "avatar.resnap_handles"
-    bl_label = "Re-snap Handles"
-    bl_options = {'REGISTER', 'UNDO'}
-
-    remove_markers: BoolProperty(name="Remove Markers", default=True)
-
-    def run(self, context):
-        from ..emotional_avatar.animation.defaults import expression_library
-        from ..emotional_avatar.handles.placement import snap_unique
-        from .handle_markers import marker_positions, remove_markers
-        from .meshes import polymesh_from_mesh
-        from .rig import compute_setup, read_rig, write_setup
-
-        face = context.active_object
-        old = read_rig(face)
-        handles = snap_unique(marker_positions(face), polymesh_from_mesh(face.data).vertices)
-        library = expression_library(face.get(SETS_PROP) or None)
-        rig, basis, offsets, mesh, notes = compute_setup(face, library, handle_vertices=handles)
-        for message in write_setup(face, rig, basis, offsets, mesh):
-            self.report({'WARNING'}, message)
-        for level, message in notes:
-            self.report({level}, message)
-        if self.remove_markers:
-            remove_markers(face)
-        moved = int((old.handle_vertices != rig.handle_vertices).sum()) if old is not None else len(handles)
-        self.report({'INFO'}, f"Re-snapped: {moved} handles moved to other vertices")
-        return {'FINISHED'}
+classes = (AVATAR_OT_setup_avatar,)

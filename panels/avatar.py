@@ -2,6 +2,8 @@
 
 import bpy
 
+from ..operators.adapters.accessories import fit_report, motion_of
+from ..operators.adapters.accessory_binding import accessories_of
 from ..operators.base import avatar_of
 from .base import SidebarPanel
 from .status import rig_summary
@@ -55,8 +57,6 @@ class VIEW3D_PT_emotional_avatar_accessories(SidebarPanel, bpy.types.Panel):
         face = _avatar_or_hint(layout, context)
         if face is None:
             return
-        from ..operators.accessories import accessories_of, fit_report, motion_of
-
         bound = accessories_of(face)
         box = layout.box()
         if not bound:

@@ -5,6 +5,7 @@ While a modal bake runs the panel shows its progress and a Cancel button in plac
 
 import bpy
 
+from ..operators.adapters.scene_settings import copy_drive_fields
 from .base import SidebarPanel
 
 
@@ -34,9 +35,7 @@ class VIEW3D_PT_emotional_avatar_bake(SidebarPanel, bpy.types.Panel):
         op.filepath = settings.video_path
         op.calibration = settings.calibration_path
         op.frame_start = settings.bake_frame_start
-        op.gain, op.mirror_mix = settings.gain, settings.mirror_mix
-        op.smoothing, op.head_rotation = settings.smoothing, settings.head_rotation
-        op.blink, op.gaze = settings.blink, settings.gaze
+        copy_drive_fields(settings, op)
         op.adapt_neutral = settings.adapt_neutral
         if settings.bake_message:
             layout.label(text=settings.bake_message, icon='INFO')

@@ -5,14 +5,6 @@ from __future__ import annotations
 import json
 
 
-def model_status() -> list[tuple[str, bool, str]]:
-    """(file name, present, folder) for every landmark model file."""
-    from ..emotional_avatar.assets.paths import MODEL_FILES, data_dir
-
-    folder = data_dir() / "models"
-    return [(name, (folder / name).is_file(), str(folder)) for name in MODEL_FILES.values()]
-
-
 def rig_summary(obj) -> str | None:
     """"100 handles, 114 fixed vertices" for a set-up avatar, else None."""
     text = obj.get("emotional_avatar_rig") if obj is not None else None

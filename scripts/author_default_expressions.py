@@ -25,7 +25,7 @@ def main() -> int:
 
     package = extension_package()
     avatar_ops = importlib.import_module(f"{package}.operators.avatar")
-    handle_ops = importlib.import_module(f"{package}.operators.handles")
+    handle_ops = importlib.import_module(f"{package}.operators.adapters.handles")
     bpy.ops.wm.read_factory_settings(use_empty=True)
     head = avatar_ops.add_default_avatar(bpy.context.scene.collection)
     placement = handle_ops.place_avatar_handles(head)

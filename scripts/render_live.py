@@ -34,7 +34,7 @@ def main() -> int:
     from emotional_avatar.cli.blender_layer import import_blender_module, register_extension
 
     register_extension()
-    preview = import_blender_module("operators.preview")
+    preview = import_blender_module("operators.adapters.preview")
     live = import_blender_module("operators.live")
     bpy.ops.wm.read_factory_settings(use_empty=True)
     bpy.ops.avatar.add_default_avatar()

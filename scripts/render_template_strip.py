@@ -30,15 +30,16 @@ def main(argv) -> int:
     out = Path(argv[1] if len(argv) > 1 else ROOT / "docs" / f"templates_{emotion}.png")
     package = register_extension().__name__
     avatar = importlib.import_module(f"{package}.operators.avatar")
-    preview = importlib.import_module(f"{package}.operators.preview")
-    templates = importlib.import_module(f"{package}.operators.templates")
+    preview = importlib.import_module(f"{package}.operators.adapters.preview")
+    templates = importlib.import_module(f"{package}.operators.adapters.template_graph")
+    channels_module = importlib.import_module(f"{package}.operators.adapters.template_channels")
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     head = avatar.add_default_avatar(scene.collection)
     report = templates.apply_templates(head, {emotion: builtin_template(DEFAULT_FOR_EMOTION[emotion])})
     preview.add_camera_and_lights(scene, head)
     preview.configure_render(scene, "cycles", (400, 400), 24)
-    channels = templates.TemplateChannels(head)
+    channels = channels_module.TemplateChannels(head)
     tiles = []
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:

@@ -1,7 +1,7 @@
 """Accessories (facial hair, hair, brows): mhclo fits, registration on a face, binding and following."""
 
 from .binding import Binding, bind, topology_hash
-from .closest import Surface, vertex_normals
+from ..geometry.closest import Surface, vertex_normals
 from .feature_points import choose_ld_points, group_vertices, st_pairs_from_groups
 from .follow import AccessoryFollower
 from .mhclo import MhcloFit, read_mhclo

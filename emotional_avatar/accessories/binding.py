@@ -15,7 +15,7 @@ import scipy.sparse as sp
 from ..errors import InvalidInputError
 from ..files import atomic_write, parse_json, read_json, write_text
 from ..mesh import PolyMesh
-from .closest import Surface
+from ..geometry.closest import Surface
 
 RULES = ("vertex", "triangle")
 MOTIONS = ("deform", "rigid")    # deform: thin-shell basis over the LD points; rigid: a rigid motion of them

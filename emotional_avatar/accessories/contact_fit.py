@@ -23,7 +23,7 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from ..geometry.similarity import Similarity
-from .closest import Surface, vertex_normals
+from ..geometry.closest import Surface, vertex_normals
 
 # Robust windows, as fractions of the head's height (measured on the MakeHuman proxies, bench/accessory_registration.py)
 WINDOWS = (0.015, 0.01, 0.006, 0.004, 0.0025)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .closest import Surface
+from ..geometry.closest import Surface
 
 
 def point_errors(points: np.ndarray, reference: np.ndarray) -> dict:

@@ -7,7 +7,7 @@ import numpy as np
 from ..deform import components, mesh_triangles
 from ..errors import InvalidInputError
 from ..mesh import PolyMesh
-from .closest import Surface
+from ..geometry.closest import Surface
 
 # LD points are accessory vertices closer to the skin than this many mean face-edge lengths:
 # the layer that touches the skin, whatever the mesh's units.

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..geometry.closest import Surface
 from ..geometry.similarity import Similarity, umeyama
 from ..mesh import PolyMesh, read_obj
 from .binding import topology_hash
@@ -176,8 +177,6 @@ def rough_placement(asset: MakeHumanAsset, face: PolyMesh, base_rest: np.ndarray
 def _heights_on_base(points: np.ndarray, base: PolyMesh) -> np.ndarray:
     """Signed heights ``(k,)`` of ``points`` above the MakeHuman body's skin (base.obj without its helpers)."""
     from ..deform import mesh_triangles
-    from .closest import Surface
-
     body, _ = base.submesh(np.logical_and.reduceat(base.corner_verts < BODY_VERTEX_COUNT, base.loop_starts))
     return Surface(body.vertices, mesh_triangles(body)).closest(points).signed_distance
 

@@ -11,7 +11,7 @@ from ..deform import DeformationBasis, mesh_triangles
 from ..errors import AvatarError, InvalidInputError
 from ..mesh import PolyMesh
 from .binding import Binding, bind
-from .closest import Surface
+from ..geometry.closest import Surface
 from .anchors import face_anchors
 from .contact_fit import fit_from_starts, fit_on_skin
 from .rigid import contact_points, default_motion

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..accessories.closest import vertex_normals
+from ..geometry.closest import vertex_normals
 from ..mesh import PolyMesh
 
 #: the mouth region: the teeth and tongue helpers' box, grown by this much (decimetres)

@@ -48,10 +48,18 @@ def add_arguments(parser):
     add_output_options(parser, str(default_log("bake")))
 
 
-def run(args) -> int:
+def drive_settings(args):
+    """The DriveSettings the flags say (the Blender layer reads the same fields from its properties)."""
     from ..animation.driver import DriveSettings
+
+    return DriveSettings(gain=args.gain, mirror_mix=args.mirror_mix, smoothing=args.smoothing,
+                         head_rotation=not args.no_head_rotation, key_tolerance=args.key_tolerance,
+                         blink=not args.no_blink, gaze=not args.no_gaze)
+
+
+def run(args) -> int:
     from ..landmarks.tracker import ONE_CROP
-    from .blender_layer import import_blender_module
+    from .blender_layer import blender_jobs
 
     if not args.video.exists():
         raise InvalidInputError(f"no such video: {args.video}")
@@ -68,11 +76,9 @@ def run(args) -> int:
     blend = None if args.blend == "default" else Path(args.blend)
     check_outputs({"--out": args.out, "--render-preview": args.render_preview},
                   inputs=(args.video, blend, args.calibration))
-    settings = DriveSettings(gain=args.gain, mirror_mix=args.mirror_mix, smoothing=args.smoothing,
-                             head_rotation=not args.no_head_rotation, key_tolerance=args.key_tolerance,
-                             blink=not args.no_blink, gaze=not args.no_gaze)
+    settings = drive_settings(args)
     with blender_console(args.verbose, args.log or default_log("bake")) as console:
-        jobs = import_blender_module("operators.jobs")
+        jobs = blender_jobs()
         jobs.run_bake(args.video, args.out, blend, args.object, args.calibration, settings, args.frame_start,
                       accessories=not args.no_accessories, templates=not args.no_templates,
                       preview=args.render_preview, log=console.line, progress=console.progress,

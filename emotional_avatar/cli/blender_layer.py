@@ -1,7 +1,9 @@
-"""Reach the Blender layer (``operators/``) from the CLI.
+"""Reach the Blender layer from the CLI, without the core naming any of its modules.
 
 The Blender layer sits beside the core in the extension package and imports it relatively, as
-Blender extensions must. Inside Blender that package already exists (``bl_ext.<repo>.<id>``).
+Blender extensions must. The core asks for the layer's jobs through one entry point: importing the
+extension package provides them (``provide_jobs``), and ``blender_jobs()`` hands them to the commands.
+Inside Blender that package already exists (``bl_ext.<repo>.<id>``).
 From a plain checkout (``python -m emotional_avatar``) the checkout's root is mounted once as the
 package ``emotional_avatar_extension`` whose ``emotional_avatar`` submodule *is* the core already
 imported, so both layers share one set of modules (and one ``AvatarError``).
@@ -12,12 +14,41 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 from ..errors import AvatarError
 
 MOUNT_NAME = "emotional_avatar_extension"
 CORE_NAME = __name__.split(".cli.")[0]          # "emotional_avatar" or "bl_ext.<repo>.<id>.emotional_avatar"
+
+
+@dataclass(frozen=True)
+class BlenderJobs:
+    """The Blender layer's batch jobs the command line runs (see the extension's ``operators/jobs.py``)."""
+
+    run_bake: Callable        # (video, out, blend, object_name, calibration, settings, frame_start, ...) -> BakeReport
+    run_demo: Callable        # (out_dir, engine, samples, resolution, ...) -> {what: path written}
+    default_scene: Callable   # (accessories=True) -> the default avatar, set up, in a new scene
+
+
+_provided: BlenderJobs | None = None
+
+
+def provide_jobs(jobs: BlenderJobs) -> None:
+    """Called by the extension package when it is imported: the jobs ``blender_jobs()`` returns."""
+    global _provided
+    _provided = jobs
+
+
+def blender_jobs() -> BlenderJobs:
+    """The Blender layer's jobs: the extension package is imported (mounted from a checkout) if need be."""
+    require_bpy()
+    importlib.import_module(extension_package())
+    if _provided is None:
+        raise AvatarError("the Blender layer did not provide its jobs: is the extension package complete?")
+    return _provided
 
 
 def require_bpy():
@@ -53,7 +84,8 @@ def extension_package() -> str:
 
 
 def import_blender_module(name: str):
-    """Import ``operators.<name>``-style modules of the Blender layer (bpy must be importable)."""
+    """Import a module of the Blender layer by its dotted name inside the extension (for scripts, benchmarks
+    and tests; bpy must be importable). The core's own commands use ``blender_jobs()``."""
     require_bpy()
     return importlib.import_module(f"{extension_package()}.{name}")
 

@@ -26,7 +26,7 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
-    from .blender_layer import import_blender_module
+    from .blender_layer import blender_jobs
 
     if args.samples < 1 or min(args.resolution) < 16:
         raise InvalidInputError("--samples must be >= 1 and --resolution at least 16x16")
@@ -40,7 +40,7 @@ def run(args) -> int:
     if video is not None and not Path(video).exists():
         raise InvalidInputError(f"no such video: {video}")
     with blender_console(args.verbose, args.log or args.out / "blender.log") as console:
-        demo = import_blender_module("operators.demo")
+        demo = blender_jobs()
         written = demo.run_demo(args.out, args.engine, args.samples, tuple(args.resolution),
                                 not args.no_accessories, not args.no_templates, video, args.sheet_frames,
                                 log=console.line, progress=console.progress)

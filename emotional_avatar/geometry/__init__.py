@@ -1,4 +1,4 @@
-"""Geometry shared by several concerns: similarity transforms (Umeyama fit)."""
+"""Geometry shared by several concerns: similarity transforms (Umeyama fit), closest points on a surface."""
 
 from .similarity import Similarity, umeyama
 

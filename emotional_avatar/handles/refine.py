@@ -28,6 +28,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..errors import AvatarError
+from ..geometry.closest import Surface, vertex_normals
 from .layout import HANDLE_LANDMARKS, HANDLE_PARTS
 from .lips import MouthOpening, find_mouth_opening, find_opening
 
@@ -106,8 +107,6 @@ def surface_mirror_plane(hits: np.ndarray, V: np.ndarray, F: np.ndarray, normal:
     plane of its nearest vertex, so that vertices may slide along the surface. Pairing vertices directly
     let the error slide instead: the remeshed head's plane stayed 1.1 degrees and 1 mm off, though its
     vertices mirror exactly through x = 0."""
-    from ..accessories.closest import vertex_normals
-
     start, offset0 = normal / np.linalg.norm(normal), float(offset)
     near = np.linalg.norm(V - hits.mean(axis=0), axis=1) < 0.8 * face_height
     face, normals = V[near], vertex_normals(V, np.asarray(F).reshape(-1, 3))[near]
@@ -156,8 +155,6 @@ def is_surface_symmetric(V: np.ndarray, F: np.ndarray, centre: np.ndarray, later
                          face_height: float) -> bool:
     """Whether the face's surface maps onto itself through the plane (its vertices need not): the face's
     vertices (within 0.8 face heights of ``centre``), reflected, lie within SYMMETRY_TOLERANCE of the surface."""
-    from ..accessories.closest import Surface
-
     face = V[np.linalg.norm(V - centre, axis=1) < 0.8 * face_height]
     if len(face) == 0:
         return False

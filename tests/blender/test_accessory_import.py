@@ -43,7 +43,7 @@ def _select(accessory, face):
 
 
 def _placed_object(name, vertices, asset, head):
-    from emotional_avatar_extension.operators.meshes import mesh_from_polymesh
+    from emotional_avatar_extension.operators.adapters.meshes import mesh_from_polymesh
     from emotional_avatar.mesh import PolyMesh
 
     mesh = PolyMesh(vertices, asset.mesh.loop_starts, asset.mesh.loop_totals, asset.mesh.corner_verts)
@@ -122,14 +122,14 @@ def test_glasses_bind_rigidly_and_the_kind_can_be_switched(ext, empty_scene):
     import importlib.util
 
     from emotional_avatar.avatar.default import load_default_avatar
-    from emotional_avatar_extension.operators.meshes import mesh_from_polymesh
+    from emotional_avatar_extension.operators.adapters.meshes import mesh_from_polymesh
     from testdata import ROOT
 
     spec = importlib.util.spec_from_file_location("bench_acc", ROOT / "bench" / "accessory_registration.py")
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     head = _default_head()
-    from emotional_avatar_extension.operators.meshes import polymesh_from_mesh
+    from emotional_avatar_extension.operators.adapters.meshes import polymesh_from_mesh
 
     glasses = bench.glasses(polymesh_from_mesh(head.data), load_default_avatar().eye_centres)
     obj = bpy.data.objects.new("Glasses", mesh_from_polymesh("Glasses", glasses))

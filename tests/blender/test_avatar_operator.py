@@ -70,7 +70,7 @@ def test_the_open_mouth_is_dark_inside(ext, empty_scene):
     assert np.array_equal(np.flatnonzero(index == 1), np.sort(load_default_avatar().mouth_polygons))
     assert head.data.materials[1].name.startswith("Avatar Mouth") and max(head.data.materials[1].diffuse_color[:3]) < 0.2
 
-    studio = import_blender_module("operators.expression_render").ExpressionStudio("workbench", 256)
+    studio = import_blender_module("operators.adapters.expression_render").ExpressionStudio("workbench", 256)
     try:
         studio.set_units({"jawOpen": 0.6})
         dark = studio.render().mean(axis=2)
@@ -108,7 +108,7 @@ def test_the_lips_read_in_the_solid_viewport(ext, empty_scene):
     mouth_centre = centres[index == 1].mean(axis=0)
     assert np.abs(on_lips - mouth_centre).max(axis=0)[1] < 0.4                    # within 4 cm up and down
     assert np.ptp(on_lips[:, 0]) > 0.35                                            # corner to corner
-    preview = import_blender_module("operators.preview")
+    preview = import_blender_module("operators.adapters.preview")
     scene = bpy.context.scene
     preview.add_camera_and_lights(scene, head)
     preview.configure_render(scene, "workbench", (256, 256), 1)

@@ -55,8 +55,8 @@ def test_sad_dominates_the_first_part_and_happy_the_last(baked):
 def test_accessories_stay_on_the_skin_in_every_frame(baked):
     from emotional_avatar.accessories import Surface
     from emotional_avatar.accessories.evaluation import clearance_change
-    from emotional_avatar_extension.operators.accessories import accessories_of, follower_for
-    from emotional_avatar_extension.operators.meshes import polymesh_from_mesh
+    from emotional_avatar_extension.operators.adapters.accessory_binding import accessories_of, follower_for
+    from emotional_avatar_extension.operators.adapters.meshes import polymesh_from_mesh
 
     _, path = baked
     bpy.ops.wm.open_mainfile(filepath=str(path))

@@ -4,7 +4,7 @@ import bpy
 
 
 def test_caches_are_keyed_by_data_bounded_and_cleared_on_load(ext, empty_scene, tmp_path):
-    from emotional_avatar_extension.operators import accessories, caches, rig
+    from emotional_avatar_extension.operators.adapters import accessory_binding as accessories, caches, rig
 
     assert bpy.ops.avatar.add_default_avatar() == {'FINISHED'}
     assert bpy.ops.avatar.setup_avatar() == {'FINISHED'}

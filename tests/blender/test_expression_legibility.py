@@ -30,7 +30,7 @@ def avatar(ext, tmp_path_factory):
     assert bpy.ops.avatar.add_default_accessories() == {'FINISHED'}
     names = " ".join(c.name for c in face.children)
     assert "Topknot" in names and "Eyebrows" in names and "Beard" not in names     # the defaults
-    preview = import_blender_module("operators.preview")
+    preview = import_blender_module("operators.adapters.preview")
     preview.add_camera_and_lights(bpy.context.scene, face)
     preview.configure_render(bpy.context.scene, "workbench", (SIZE, SIZE))
     return face, tmp_path_factory.mktemp("legibility")

@@ -13,7 +13,7 @@ def _co(key):
 def test_add_default_accessories_makes_eyebrows_that_move_with_the_brow_keys(ext, empty_scene):
     from emotional_avatar.accessories.default import brow_landmarks_from_handles
     from emotional_avatar.templates.avatar import default_handle_vertices
-    from emotional_avatar_extension.operators.accessories import accessories_of, follower_for
+    from emotional_avatar_extension.operators.adapters.accessory_binding import accessories_of, follower_for
 
     assert bpy.ops.avatar.add_default_avatar() == {'FINISHED'}
     head = bpy.context.active_object

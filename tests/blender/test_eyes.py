@@ -19,7 +19,7 @@ def saved(ext):
     """A saved .blend: the default avatar with its accessories, set up, lit, a camera on the eyes (made once)."""
     from mathutils import Vector
     from emotional_avatar_extension.operators.jobs import default_scene
-    from emotional_avatar_extension.operators.preview import add_camera_and_lights, configure_render
+    from emotional_avatar_extension.operators.adapters.preview import add_camera_and_lights, configure_render
 
     head = default_scene(accessories=True)
     scene = bpy.context.scene
@@ -36,7 +36,7 @@ def saved(ext):
 
 def _open(path, yaw=0.0, **values):
     """The saved avatar, its head turned ``yaw`` degrees (the head-turn empty) and keys set (name_with_underscores)."""
-    from emotional_avatar_extension.operators.head_turn import control_of
+    from emotional_avatar_extension.operators.adapters.head_turn import control_of
 
     bpy.ops.wm.open_mainfile(filepath=path)
     head = bpy.data.objects["Avatar Head"]
@@ -60,7 +60,7 @@ def _beauty(scene) -> np.ndarray:
 
 
 def _counts(head, beauty=None):
-    from emotional_avatar_extension.operators.eye_check import count_eye_pixels
+    from emotional_avatar_extension.operators.adapters.eye_check import count_eye_pixels
 
     return {c.name[-1]: c for c in count_eye_pixels(bpy.context.scene, head, beauty)}
 
@@ -121,7 +121,7 @@ def test_the_hook_turns_the_gazing_eye_with_the_head_and_the_solid_views_iris_fo
 
 
 def test_the_eye_keys_survive_avatar_set_up_twice(saved):
-    from emotional_avatar_extension.operators.rig import owned_keys
+    from emotional_avatar_extension.operators.adapters.rig_setup import owned_keys
 
     head = _open(saved)
     keys = head.data.shape_keys.key_blocks

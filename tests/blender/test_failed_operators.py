@@ -30,7 +30,7 @@ def set_up_with_brows(ext, empty_scene):
 
 def test_setup_with_a_damaged_accessory_binding_changes_nothing(set_up_with_brows):
     """It used to rewrite "EA happy" on the face (max change 0.161) and then fail on the accessory."""
-    from emotional_avatar_extension.operators.accessories import BINDING_PROP
+    from emotional_avatar_extension.operators.adapters.accessory_binding import BINDING_PROP
 
     head, brows = set_up_with_brows
     happy = head.data.shape_keys.key_blocks["EA happy"]
@@ -46,8 +46,8 @@ def test_setup_with_a_damaged_accessory_binding_changes_nothing(set_up_with_brow
 
 def test_accessory_keys_with_a_damaged_sibling_write_none(set_up_with_brows):
     """Registering a second accessory writes keys for all accessories: one damaged binding stops all of them."""
-    from emotional_avatar_extension.operators.accessories import BINDING_PROP
-    from emotional_avatar_extension.operators.rig import write_accessory_keys_for
+    from emotional_avatar_extension.operators.adapters.accessory_binding import BINDING_PROP
+    from emotional_avatar_extension.operators.adapters.rig_setup import write_accessory_keys_for
     from emotional_avatar.errors import AvatarError
 
     head, brows = set_up_with_brows

@@ -125,7 +125,7 @@ def test_no_inverted_triangle(heads, name):
 
 def test_only_a_head_that_folds_is_stiffened(heads):
     """The default weights stand on every head whose keys fold nothing with them: only the mask's changed."""
-    read_rig = _blender("operators.rig").read_rig
+    read_rig = _blender("operators.adapters.rig").read_rig
     stiffness = {name: read_rig(r.head.obj).ks for name, r in heads.items()}
     assert {name: ks for name, ks in stiffness.items() if ks != 0.1} == {"mask": 0.2}
 
@@ -193,7 +193,7 @@ def _blender(name):
 def _cut_info(obj):
     import json
 
-    text = obj.get(_blender("operators.mouth_cut").MOUTH_CUT_PROP)
+    text = obj.get(_blender("operators.adapters.mouth_cut").MOUTH_CUT_PROP)
     return None if text is None else json.loads(text)
 
 
@@ -211,7 +211,7 @@ def test_the_cut_mouth_has_two_lips_and_a_dark_bag(heads):
     line, lower = set(info["lip_line"]), set(info["lower_edge"])
     assert all(head.handle_of[k] in line for k in UPPER_INNER_LIP)
     assert all(head.handle_of[k] in lower for k in LOWER_INNER_LIP)
-    rig = _blender("operators.rig").read_rig(head.obj)
+    rig = _blender("operators.adapters.rig").read_rig(head.obj)
     bag = np.array([f[0] for f in info["followers"]])
     assert len(bag) == info["bag_vertices"] and not np.isin(rig.fixed_vertices, [*bag, *line, *lower]).any()
     mesh = head.obj.data
@@ -296,7 +296,7 @@ def test_the_cut_keeps_the_users_shape_keys_groups_and_uvs(ext):
     assert bpy.ops.avatar.setup_avatar() == {'FINISHED'}
     info = _cut_info(obj)
     assert info is not None and len(obj.data.vertices) == n + info["added_vertices"]
-    offsets = _blender("operators.rig").face_key_offsets(obj)["User shift"]
+    offsets = _blender("operators.adapters.rig_setup").face_key_offsets(obj)["User shift"]
     originals, copies = np.array(info["lip_line"][1:-1]), np.array(info["lower_edge"])
     assert len(originals) == len(copies)
     assert np.allclose(offsets[:n], shift, atol=1e-6)
@@ -308,7 +308,7 @@ def test_the_cut_keeps_the_users_shape_keys_groups_and_uvs(ext):
     assert all(abs(weight_of(c) - weights[o]) < 1e-6 for c, o in zip(copies, originals))
     assert all(weight_of(b) is None for b in bag)
     assert len(obj.data.uv_layers["UVMap"].data) == len(obj.data.loops)
-    mesh = _blender("operators.meshes").polymesh_from_mesh(obj.data)
+    mesh = _blender("operators.adapters.meshes").polymesh_from_mesh(obj.data)
     from emotional_avatar.mesh.closed_mouth import _polygon_edges
 
     edges, _ = _polygon_edges(mesh)
@@ -317,7 +317,7 @@ def test_the_cut_keeps_the_users_shape_keys_groups_and_uvs(ext):
     count = len(obj.data.vertices)
     assert bpy.ops.avatar.setup_avatar() == {'FINISHED'}         # again: the mouth is open now
     assert len(obj.data.vertices) == count
-    handles = dict(zip(HANDLE_LANDMARKS.tolist(), _blender("operators.rig").read_rig(obj).handle_vertices.tolist()))
+    handles = dict(zip(HANDLE_LANDMARKS.tolist(), _blender("operators.adapters.rig").read_rig(obj).handle_vertices.tolist()))
     assert all(handles[k] in set(info["lip_line"]) for k in (81, 82, 13, 312, 311))
     assert all(handles[k] in set(copies.tolist()) for k in (178, 87, 14, 317, 402))
     assert not set(handles.values()) & set(bag.tolist())
@@ -333,7 +333,7 @@ def test_the_option_off_leaves_a_closed_mouth_closed(ext):
 def test_a_failed_set_up_leaves_the_mesh_uncut(ext, monkeypatch):
     obj = _fresh_remeshed()
     n, polygons = len(obj.data.vertices), len(obj.data.polygons)
-    rig = _blender("operators.rig")
+    rig = _blender("operators.setup")           # where Avatar Set-up calls it
 
     def broken(*args, **kwargs):
         raise RuntimeError("the basis failed")
@@ -387,7 +387,7 @@ def test_a_coarse_heads_open_mouth_folds_nothing(collapsed):
 def test_set_up_says_when_it_stiffened_and_what_still_folds(ext):
     from emotional_avatar.animation.fold_free import FoldFreeFit
 
-    rig_ops = _blender("operators.rig")
+    rig_ops = _blender("operators.adapters.rig_setup")
     rig = rig_ops.AvatarRig(np.zeros(100, dtype=np.int64), np.zeros(0, dtype=np.int64), 100, "x", ks=0.2)
     fit = FoldFreeFit(rig, None, {}, 0.1, {"EA detail mouth open": 4}, {"EA detail mouth open": 3})
     (level, stiffened), (warn, still) = rig_ops._fold_notes(fit)

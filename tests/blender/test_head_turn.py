@@ -53,7 +53,7 @@ def _rotated(points, pivot) -> np.ndarray:
 
 
 def _turned(head):
-    from emotional_avatar_extension.operators.head_turn import control_of
+    from emotional_avatar_extension.operators.adapters.head_turn import control_of
 
     control = control_of(head)
     control.rotation_quaternion = QUAT
@@ -61,7 +61,7 @@ def _turned(head):
 
 
 def test_setup_makes_the_control_group_and_hooks(rigged):
-    from emotional_avatar_extension.operators.head_turn import GROUP, MODIFIER, control_of
+    from emotional_avatar_extension.operators.adapters.head_turn import GROUP, MODIFIER, control_of
 
     head = _open(rigged)
     control = control_of(head)
@@ -75,7 +75,7 @@ def test_setup_makes_the_control_group_and_hooks(rigged):
 
 def test_a_30_degree_yaw_bends_the_neck_and_turns_the_head(rigged):
     from emotional_avatar.avatar.default import boundary_vertices
-    from emotional_avatar_extension.operators.meshes import polymesh_from_mesh
+    from emotional_avatar_extension.operators.adapters.meshes import polymesh_from_mesh
 
     head = _open(rigged)
     rig = AvatarRig.from_json(head["emotional_avatar_rig"])
@@ -107,7 +107,7 @@ def test_a_30_degree_yaw_bends_the_neck_and_turns_the_head(rigged):
 
 def test_a_beard_on_the_neck_bends_with_it(rigged):
     from emotional_avatar.accessories.binding import Binding
-    from emotional_avatar_extension.operators.head_turn import GROUP, group_weights
+    from emotional_avatar_extension.operators.adapters.head_turn import GROUP, group_weights
 
     head = _open(rigged)
     beard = bpy.data.objects["Avatar Head Beard"]
@@ -125,7 +125,7 @@ def test_a_beard_on_the_neck_bends_with_it(rigged):
 
 
 def test_a_users_edited_group_survives_another_set_up(rigged):
-    from emotional_avatar_extension.operators.head_turn import GROUP, group_weights
+    from emotional_avatar_extension.operators.adapters.head_turn import GROUP, group_weights
 
     head = _open(rigged)
     before = group_weights(head, GROUP)
@@ -142,8 +142,8 @@ def test_a_users_edited_group_survives_another_set_up(rigged):
 
 
 def test_live_apply_turns_the_control_not_the_object(rigged):
-    from emotional_avatar_extension.operators.drive import LiveAvatar
-    from emotional_avatar_extension.operators.head_turn import control_of
+    from emotional_avatar_extension.operators.adapters.live_avatar import LiveAvatar
+    from emotional_avatar_extension.operators.adapters.head_turn import control_of
 
     head = _open(rigged)
     control = control_of(head)
@@ -159,8 +159,8 @@ def test_live_apply_turns_the_control_not_the_object(rigged):
 
 
 def test_a_face_set_up_before_the_control_still_turns_as_an_object(rigged):
-    from emotional_avatar_extension.operators.drive import LiveAvatar
-    from emotional_avatar_extension.operators.head_turn import MODIFIER, control_of
+    from emotional_avatar_extension.operators.adapters.live_avatar import LiveAvatar
+    from emotional_avatar_extension.operators.adapters.head_turn import MODIFIER, control_of
 
     head = _open(rigged)
     bpy.data.objects.remove(control_of(head))                                # as an older .blend has it
@@ -177,8 +177,8 @@ def test_a_face_set_up_before_the_control_still_turns_as_an_object(rigged):
 
 
 def test_an_accessory_added_after_set_up_gets_its_hook_when_the_head_next_turns(rigged):
-    from emotional_avatar_extension.operators.drive import LiveAvatar
-    from emotional_avatar_extension.operators.head_turn import GROUP, MODIFIER, control_of, group_weights
+    from emotional_avatar_extension.operators.adapters.live_avatar import LiveAvatar
+    from emotional_avatar_extension.operators.adapters.head_turn import GROUP, MODIFIER, control_of, group_weights
 
     head = _open(rigged)
     bpy.context.view_layer.objects.active = head

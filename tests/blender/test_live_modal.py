@@ -203,7 +203,7 @@ def test_a_file_saved_during_live_mode_keeps_no_live_drivers(ext, empty_scene, l
 def test_a_users_driver_on_the_head_turn_is_left_alone(ext, empty_scene, live):
     """Where the user drives the head-turn empty's rotation, live mode writes the rotation directly instead."""
     from emotional_avatar.animation.driver import DriveFrame
-    from emotional_avatar_extension.operators.drive import LiveAvatar
+    from emotional_avatar_extension.operators.adapters.live_avatar import LiveAvatar
 
     head = make_avatar()
     avatar = LiveAvatar(head)
@@ -223,8 +223,8 @@ def test_a_users_driver_on_the_head_turn_is_left_alone(ext, empty_scene, live):
 def test_a_users_driver_on_an_old_heads_location_is_left_alone(ext, empty_scene, live):
     """A face set up before the head-turn empty turns as an object; a user's driver there is written around."""
     from emotional_avatar.animation.driver import DriveFrame
-    from emotional_avatar_extension.operators.drive import LiveAvatar
-    from emotional_avatar_extension.operators.head_turn import MODIFIER, control_of
+    from emotional_avatar_extension.operators.adapters.live_avatar import LiveAvatar
+    from emotional_avatar_extension.operators.adapters.head_turn import MODIFIER, control_of
 
     head = make_avatar()
     bpy.data.objects.remove(control_of(head))                             # as an older set-up left it

@@ -12,15 +12,17 @@ CLIP = ("video", "smile_neutral_640x360.mp4")
 def _bake(head, settings, scene=None):
     from emotional_avatar.capture import open_source
     from emotional_avatar.expression.analyzer import ExpressionAnalyzer
-    from emotional_avatar_extension.operators.drive import LiveAvatar, analyse_video, write_bake
+    from emotional_avatar_extension.operators.adapters.live_avatar import LiveAvatar
+    from emotional_avatar_extension.operators.adapters.bake_writer import analyze_video
+    from emotional_avatar_extension.operators.adapters.bake_writer import write_bake
 
     avatar = LiveAvatar(head, settings)
-    report = analyse_video(avatar.driver, open_source(str(shared(*CLIP))), ExpressionAnalyzer())
+    report = analyze_video(avatar.driver, open_source(str(shared(*CLIP))), ExpressionAnalyzer())
     return write_bake(head, avatar, report, 1, scene)
 
 
 def _paths(id_data):
-    from emotional_avatar_extension.operators.keyframes import fcurves_of
+    from emotional_avatar_extension.operators.adapters.keyframes import fcurves_of
 
     return {(f.data_path, f.array_index) for f in fcurves_of(id_data)}
 
@@ -34,7 +36,7 @@ def set_up(ext, empty_scene):
 
 
 def test_rebaking_clears_the_first_bakes_mirror_keys_and_head_keys(set_up):
-    from emotional_avatar_extension.operators.head_turn import control_of
+    from emotional_avatar_extension.operators.adapters.head_turn import control_of
 
     head = set_up
     moustache = next(o for o in head.children if "Moustache" in o.name)
@@ -80,7 +82,7 @@ def test_the_bake_uses_the_scene_it_started_in(set_up):
 
 def test_rebaking_an_avatar_baked_before_the_head_turn_control_clears_the_objects_turn(set_up):
     """A face baked as an object (before set-up made the control) and set up again: the new bake owns both."""
-    from emotional_avatar_extension.operators.head_turn import MODIFIER, control_of
+    from emotional_avatar_extension.operators.adapters.head_turn import MODIFIER, control_of
 
     head = set_up
     control = control_of(head)

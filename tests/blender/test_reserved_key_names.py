@@ -23,7 +23,7 @@ def _users_key(head, name="EA happy"):
 def test_setup_renames_the_users_key_and_reports_it(ext, empty_scene):
     from emotional_avatar.animation.defaults import expression_library
     from emotional_avatar.templates.avatar import default_handle_vertices
-    from emotional_avatar_extension.operators import rig as rig_ops
+    from emotional_avatar_extension.operators.adapters import rig_setup as rig_ops
 
     assert bpy.ops.avatar.add_default_avatar() == {'FINISHED'}
     head = bpy.context.active_object

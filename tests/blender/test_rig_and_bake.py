@@ -57,7 +57,7 @@ def test_setup_writes_keys_group_and_rig(rigged):
 
 
 def test_accessories_carry_exact_counterparts_of_the_face_keys(rigged):
-    from emotional_avatar_extension.operators.accessories import accessories_of, follower_for
+    from emotional_avatar_extension.operators.adapters.accessory_binding import accessories_of, follower_for
 
     head = _open(rigged[0])
     accessories = accessories_of(head)
@@ -78,7 +78,7 @@ def test_accessories_carry_exact_counterparts_of_the_face_keys(rigged):
 
 
 def test_live_apply_moves_face_and_accessories(rigged):
-    from emotional_avatar_extension.operators.drive import LiveAvatar
+    from emotional_avatar_extension.operators.adapters.live_avatar import LiveAvatar
 
     head = _open(rigged[0])
     live = LiveAvatar(head, DriveSettings(mirror_mix=0.5))
@@ -106,7 +106,7 @@ def test_bake_writes_a_key_per_frame_on_face_and_accessories(rigged):
     from bpy_extras import anim_utils
     from emotional_avatar.capture import open_source
     from emotional_avatar.expression.analyzer import ExpressionAnalyzer
-    from emotional_avatar_extension.operators.drive import bake_video
+    from emotional_avatar_extension.operators.adapters.bake_writer import bake_video
 
     head = _open(rigged[0])
     report = bake_video(head, open_source(str(shared(*SMILE))), ExpressionAnalyzer(),
@@ -126,8 +126,8 @@ def test_bake_writes_a_key_per_frame_on_face_and_accessories(rigged):
     assert 1 <= len(mirror) <= 16
     beard = bpy.data.objects["Avatar Head Beard"]
     assert beard.data.shape_keys.animation_data.action is not None
-    from emotional_avatar_extension.operators.head_turn import control_of
-    from emotional_avatar_extension.operators.keyframes import fcurves_of
+    from emotional_avatar_extension.operators.adapters.head_turn import control_of
+    from emotional_avatar_extension.operators.adapters.keyframes import fcurves_of
 
     control = control_of(head)                                   # head rotation keys: on the head-turn empty
     turns = [np.ptp([k.co[1] for k in f.keyframe_points]) for f in fcurves_of(control)

@@ -21,7 +21,7 @@ def _weights(label, intensity=1.0):
 def studio():
     from emotional_avatar.cli.blender_layer import import_blender_module
 
-    module = import_blender_module("operators.expression_render")
+    module = import_blender_module("operators.adapters.expression_render")
     studio = module.ExpressionStudio("workbench", SIZE)
     studio.Light = module.Light
     yield studio

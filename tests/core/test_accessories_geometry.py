@@ -5,7 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from emotional_avatar.accessories import Similarity, Surface, umeyama
-from emotional_avatar.accessories.closest import closest_on_triangles
+from emotional_avatar.geometry.closest import closest_on_triangles
 from emotional_avatar.deform import mesh_triangles
 from emotional_avatar.errors import InvalidInputError
 

@@ -60,7 +60,7 @@ def test_bake_cli_passes_adapt_neutral_and_refuses_it_without_a_calibration(tmp_
         calls.append(kw)
         return SimpleNamespace()
 
-    monkeypatch.setattr(blender_layer, "import_blender_module", lambda name: SimpleNamespace(run_bake=run_bake))
+    monkeypatch.setattr(blender_layer, "blender_jobs", lambda: SimpleNamespace(run_bake=run_bake))
     video, out = str(shared("video", SMILE)), str(tmp_path / "baked.blend")
     assert main(["bake", "--video", video, "--out", out, "--adapt-neutral"]) == 2
     assert "--adapt-neutral adapts a calibration's neutral" in capsys.readouterr().err and not calls

@@ -131,7 +131,7 @@ def test_a_symmetric_surface_with_unpaired_vertices_gets_mirrored_handles(head):
     """The left half's vertices slid along the surface (1.5 mm): no vertex pairs through the mirror, the
     surface still does. The targets are averaged through it, each on its nearest vertex (left alone, the
     pairs were 3.4% of the face apart in the median, up to 22%)."""
-    from emotional_avatar.accessories.closest import Surface
+    from emotional_avatar.geometry.closest import Surface
 
     V, F, _ = head
     rng = np.random.default_rng(5)

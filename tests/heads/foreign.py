@@ -33,13 +33,13 @@ NECK_RECUT_DM = 0.1              # the remeshed neck is cut again this far above
 def _mesh_from_polymesh(name: str, mesh: PolyMesh) -> bpy.types.Mesh:
     from emotional_avatar.cli.blender_layer import import_blender_module
 
-    return import_blender_module("operators.meshes").mesh_from_polymesh(name, mesh)
+    return import_blender_module("operators.adapters.meshes").mesh_from_polymesh(name, mesh)
 
 
 def _polymesh(obj: bpy.types.Object) -> PolyMesh:
     from emotional_avatar.cli.blender_layer import import_blender_module
 
-    return import_blender_module("operators.meshes").polymesh_from_mesh(obj.data)
+    return import_blender_module("operators.adapters.meshes").polymesh_from_mesh(obj.data)
 
 
 def _core_to_blender(avatar, scale_to_metres: float) -> Matrix:

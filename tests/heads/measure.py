@@ -38,7 +38,7 @@ def _blender(name: str):
 @contextmanager
 def recording_placement(record: list):
     """Keep the HandlePlacement that Avatar Set-up computes (it reports only its vertices): rays missed."""
-    handles = _blender("operators.handles")
+    handles = _blender("operators.adapters.handles")
     original = handles.place_avatar_handles
 
     def place(obj):
@@ -84,8 +84,8 @@ def set_up(obj: bpy.types.Object, unit_m: float) -> HeadSetup:
         start = time.perf_counter()
         assert bpy.ops.avatar.setup_avatar() == {'FINISHED'}
         seconds = time.perf_counter() - start
-    rig = _blender("operators.rig").read_rig(obj)
-    mesh = _blender("operators.meshes").polymesh_from_mesh(obj.data)
+    rig = _blender("operators.adapters.rig").read_rig(obj)
+    mesh = _blender("operators.adapters.meshes").polymesh_from_mesh(obj.data)
     rest, triangles = mesh.vertices, mesh.triangulate()[0]
     handle_of = dict(zip(HANDLE_LANDMARKS.tolist(), rig.handle_vertices.tolist()))
     frame = quality.face_frame({k: rest[v] for k, v in handle_of.items()})

@@ -14,7 +14,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ...errors import InvalidInputError
-from ..closest import Surface
+from ...geometry.closest import Surface
 from .landmarks import FaceLandmarks
 
 # FaceMesh brow contours, inner end to outer end (subject's right brow first, then left)

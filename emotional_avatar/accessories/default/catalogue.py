@@ -18,7 +18,7 @@ import numpy as np
 from ...deform import mesh_triangles
 from ...errors import InvalidInputError
 from ...mesh import PolyMesh
-from ..closest import Surface, vertex_normals
+from ...geometry.closest import Surface, vertex_normals
 from ..feature_points import farthest_point_sample
 from .brows import BrowGuide, find_eye_centres, guides_from_eyes, guides_from_landmarks, half_thickness, \
     onto_front_skin, smooth_curve

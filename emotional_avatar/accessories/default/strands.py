@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...mesh import PolyMesh
-from ..closest import vertex_normals
+from ...geometry.closest import vertex_normals
 
 
 def region_shell(face: PolyMesh, tris: np.ndarray, vertex_mask: np.ndarray, lift: float) -> tuple[PolyMesh, np.ndarray]:

@@ -21,7 +21,10 @@ import numpy as np
 import bpy
 from mathutils import Matrix, Vector
 
-from ..emotional_avatar.animation.neck import follower_weights, neck_weights, rigid_weight
+from ...emotional_avatar.animation.neck import follower_weights, neck_weights, rigid_weight
+from ...emotional_avatar.avatar.default import boundary_vertices
+from .accessory_binding import BINDING_PROP, follower_for
+from .handle_markers import MARKER_PROP
 
 CONTROL_PROP = "emotional_avatar_head_turn"      # marks the face's control empty
 CONTROL_NAME = GROUP = MODIFIER = "EA Head Turn"
@@ -50,15 +53,11 @@ def _face_weights(face: bpy.types.Object, rig, mesh) -> tuple[np.ndarray, bool]:
     kept = group_weights(face)
     if kept is not None:
         return kept, False
-    from ..emotional_avatar.avatar.default import boundary_vertices
-
     return neck_weights(mesh.vertices, rig.pivot, rig.handle_positions(mesh), boundary_vertices(mesh)), True
 
 
 def _child_weights(child: bpy.types.Object, face_weights: np.ndarray):
     """A mesh child's weights: an accessory's from the skin it is bound to, anything else turns whole (1)."""
-    from .accessories import BINDING_PROP, follower_for
-
     n = len(child.data.vertices)
     if BINDING_PROP not in child:
         return np.ones(n)
@@ -116,8 +115,6 @@ def _hook(obj: bpy.types.Object, face: bpy.types.Object, control: bpy.types.Obje
 
 def _hooked_children(face: bpy.types.Object) -> list[bpy.types.Object]:
     """The face's mesh children that turn with it (accessories, eyes, the user's props; not handle markers)."""
-    from .handle_markers import MARKER_PROP
-
     return [c for c in face.children if c.type == 'MESH' and MARKER_PROP not in c]
 
 

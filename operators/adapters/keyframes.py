@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import bpy
+from ...emotional_avatar.animation.keys import reduce_keys
 
 BAKE_ACTION_SUFFIX = " EA bake"
 
@@ -30,8 +31,6 @@ def write_keys(id_data: bpy.types.ID, data_path: str, frames: np.ndarray, values
 
     ``tolerance`` > 0 drops keys that the linear curve through the others reproduces that closely.
     """
-    from ..emotional_avatar.animation.keys import reduce_keys
-
     kept = reduce_keys(frames, values, tolerance)
     frames, values = np.asarray(frames)[kept], np.asarray(values)[kept]
     fcurve = ensure_fcurve(id_data, data_path, index)
@@ -73,3 +72,29 @@ def remove_fcurves(id_data: bpy.types.ID, fcurves) -> None:
     collection = _fcurve_collection(id_data)
     for fcurve in fcurves if collection is not None else ():
         collection.remove(fcurve)
+
+
+class KeyValues:
+    """Writes shape-key values of one mesh in a single ``foreach_set``, without per-key RNA updates.
+
+    Setting ``key.value`` one by one runs an RNA update and sends a notifier per key, and each notifier
+    redraws the Properties editor, the Outliner and the sidebar every frame (seen in the real-Blender
+    test). One bulk write plus a depsgraph tag changes the same values and redraws only the viewport.
+    Values are clipped to each key's slider range, as ``key.value`` would.
+    """
+
+    def __init__(self, key_blocks, names):
+        self.key_blocks = key_blocks
+        self.index = {name: key_blocks.find(name) for name in names}
+        self.low = np.array([k.slider_min for k in key_blocks], dtype=np.float32)
+        self.high = np.array([k.slider_max for k in key_blocks], dtype=np.float32)
+        self.values = np.zeros(len(key_blocks), dtype=np.float32)
+
+    def write(self, values: dict) -> None:
+        self.key_blocks.foreach_get("value", self.values)      # keys we do not drive keep theirs
+        for name, value in values.items():
+            i = self.index.get(name, -1)
+            if i >= 0:
+                self.values[i] = value
+        np.clip(self.values, self.low, self.high, out=self.values)
+        self.key_blocks.foreach_set("value", self.values)

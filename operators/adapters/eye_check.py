@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import bpy
 import numpy as np
+from ...emotional_avatar.errors import AvatarError
+from ..materials import new_node_material
 
 IRIS_DEGREES = 24.5                 # the iris's edge from the front pole: the eye shader's limbal ring (materials.py)
 OPEN_IRIS = 0.02                    # of the eye's disc: an eye whose iris covers more is open
@@ -59,8 +61,6 @@ def eyes_of(head: bpy.types.Object) -> list[bpy.types.Object]:
 
 
 def _emission(name: str, colour) -> bpy.types.Material:
-    from .materials import new_node_material
-
     mat = new_node_material(name)
     tree = mat.node_tree
     tree.nodes.clear()
@@ -177,8 +177,6 @@ def count_eye_pixels(scene: bpy.types.Scene, head: bpy.types.Object, beauty: np.
     where the mesh has it (near 1) or a blank eyeball (near 0). Raises AvatarError when the scene has no
     camera or the head no eyes, or ``beauty`` is not the render's size.
     """
-    from ..emotional_avatar.errors import AvatarError
-
     eyes = eyes_of(head)
     if scene.camera is None or not eyes:
         raise AvatarError("counting eye pixels needs a scene camera and a head with eyes")

@@ -6,15 +6,16 @@ import numpy as np
 import bpy
 from mathutils import Vector
 
-from ..emotional_avatar.errors import AvatarError
-from ..emotional_avatar.handles import HandlePlacement, place_handles, raycast
+from ...emotional_avatar.errors import AvatarError
+from ...emotional_avatar.handles import HandlePlacement, place_handles, raycast
 from .face_render import render_rest_shape
+from .meshes import polymesh_from_mesh
 
 FACE_MARGIN = 1.8          # second render frames the face's height times this
 
 
 def _detect(rgb: np.ndarray, obj_name: str) -> np.ndarray:
-    from ..emotional_avatar.landmarks import FaceTracker
+    from ...emotional_avatar.landmarks import FaceTracker
 
     result = FaceTracker().process_image(rgb)
     if not result.face_found:
@@ -24,8 +25,6 @@ def _detect(rgb: np.ndarray, obj_name: str) -> np.ndarray:
 
 
 def _triangles(obj: bpy.types.Object) -> tuple[np.ndarray, np.ndarray]:
-    from .meshes import polymesh_from_mesh
-
     mesh = polymesh_from_mesh(obj.data)
     return mesh.vertices, mesh.triangulate()[0]
 

@@ -1,6 +1,7 @@
 """Avatar Set-up in Blender: handles, fixed region, basis, expression shape keys, stored on the object.
 
 All computation happens before the first write to Blender data, so a failure leaves the object as it was.
+The stored rig is read back through rig.py.
 """
 
 from __future__ import annotations
@@ -10,62 +11,21 @@ import json
 import numpy as np
 import bpy
 
-from ..emotional_avatar.animation.patterns import LIVE_KEY, avatar_patterns, shape_key_offsets
-from ..emotional_avatar.animation.rig import AvatarRig
-from ..emotional_avatar.errors import AvatarError
-from .caches import DataCache
+from ...emotional_avatar.animation.fold_free import fit_fold_free
+from ...emotional_avatar.animation.patterns import LIVE_KEY, avatar_patterns
+from ...emotional_avatar.animation.rig import AvatarRig
+from ...emotional_avatar.errors import AvatarError
+from ...emotional_avatar.handles.fixed import auto_fixed
+from .accessory_keys import plan_accessory_keys, write_planned_keys
+from .handles import place_avatar_handles
 from .head_turn import write_head_turn
 from .meshes import polymesh_from_mesh
-
-RIG_PROP = "emotional_avatar_rig"
-KEYS_PROP = "emotional_avatar_keys"     # JSON list of the shape keys set-up made (ours to rewrite)
-FIXED_GROUP = "EA Fixed"
-
-_basis_cache = DataCache("deformation bases")      # (rig JSON digest, mesh fingerprint) -> DeformationBasis
-
-
-def _basis_key(rig: AvatarRig) -> tuple[str, str]:
-    """What a basis depends on: the rig (handles, fixed set, ks, kb) and the mesh it was fitted to."""
-    import hashlib
-
-    return hashlib.sha256(rig.to_json().encode()).hexdigest()[:32], rig.mesh_fingerprint
-
-
-def read_rig(obj: bpy.types.Object) -> AvatarRig | None:
-    """The rig stored on ``obj`` by set-up, or None; a damaged one raises InvalidInputError."""
-    text = obj.get(RIG_PROP)
-    return None if text is None else AvatarRig.from_json(text)
-
-
-def known_handle_vertices(obj: bpy.types.Object) -> np.ndarray | None:
-    """The handles of ``obj`` known without a render: its set-up rig's, else the default avatar's; else None."""
-    rig = read_rig(obj)
-    if rig is not None:
-        rig.check(polymesh_from_mesh(obj.data))
-        return rig.handle_vertices
-    info = obj.get("emotional_avatar")
-    if info:
-        doc = json.loads(info)
-        if doc.get("kind") == "default_avatar" and doc.get("vertex_count") == len(obj.data.vertices):
-            from ..emotional_avatar.templates.avatar import default_handle_vertices
-
-            return default_handle_vertices(len(obj.data.vertices))
-    return None
-
-
-def _group_vertices(obj: bpy.types.Object, name: str) -> np.ndarray | None:
-    group = obj.vertex_groups.get(name)
-    if group is None:
-        return None
-    index = group.index
-    return np.array([v.index for v in obj.data.vertices
-                     if any(g.group == index and g.weight > 0.5 for g in v.groups)], dtype=np.int64)
+from .mouth_cut import handles_on_mouth_cut, mouth_bag
+from .rig import FIXED_GROUP, KEYS_PROP, RIG_PROP, group_vertices, remember_basis
 
 
 def _auto_fixed(mesh, handles: np.ndarray) -> np.ndarray:
     """Far from every handle, and the mesh's cuts (a neck, a mask's rim; not its mouth or eye openings)."""
-    from ..emotional_avatar.handles.fixed import auto_fixed
-
     return auto_fixed(mesh.vertices, mesh.triangulate()[0], handles)
 
 
@@ -75,10 +35,6 @@ def compute_setup(obj: bpy.types.Object, library, handle_vertices=None):
     ``notes`` are ``(report level, message)`` for the user: the shell stiffened because a key folded at the
     default weights (INFO), or a key that folds even so (WARNING; see emotional_avatar/animation/fold_free.py).
     """
-    from ..emotional_avatar.animation.fold_free import fit_fold_free
-    from .handles import place_avatar_handles
-    from .mouth_cut import handles_on_mouth_cut, mouth_bag
-
     if obj is None or obj.type != 'MESH':
         raise AvatarError("select the avatar's face mesh first")
     mesh = polymesh_from_mesh(obj.data)
@@ -87,7 +43,7 @@ def compute_setup(obj: bpy.types.Object, library, handle_vertices=None):
     bag = mouth_bag(obj, mesh.n_vertices)           # a mouth set-up cut open: its bag follows the lips
     if bag is not None:                              # handles found again: each on its own lip, none on the bag
         handle_vertices = handles_on_mouth_cut(obj, mesh, handle_vertices)
-    fixed = _group_vertices(obj, FIXED_GROUP)
+    fixed = group_vertices(obj, FIXED_GROUP)
     if fixed is None:
         fixed = _auto_fixed(mesh, handle_vertices)
     followers, weights = (None, None) if bag is None else bag[:2]
@@ -166,8 +122,6 @@ def write_setup(obj: bpy.types.Object, rig: AvatarRig, basis, offsets: dict, mes
     binding fails the set-up with the face as it was. A user's key with one of our names is renamed
     (see ``planned_renames``); returns those messages for the operator to report.
     """
-    from .accessories import plan_accessory_keys, write_planned_keys
-
     names = [*offsets, LIVE_KEY]
     rest = mesh.vertices.astype(np.float32)
     renames = planned_renames(obj, names)
@@ -192,7 +146,7 @@ def write_setup(obj: bpy.types.Object, rig: AvatarRig, basis, offsets: dict, mes
     obj[KEYS_PROP] = json.dumps(sorted((before & set(keys.keys())) | set(names)))
     obj[RIG_PROP] = rig.to_json()
     obj.data.update()
-    _basis_cache.put(_basis_key(rig), basis)
+    remember_basis(rig, basis)
     for accessory, planned in accessory_keys:
         write_planned_keys(accessory, planned)
     write_head_turn(obj, rig, mesh)                     # the neck bends with the head (head_turn.py)
@@ -217,41 +171,7 @@ def write_accessory_keys_for(obj: bpy.types.Object, progress=lambda done: None) 
 
     ``progress(done)`` is called after each accessory.
     """
-    from .accessories import plan_accessory_keys, write_planned_keys
-
     planned = plan_accessory_keys(obj, face_key_offsets(obj))       # all computed before any is written
     for done, (accessory, keys) in enumerate(planned, 1):
         write_planned_keys(accessory, keys)
         progress(done)
-
-
-def basis_job(obj: bpy.types.Object):
-    """A pure callable fitting and caching ``obj``'s basis (for a worker), or None when it is cached.
-
-    The rig and mesh are read here, on the main thread; the closure touches no Blender data.
-    """
-    rig = read_rig(obj)
-    if rig is None:
-        return None
-    key = _basis_key(rig)
-    if key in _basis_cache:
-        return None
-    mesh = polymesh_from_mesh(obj.data)
-    rig.check(mesh)
-
-    def fit():
-        _basis_cache.setdefault(key, rig.fit_basis(mesh))
-    return fit
-
-
-def basis_for(obj: bpy.types.Object):
-    """(rig, basis) for a set-up object; recomputed once per session after a reload."""
-    rig = read_rig(obj)
-    if rig is None:
-        raise AvatarError(f"'{obj.name}' is not set up: run Avatar Set-up first")
-    mesh = polymesh_from_mesh(obj.data)
-    rig.check(mesh)
-    key = _basis_key(rig)
-    if key not in _basis_cache:
-        _basis_cache.put(key, rig.fit_basis(mesh))
-    return rig, _basis_cache.get(key)

@@ -13,8 +13,8 @@ import numpy as np
 import bpy
 from mathutils import Matrix, Vector
 
-from ..emotional_avatar.errors import AvatarError
-from ..emotional_avatar.handles import PinholeCamera
+from ...emotional_avatar.errors import AvatarError
+from ...emotional_avatar.handles import PinholeCamera
 from .meshes import mesh_from_polymesh, polymesh_from_mesh
 
 RENDER_SIZE = 640

@@ -17,17 +17,17 @@ import numpy as np
 import bmesh
 import bpy
 
-from ..emotional_avatar.errors import AvatarError
+from ...emotional_avatar.errors import AvatarError
+from ...emotional_avatar.handles import HANDLE_LANDMARKS
+from ...emotional_avatar.mesh.closed_mouth import handles_on_cut_mouth, is_closed_mouth, open_closed_mouth
+from ..materials import MOUTH_MATERIAL, make_mouth_material
+from .meshes import polymesh_from_mesh
 
 MOUTH_CUT_PROP = "emotional_avatar_mouth_cut"     # JSON: what the cut added (set-up cuts a mouth once)
 
 
 def plan_cut(obj: bpy.types.Object, placement):
     """The core's MouthCut for ``obj``'s closed mouth, or None when its mouth is open (or was cut before)."""
-    from ..emotional_avatar.handles import HANDLE_LANDMARKS
-    from ..emotional_avatar.mesh.closed_mouth import is_closed_mouth, open_closed_mouth
-    from .meshes import polymesh_from_mesh
-
     if MOUTH_CUT_PROP in obj or placement.corrections.get("mouth_opening"):
         return None
     mesh = polymesh_from_mesh(obj.data)
@@ -38,8 +38,6 @@ def plan_cut(obj: bpy.types.Object, placement):
 
 def _mouth_slot(obj: bpy.types.Object) -> int:
     """The material slot of the mouth's inside on ``obj`` (added, after an empty slot for a mesh with none)."""
-    from .materials import MOUTH_MATERIAL, make_mouth_material
-
     mesh = obj.data
     for k, mat in enumerate(mesh.materials):
         if mat is not None and mat.name.startswith(MOUTH_MATERIAL):
@@ -162,9 +160,6 @@ def mouth_bag(obj: bpy.types.Object, n_vertices: int) -> tuple[np.ndarray, np.nd
 def handles_on_mouth_cut(obj: bpy.types.Object, mesh, handles: np.ndarray) -> np.ndarray:
     """``handles`` moved each onto its own lip of the mouth set-up cut on ``obj`` (see the core's
     ``handles_on_cut_mouth``); unchanged when ``obj`` has no cut."""
-    from ..emotional_avatar.handles import HANDLE_LANDMARKS
-    from ..emotional_avatar.mesh.closed_mouth import handles_on_cut_mouth
-
     doc = json.loads(obj[MOUTH_CUT_PROP])
     bag = np.array([f[0] for f in doc["followers"]], dtype=np.int64)
     return handles_on_cut_mouth(mesh.vertices, handles, HANDLE_LANDMARKS, np.array(doc["lip_line"]),
