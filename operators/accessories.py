@@ -146,4 +146,5 @@ class AVATAR_OT_set_accessory_motion(AvatarOperator):
         return {'FINISHED'}
 
 
-classes = (AVATAR_OT_add_default_accessories, AVATAR_OT_register_accessory, AVATAR_OT_import_makehuman_asset, AVATAR_OT_set_accessory_motion)
+classes = (AVATAR_OT_add_default_accessories, AVATAR_OT_register_accessory, AVATAR_OT_import_makehuman_asset,
+           AVATAR_OT_set_accessory_motion)

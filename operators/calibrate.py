@@ -19,7 +19,8 @@ from ..properties import CLASS_NAMES, landmark_crop_shifts
 from . import running
 from .adapters.camera_image import write_preview
 from .adapters.scene_settings import source_factory
-from .modal import FAST_TICK, ModalJob, ModalJobOperator, StopJobOperator, add_app_handlers, end_modal, remove_app_handlers, take
+from .modal import (FAST_TICK, ModalJob, ModalJobOperator, StopJobOperator, add_app_handlers, end_modal,
+                    remove_app_handlers, take)
 
 TIMER_STEP = 4 * FAST_TICK            # s; the wizard's status changes a few times a second
 

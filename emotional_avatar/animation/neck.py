@@ -3,7 +3,7 @@
 Plain numpy over arrays, in the mesh's own frame and units: the up direction and every length come from
 the face's handles (chin to forehead), so a Y-up head in decimetres, a Z-up one in centimetres and one
 with an object transform all get the same weights. Blender's side (the vertex group and the Hook
-modifier that reads it) is ``operators/head_turn.py``.
+modifier that reads it) is ``operators/adapters/head_turn.py``.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Which vertices Avatar Set-up holds still, chosen from the handles on any head (no Blender).
 
 Far from every handle (geodesic), and the mesh's cuts: a neck, a mask's rim; never its mouth or eye
-openings, including a mouth bag cut off deep behind the lips. ``operators/rig.py`` writes the result to
+openings, including a mouth bag cut off deep behind the lips. ``operators/adapters/rig_setup.py`` writes the result to
 the "EA Fixed" vertex group, which users may edit.
 """
 

@@ -10,7 +10,7 @@ same linear blend; a single empty is simpler to set up, to drive and to key.
 
 Live mode and Bake Video write the turn as the empty's ``rotation_quaternion`` (local to the face: the
 head quaternion in the avatar's frame, about the pivot); the face object stays where it is. A face set up
-before this (no empty) still turns as an object (operators/drive.py); the next Avatar Set-up gives it
+before this (no empty) still turns as an object (operators/adapters/live_avatar.py); the next Avatar Set-up gives it
 the empty. Accessories added after set-up get their hook when live mode or a bake starts
 (``ensure_hooks``).
 """
