@@ -52,15 +52,15 @@ def cycles_iou() -> tuple[float, int, int]:
     other.data = head.data.copy()
     other.data.materials[0] = head.data.materials[0].copy()
     scene.collection.objects.link(other)
-    mesh = ops("meshes").polymesh_from_mesh(other.data)
+    mesh = ops("adapters.meshes").polymesh_from_mesh(other.data)
     layer = other.data.uv_layers.new(name="Cylinder")
     layer.data.foreach_set("uv", cylindrical_uvs(mesh.vertices, mesh.corner_verts, mesh.loop_starts,
                                                  mesh.loop_totals).astype(np.float32).ravel())
     other.data.uv_layers.active = layer
     layer.active_render = True
     for obj in (head, other):
-        ops("templates").apply_templates(obj, {"angry": builtin_template("kumadori")})
-    preview = ops("preview")
+        ops("adapters.template_graph").apply_templates(obj, {"angry": builtin_template("kumadori")})
+    preview = ops("adapters.preview")
     preview.add_camera_and_lights(scene, head)
     preview.configure_render(scene, "cycles", (200, 200), 8)
     scene.cycles.use_denoising = False
@@ -77,7 +77,7 @@ def cycles_iou() -> tuple[float, int, int]:
         for shown in (head, other):
             for obj in (head, other):
                 obj.hide_render = obj is not shown
-            channels = ops("templates").TemplateChannels(shown)
+            channels = ops("adapters.template_channels").TemplateChannels(shown)
             channels.set({"EA angry": 0.0})
             base = render("base")
             channels.set({"EA angry": 1.0})

@@ -74,7 +74,7 @@ def test_add_then_remove_leaves_the_material_exactly_as_it_was(ext, head, raise_
 
 
 def test_a_plain_colour_material_is_restored_too(ext, head):
-    tp = _ops(ext, "templates")
+    tp = _ops(ext, "adapters.template_graph")
     mat = head.data.materials[0]
     tree = mat.node_tree
     bsdf = next(n for n in tree.nodes if n.type == 'BSDF_PRINCIPLED')
@@ -105,7 +105,7 @@ def test_bad_user_template_is_a_clear_error(ext, head, tmp_path):
 
 
 def test_mesh_without_uvs_is_refused(ext, head):
-    tp = _ops(ext, "templates")
+    tp = _ops(ext, "adapters.template_graph")
     head.data.uv_layers.remove(head.data.uv_layers[0])
     with pytest.raises(AvatarError, match="no UV map"):
         tp.apply_templates(head, {"angry": builtin_template("kumadori")})
@@ -118,12 +118,12 @@ RES = 200
 def _render(ext, scene, path) -> np.ndarray:
     import cv2
 
-    _ops(ext, "preview").render_png(scene, str(path))
+    _ops(ext, "adapters.preview").render_png(scene, str(path))
     return cv2.imread(str(path))[:, :, ::-1].astype(np.float64)
 
 
 def _setup_render(ext, scene, target):
-    preview = _ops(ext, "preview")
+    preview = _ops(ext, "adapters.preview")
     preview.add_camera_and_lights(scene, target)
     preview.configure_render(scene, "cycles", (RES, RES), 8)
     scene.cycles.use_denoising = False
@@ -148,7 +148,7 @@ def _paint_and_skin(ext, obj, aligned, handles):
     from emotional_avatar.templates.align import AlignedTemplate
     from emotional_avatar.templates.uv import handle_uvs as huv
 
-    mesh = _ops(ext, "meshes").polymesh_from_mesh(obj.data)
+    mesh = _ops(ext, "adapters.meshes").polymesh_from_mesh(obj.data)
     verts = face_vertices(mesh, handles)
     uv = vertex_uvs(mesh, verts, huv(mesh, handles))
     ok = ~np.isnan(uv[:, 0])
@@ -161,11 +161,11 @@ def _paint_and_skin(ext, obj, aligned, handles):
 
 
 def test_renders_show_the_kumadori_in_its_place_and_leave_the_skin(ext, head, empty_scene, tmp_path):
-    tp = _ops(ext, "templates")
+    tp = _ops(ext, "adapters.template_graph")
     assert all(k.value == 0.0 for k in list(head.data.shape_keys.key_blocks)[1:]), "the avatar starts neutral"
     report = tp.apply_templates(head, {"angry": builtin_template("kumadori"), "sad": builtin_template("tears")})
     _setup_render(ext, empty_scene, head)
-    channels = tp.TemplateChannels(head)
+    channels = _ops(ext, "adapters.template_channels").TemplateChannels(head)
     renders = {}
     for weight in (0.0, 0.5, 1.0):
         channels.set({"EA angry": weight, "EA sad": 0.0})
@@ -193,12 +193,12 @@ def test_renders_show_the_kumadori_in_its_place_and_leave_the_skin(ext, head, em
 
 
 def test_a_second_differently_unwrapped_mesh_gets_the_same_paint(ext, head, empty_scene, tmp_path):
-    tp = _ops(ext, "templates")
+    tp = _ops(ext, "adapters.template_graph")
     other = head.copy()
     other.data = head.data.copy()
     other.data.materials[0] = head.data.materials[0].copy()
     empty_scene.collection.objects.link(other)
-    mesh = _ops(ext, "meshes").polymesh_from_mesh(other.data)
+    mesh = _ops(ext, "adapters.meshes").polymesh_from_mesh(other.data)
     layer = other.data.uv_layers.new(name="Cylinder")
     layer.data.foreach_set("uv", cylindrical_uvs(mesh.vertices, mesh.corner_verts, mesh.loop_starts,
                                                  mesh.loop_totals).astype(np.float32).ravel())
@@ -211,7 +211,7 @@ def test_a_second_differently_unwrapped_mesh_gets_the_same_paint(ext, head, empt
     for shown in (head, other):
         for obj in (head, other):
             obj.hide_render = obj is not shown
-        channels = tp.TemplateChannels(shown)
+        channels = _ops(ext, "adapters.template_channels").TemplateChannels(shown)
         channels.set({"EA angry": 0.0})
         base = _render(ext, empty_scene, tmp_path / "base.png")
         channels.set({"EA angry": 1.0})
@@ -228,7 +228,7 @@ def test_live_apply_and_bake_drive_the_template_factors(ext, head, empty_scene):
     from emotional_avatar.animation.defaults import expression_library
     from emotional_avatar.animation.driver import DriveFrame
 
-    rig_ops, drive, tp = _ops(ext, "rig"), _ops(ext, "drive"), _ops(ext, "templates")
+    rig_ops, drive, tp = _ops(ext, "adapters.rig_setup"), _ops(ext, "adapters.bake_writer"), _ops(ext, "adapters.template_graph")
     rig, basis, offsets, mesh, _ = rig_ops.compute_setup(head, expression_library(), default_handle_vertices())
     rig_ops.write_setup(head, rig, basis, offsets, mesh)
     tp.apply_templates(head, {"angry": builtin_template("kumadori"), "happy": builtin_template("blush")})
@@ -262,7 +262,7 @@ def test_live_apply_and_bake_drive_the_template_factors(ext, head, empty_scene):
 
 
 def test_templates_survive_save_and_reload(ext, head, empty_scene, tmp_path):
-    tp = _ops(ext, "templates")
+    tp = _ops(ext, "adapters.template_graph")
     mat_name = head.data.materials[0].name
     before = snapshot(head.data.materials[0])
     tp.apply_templates(head, {"surprised": builtin_template("eye rings")})
@@ -275,7 +275,7 @@ def test_templates_survive_save_and_reload(ext, head, empty_scene, tmp_path):
     pixels = np.empty(image.size[0] * image.size[1] * 4, np.float32)
     image.pixels.foreach_get(pixels)
     assert pixels[3::4].max() == 1.0                          # the paint came back from the .blend
-    channels = tp.TemplateChannels(head)
+    channels = _ops(ext, "adapters.template_channels").TemplateChannels(head)
     channels.set({"EA surprised": 0.4})
     assert bpy.data.materials[mat_name].node_tree.nodes["EA Templates"].inputs["Surprised"].default_value \
         == pytest.approx(0.4)
@@ -291,8 +291,8 @@ def test_a_mesh_without_set_up_gets_its_handles_by_render_detect_raycast(ext, em
     from emotional_avatar.templates import align_template
     from templatedata import reshaped_copy
 
-    meshes, materials, avatar = _ops(ext, "meshes"), _ops(ext, "materials"), _ops(ext, "avatar")
-    tp = _ops(ext, "templates")
+    meshes, materials, avatar = _ops(ext, "adapters.meshes"), _ops(ext, "materials"), _ops(ext, "avatar")
+    tp = _ops(ext, "adapters.template_graph")
     polymesh = reshaped_copy(load_default_avatar().head)
     obj = bpy.data.objects.new("Other Head", meshes.mesh_from_polymesh("Other Head", polymesh))
     obj.matrix_world = avatar.CORE_TO_BLENDER
