@@ -71,8 +71,8 @@ def avatar_renders(obj, indices, frame_start, engine, size, out: Path):
     import cv2
     from emotional_avatar.cli.blender_layer import import_blender_module
 
-    preview = import_blender_module("operators.preview")
-    eye_check = import_blender_module("operators.eye_check")
+    preview = import_blender_module("operators.adapters.preview")
+    eye_check = import_blender_module("operators.adapters.eye_check")
     scene = bpy.context.scene
     if scene.camera is None:
         preview.add_camera_and_lights(scene, obj)

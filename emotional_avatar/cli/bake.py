@@ -63,7 +63,7 @@ def drive_settings(args):
 
 def run(args) -> int:
     from ..landmarks.tracker import ONE_CROP
-    from .blender_layer import import_blender_module
+    from .blender_layer import blender_jobs
 
     if not args.video.exists():
         raise InvalidInputError(f"no such video: {args.video}")
@@ -78,7 +78,7 @@ def run(args) -> int:
     check_outputs({"--out": args.out, "--render-preview": args.render_preview},
                   inputs=(args.video, blend, args.calibration))
     with blender_console(args.verbose, args.log or default_log("bake")) as console:
-        jobs = import_blender_module("operators.jobs")
+        jobs = blender_jobs()
         jobs.run_bake(args.video, args.out, blend, args.object, args.calibration, settings, args.frame_start,
                       accessories=not args.no_accessories, templates=not args.no_templates,
                       preview=args.render_preview, log=console.line, progress=console.progress,

@@ -86,7 +86,7 @@ def test_live_mode_runs_through_the_real_timer_and_stops_clean(session):
 def test_live_mode_redraws_only_what_changed(session):
     """Per frame, only the viewport redraws; the sidebar and the Properties editor at the panel's rate.
 
-    Key values are written in bulk without notifiers (operators/drive.py KeyValues); the head's pose and
+    Key values are written in bulk without notifiers (operators/adapters/live_avatar.py KeyValues); the head's pose and
     the templates' mix go through drivers while live (operators/live_channels.py). What is left is the
     panel's own refresh (5 a second: the fps, latency and label properties) and the preview image.
     """
