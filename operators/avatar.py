@@ -13,6 +13,7 @@ from ..emotional_avatar.avatar import load_default_avatar
 from ..emotional_avatar.avatar.eyes import uv_sphere
 from .materials import make_eye_material, make_lip_material, make_mouth_material, make_skin_material
 from .meshes import add_shape_keys, mesh_from_polymesh
+from .mouth_parts import add_mouth_parts
 
 AVATAR_PROP = "emotional_avatar"           # JSON on the head object: what it is, for later set-up
 HEAD_NAME = "Avatar Head"
@@ -91,4 +92,5 @@ def add_default_avatar(collection: bpy.types.Collection) -> bpy.types.Object:
         eye.matrix_parent_inverse = Matrix.Identity(4)
         eye.location = centre
         collection.objects.link(eye)
+    add_mouth_parts(head, avatar)
     return head

@@ -76,16 +76,19 @@ def make_skin_material(name: str = "Avatar Skin", colours=SKIN_TONES,
 
 
 MOUTH_MATERIAL = "Avatar Mouth"
+MOUTH_COLOUR = (0.09, 0.025, 0.02, 1.0)
+MOUTH_VIEWPORT = (0.16, 0.05, 0.045, 1.0)
 
 
 def make_mouth_material(name: str = MOUTH_MATERIAL) -> bpy.types.Material:
-    """The inside of the mouth: dark, moist red-brown, so an open mouth reads as a cavity in any light."""
+    """The inside of the mouth: dark, moist red-brown, so an open mouth reads as a cavity in any light (not
+    black: a black hole behind the teeth reads as a void, not as a mouth)."""
     mat = new_node_material(name)
     bsdf = principled_node(mat.node_tree)
-    set_input(bsdf, ("Base Color",), (0.04, 0.01, 0.008, 1.0))
+    set_input(bsdf, ("Base Color",), MOUTH_COLOUR)
     set_input(bsdf, ("Roughness",), 0.35)
     set_input(bsdf, ("Specular IOR Level", "Specular"), 0.3)
-    mat.diffuse_color = (0.04, 0.01, 0.008, 1.0)          # Workbench / viewport colour
+    mat.diffuse_color = MOUTH_VIEWPORT                    # Workbench / viewport colour
     return mat
 
 
@@ -116,3 +119,34 @@ def make_eye_material(name: str = "Avatar Eye") -> bpy.types.Material:
     set_input(bsdf, ("Coat Weight", "Clearcoat"), 0.6)
     mat.diffuse_color = (0.9, 0.9, 0.9, 1.0)              # the sclera; the iris slot is darker (avatar.py)
     return mat
+
+
+def _plain_material(name: str, colour, roughness: float, specular: float, subsurface: float = 0.0,
+                    viewport=None) -> bpy.types.Material:
+    """A one-colour Principled material with the same colour in the solid viewport (unless ``viewport``)."""
+    mat = new_node_material(name)
+    bsdf = principled_node(mat.node_tree)
+    set_input(bsdf, ("Base Color",), (*colour, 1.0))
+    set_input(bsdf, ("Roughness",), roughness)
+    set_input(bsdf, ("Specular IOR Level", "Specular"), specular)
+    if subsurface:
+        set_input(bsdf, ("Subsurface Weight", "Subsurface"), subsurface)
+        set_input(bsdf, ("Subsurface Radius",), (1.0, 0.3, 0.2))
+        set_input(bsdf, ("Subsurface Scale",), 0.02)
+    mat.diffuse_color = (*(viewport or colour), 1.0)
+    return mat
+
+
+def make_teeth_material(name: str = "Avatar Teeth") -> bpy.types.Material:
+    """Enamel: off-white with a warm tint, a little glossy (pure white teeth look false and glow in renders)."""
+    return _plain_material(name, (0.62, 0.58, 0.50), 0.28, 0.5, subsurface=0.1, viewport=(0.86, 0.83, 0.76))
+
+
+def make_gum_material(name: str = "Avatar Gums") -> bpy.types.Material:
+    """Gums: moist pink-red."""
+    return _plain_material(name, (0.50, 0.13, 0.13), 0.35, 0.45, subsurface=0.2, viewport=(0.72, 0.33, 0.33))
+
+
+def make_tongue_material(name: str = "Avatar Tongue") -> bpy.types.Material:
+    """The tongue: a deeper pink-red than the gums, a little rougher."""
+    return _plain_material(name, (0.45, 0.10, 0.10), 0.45, 0.4, subsurface=0.2, viewport=(0.64, 0.26, 0.27))

@@ -1,5 +1,6 @@
 """The default avatar: the MakeHuman base mesh (CC0) cut to head and neck, with eyeballs and
-the 52 ARKit face units as sparse offsets, and which polygons are the inside of the mouth (``mouth.py``).
+the 52 ARKit face units as sparse offsets, which polygons are the inside of the mouth (``mouth.py``), and
+the teeth and tongue helpers' vertices, from which ``teeth.py`` makes the teeth, gums and tongue.
 
 ``build_default_avatar`` runs once at set-up (from the files ``assets.fetch`` extracted) and writes
 ``avatar/default_head.npz``; ``load_default_avatar`` reads and validates it at run time.
@@ -30,7 +31,10 @@ BODY_VERTEX_COUNT = 13380        # hm08: vertices 0..13379 are the skin, the res
 #: helper geometry (dropped) that marks where the mouth is
 MOUTH_HELPERS = ("helper-tongue", "helper-upper-teeth", "helper-lower-teeth")
 NECK_BASE_Y = 5.75               # under the neck joint (5.89), above the shoulders (|x| < 0.8 here)
-FORMAT_VERSION = 3        # 2: with the mouth's inside; 3: origin at the neck pivot
+FORMAT_VERSION = 4        # 2: with the mouth's inside; 3: origin at the neck pivot; 4: with the mouth helpers
+#: the npz's array of each helper's vertices, in the order ``teeth.mouth_parts`` takes them
+MOUTH_HELPER_ARRAYS = {"helper-upper-teeth": "upper_teeth_helper", "helper-lower-teeth": "lower_teeth_helper",
+                       "helper-tongue": "tongue_helper"}
 
 
 @dataclass
@@ -44,6 +48,7 @@ class DefaultAvatar:
     face_units: dict[str, tuple[np.ndarray, np.ndarray]]   # ARKit name -> (head vertex idx, offsets)
     mouth_polygons: np.ndarray          # (m,) polygons inside the mouth (the bag behind the lips)
     origin_in_base: np.ndarray          # (3,) the head's origin (its neck pivot) in base.obj coordinates
+    mouth_helpers: tuple[np.ndarray, np.ndarray, np.ndarray]   # (m, 3) upper teeth, lower teeth, tongue helpers
 
     def face_unit_dense(self, name: str) -> np.ndarray:
         """The face unit ``name`` as an (n, 3) displacement field on the head."""
@@ -110,6 +115,7 @@ def build_default_avatar(source_dir: Path | None = None, out_path: Path | None =
     eyes = [fit_sphere(base.vertices[_group_vertices(groups, g)]) for g in ("helper-l-eye", "helper-r-eye")]
     mouth_helpers = base.vertices[np.concatenate([_group_vertices(groups, g) for g in MOUTH_HELPERS])]
     mouth = np.flatnonzero(mouth_interior(head, mouth_helpers.min(axis=0) - origin, mouth_helpers.max(axis=0) - origin))
+    helpers = {key: base.vertices[_group_vertices(groups, g)] - origin for g, key in MOUTH_HELPER_ARRAYS.items()}
     new_of_base = np.full(base.n_vertices, -1, dtype=np.int64)
     new_of_base[base_index] = np.arange(len(base_index))
 
@@ -134,7 +140,7 @@ def build_default_avatar(source_dir: Path | None = None, out_path: Path | None =
         corner_verts=head.corner_verts, corner_uvs=head.corner_uvs, base_index=base_index,
         origin_in_base=origin, eye_centres=np.array([c for c, _ in eyes]) - origin, eye_radius=np.mean([r for _, r in eyes]),
         unit_names=np.array(names), unit_count=np.array(unit_count),
-        unit_vertex=np.concatenate(unit_vertex), unit_delta=np.concatenate(unit_delta), mouth_polygons=mouth)
+        unit_vertex=np.concatenate(unit_vertex), unit_delta=np.concatenate(unit_delta), mouth_polygons=mouth, **helpers)
     return out_path
 
 
@@ -163,4 +169,17 @@ def load_default_avatar(path: Path | None = None) -> DefaultAvatar:
     if origin.shape != (3,) or not np.isfinite(origin).all():
         raise InvalidInputError(f"default avatar {path}: its origin is not 3 finite numbers; run set-up again")
     return DefaultAvatar(head, data["base_index"], data["eye_centres"], float(data["eye_radius"]), units, mouth,
-                         origin.astype(np.float64))
+                         origin.astype(np.float64), _mouth_helpers(data, path))
+
+
+def _mouth_helpers(data: dict, path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The three helpers' vertices from the npz, each checked to be finite 3D points near the mouth."""
+    helpers = []
+    for key in MOUTH_HELPER_ARRAYS.values():
+        points = data.get(key)
+        if (points is None or points.ndim != 2 or points.shape[1] != 3 or len(points) < 8
+                or not np.isfinite(points).all() or np.abs(points).max() > 10.0):
+            raise InvalidInputError(f"default avatar {path}: its {key.replace('_', ' ')} is missing or damaged; "
+                                    "run set-up again")
+        helpers.append(points.astype(np.float64))
+    return tuple(helpers)

@@ -15,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..accessories.closest import vertex_normals
+from ..errors import InvalidInputError
+from ..handles.raycast import raycast
 from ..mesh import PolyMesh
 
 #: the mouth region: the teeth and tongue helpers' box, grown by this much (decimetres)
@@ -85,3 +87,67 @@ def lip_polygons(mesh: PolyMesh, mouth_polygons: np.ndarray, rings: int = LIP_RI
         lips |= ring
         reached[mesh.corner_verts[ring[corner_poly]]] = True
     return np.flatnonzero(lips)
+
+
+def opening_rim(mesh: PolyMesh, mouth_polygons: np.ndarray) -> np.ndarray:
+    """The mouth's opening (the inner lip line) as a loop of vertex indices ``(k,)``: the longest loop of
+    edges that only one of the mouth's inside polygons uses."""
+    corners, starts, totals = mesh.corner_verts, mesh.loop_starts, mesh.loop_totals
+    polygons = np.asarray(mouth_polygons, dtype=np.int64)
+    edges = []
+    for p in polygons:
+        ring = corners[starts[p]:starts[p] + totals[p]]
+        edges.append(np.stack([ring, np.roll(ring, -1)], axis=1))
+    edges = np.sort(np.concatenate(edges), axis=1) if len(edges) else np.zeros((0, 2), np.int64)
+    unique, counts = np.unique(edges, axis=0, return_counts=True)
+    neighbours: dict[int, list[int]] = {}
+    for a, b in unique[counts == 1]:
+        neighbours.setdefault(int(a), []).append(int(b))
+        neighbours.setdefault(int(b), []).append(int(a))
+    loops, seen = [], set()
+    for start in neighbours:
+        if start in seen:
+            continue
+        loop, current = [start], start
+        seen.add(start)
+        while True:
+            following = [v for v in neighbours[current] if v not in seen]
+            if not following:
+                break
+            current = following[0]
+            seen.add(current)
+            loop.append(current)
+        loops.append(loop)
+    if not loops:
+        raise InvalidInputError("the mouth's inside has no opening")
+    return np.array(max(loops, key=len), dtype=np.int64)
+
+
+def first_surface_inside_mouth(points: np.ndarray, direction: np.ndarray, vertices: np.ndarray,
+                               triangles: np.ndarray, inside: np.ndarray, rim: np.ndarray,
+                               lips: np.ndarray | None = None) -> np.ndarray:
+    """Whether the first surface a ray from each of ``points (n, 3)`` along ``direction (3,)`` (or ``(n, 3)``)
+    meets is the mouth's inside: a triangle flagged in ``inside (t,)`` (the bag behind the lips), the lid
+    over the opening ``rim`` (a fan from its centre) or, when ``lips (t,)`` flags the lips' triangles, the
+    lips' skin met from the air in front of it (a ray through the opening that meets a lip curled over it,
+    as a smile curls the upper lip; a point inside a lip meets its skin from behind and fails). A point in
+    the mouth, or in the flesh behind it, passes; one in front of the skin, in a lip or through a cheek
+    meets the outer skin (or nothing) first. ``vertices (v, 3)``, ``triangles (t, 3)``: the head as it is posed.
+    """
+    centre = vertices[rim].mean(axis=0)
+    lid = np.stack([rim, np.roll(rim, -1), np.full(len(rim), len(vertices))], axis=1)
+    all_vertices = np.vstack([vertices, centre])
+    all_triangles = np.vstack([triangles, lid])
+    counts_as_inside = np.concatenate([np.asarray(inside, dtype=bool), np.ones(len(lid), dtype=bool)])
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    directions = np.broadcast_to(np.asarray(direction, dtype=np.float64), points.shape)
+    hit, _, _ = raycast(points, directions, all_vertices, all_triangles)
+    found = np.maximum(hit, 0)
+    ok = (hit >= 0) & counts_as_inside[found]
+    if lips is not None:
+        lip = np.concatenate([np.asarray(lips, dtype=bool), np.zeros(len(lid), dtype=bool)])
+        corners = all_vertices[all_triangles[found]]
+        normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])    # outward: the winding
+        from_the_air = np.einsum("ij,ij->i", normal, directions) < 0
+        ok |= (hit >= 0) & lip[found] & from_the_air
+    return ok
