@@ -42,7 +42,7 @@ def avatar_with_accessories():
     from emotional_avatar.cli.blender_layer import import_blender_module
 
     accessories = import_blender_module("operators.adapters.accessories")
-    avatar_ops = import_blender_module("operators.avatar")
+    avatar_ops = import_blender_module("operators.adapters.avatar")
     rig_ops = import_blender_module("operators.adapters.rig_setup")
     bpy.ops.wm.read_factory_settings(use_empty=True)
     head = avatar_ops.add_default_avatar(bpy.context.scene.collection)

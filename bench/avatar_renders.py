@@ -5,7 +5,7 @@ Run with the project's bpy environment from the project root:
     .venv/blender45/bin/python bench/avatar_renders.py [--per-class 24] [--cycles-per-class 8] [--size 384]
         [--sheet docs/avatar_render_eval.png]
 
-The default avatar (``operators/avatar.py``) is driven by its ARKit face-unit shape keys with the same
+The default avatar (``operators/adapters/avatar.py``) is driven by its ARKit face-unit shape keys with the same
 recipes the animation uses (``emotional_avatar/animation/recipes.py: RECIPES``, every unit at its peak
 weight times one intensity drawn from 60-100%; neutral = all units 0). Every render has its own head pose
 (yaw +-20, pitch +-10, roll +-5 degrees, turned about the neck) and light: Workbench with one of six studio

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .avatar import add_default_avatar
+from .adapters.avatar import add_default_avatar
 from .base import AvatarOperator
 
 

@@ -19,7 +19,7 @@ from .adapters.preview import add_camera_and_lights, configure_render
 from .adapters.rig import RIG_PROP
 from .adapters.rig_setup import compute_setup, write_setup
 from .adapters.template_graph import apply_templates
-from .avatar import add_default_avatar
+from .adapters.avatar import add_default_avatar
 
 
 def _find_avatar(name: str | None) -> bpy.types.Object:

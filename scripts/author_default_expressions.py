@@ -24,7 +24,7 @@ def main() -> int:
     from emotional_avatar.cli.blender_layer import extension_package
 
     package = extension_package()
-    avatar_ops = importlib.import_module(f"{package}.operators.avatar")
+    avatar_ops = importlib.import_module(f"{package}.operators.adapters.avatar")
     handle_ops = importlib.import_module(f"{package}.operators.adapters.handles")
     bpy.ops.wm.read_factory_settings(use_empty=True)
     head = avatar_ops.add_default_avatar(bpy.context.scene.collection)

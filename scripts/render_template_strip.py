@@ -29,7 +29,7 @@ def main(argv) -> int:
     emotion = argv[0] if argv else "angry"
     out = Path(argv[1] if len(argv) > 1 else ROOT / "docs" / f"templates_{emotion}.png")
     package = register_extension().__name__
-    avatar = importlib.import_module(f"{package}.operators.avatar")
+    avatar = importlib.import_module(f"{package}.operators.adapters.avatar")
     preview = importlib.import_module(f"{package}.operators.adapters.preview")
     templates = importlib.import_module(f"{package}.operators.adapters.template_graph")
     channels_module = importlib.import_module(f"{package}.operators.adapters.template_channels")

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..accessories.binding import Binding, bind
-from ..accessories.closest import Surface
+from ..geometry.closest import Surface
 from ..errors import InvalidInputError
 from ..mesh import PolyMesh
 from .mouth import lip_polygons, opening_rim

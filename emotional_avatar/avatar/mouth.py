@@ -3,7 +3,7 @@
 MakeHuman's body continues past the lips into a short mouth bag (its teeth and tongue are helper geometry,
 dropped with the other helpers). Shaded as skin, an open mouth shows a bright, flat inside where a real
 one is dark; FaceMesh then places the inner lip points on that bright patch and reads a mouth opened by a
-surprise as nearly closed. The bag's polygons get a dark material of their own (``operators/avatar.py``).
+surprise as nearly closed. The bag's polygons get a dark material of their own (``operators/adapters/avatar.py``).
 
 Which polygons: inside the box around the teeth and tongue helpers, the skin whose normal points into an
 enclosed space, i.e. a ray along the normal meets the head again within ``MAX_DEPTH``; the face's outer

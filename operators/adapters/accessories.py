@@ -20,7 +20,7 @@ from ...emotional_avatar.deform.basis import one_blas_thread
 from ...emotional_avatar.errors import AvatarError
 from ...emotional_avatar.handles.layout import HANDLE_LANDMARKS
 from ...emotional_avatar.mesh import PolyMesh, read_obj
-from ..materials import new_node_material, principled_node, set_input
+from .materials import new_node_material, principled_node, set_input
 from .accessory_binding import BINDING_PROP, FIT_PROP, remember_follower
 from .meshes import mesh_from_polymesh, polymesh_from_mesh
 from .rig import known_handle_vertices

@@ -18,8 +18,8 @@ from mathutils import Matrix, Vector
 
 from ...emotional_avatar.errors import AvatarError
 from .accessories import add_default_accessories
-from ..avatar import add_default_avatar
-from ..materials import MOUTH_MATERIAL
+from .avatar import add_default_avatar
+from .materials import MOUTH_MATERIAL
 from .preview import add_camera_and_lights, configure_render, world_bounds
 from .rig import write_accessory_keys_for
 

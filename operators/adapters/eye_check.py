@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 from ...emotional_avatar.errors import AvatarError
-from ..materials import new_node_material
+from .materials import new_node_material
 
 IRIS_DEGREES = 24.5                 # the iris's edge from the front pole: the eye shader's limbal ring (materials.py)
 OPEN_IRIS = 0.02                    # of the eye's disc: an eye whose iris covers more is open

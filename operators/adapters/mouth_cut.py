@@ -20,7 +20,7 @@ import bpy
 from ...emotional_avatar.errors import AvatarError
 from ...emotional_avatar.handles import HANDLE_LANDMARKS
 from ...emotional_avatar.mesh.closed_mouth import handles_on_cut_mouth, is_closed_mouth, open_closed_mouth
-from ..materials import MOUTH_MATERIAL, make_mouth_material
+from .materials import MOUTH_MATERIAL, make_mouth_material
 from .meshes import polymesh_from_mesh
 
 MOUTH_CUT_PROP = "emotional_avatar_mouth_cut"     # JSON: what the cut added (set-up cuts a mouth once)

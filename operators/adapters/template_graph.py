@@ -17,7 +17,7 @@ import bpy
 from ...emotional_avatar.animation import EXPRESSIONS
 from ...emotional_avatar.errors import AvatarError
 from ...emotional_avatar.templates import align_template
-from ..materials import principled_node
+from .materials import principled_node
 from .handles import place_avatar_handles
 from .keyframes import BAKE_ACTION_SUFFIX
 from .meshes import polymesh_from_mesh

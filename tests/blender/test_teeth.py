@@ -48,7 +48,7 @@ def _evaluated(obj) -> np.ndarray:
 
 
 def _triangles(obj) -> np.ndarray:
-    from emotional_avatar_extension.operators.meshes import polymesh_from_mesh
+    from emotional_avatar_extension.operators.adapters.meshes import polymesh_from_mesh
 
     return polymesh_from_mesh(obj.data).triangulate()[0]
 
@@ -77,7 +77,8 @@ def _mouth(head):
 
 
 def test_the_default_avatar_has_teeth_gums_and_a_tongue_bound_as_rigid_accessories(head):
-    from emotional_avatar_extension.operators.accessories import accessories_of, follower_for, motion_of
+    from emotional_avatar_extension.operators.adapters.accessory_binding import accessories_of, follower_for
+    from emotional_avatar_extension.operators.adapters.accessories import motion_of
 
     parts = _parts(head)
     assert set(parts.values()) <= set(accessories_of(head))
@@ -96,7 +97,7 @@ def test_the_default_avatar_has_teeth_gums_and_a_tongue_bound_as_rigid_accessori
 
 
 def test_the_jaw_carries_the_lower_teeth_and_tongue_and_the_skull_the_upper_teeth(head):
-    from emotional_avatar_extension.operators.drive import LiveAvatar
+    from emotional_avatar_extension.operators.adapters.live_avatar import LiveAvatar
 
     parts = _parts(head)
     live = LiveAvatar(head)
@@ -125,7 +126,7 @@ def test_nothing_pokes_through_the_lips_cheeks_or_chin(head, names):
     """Each tooth, gum and tongue vertex sees the mouth's inside first along the face's front (+Z: the bag
     behind the lips, the opening, or a lip curled over the opening seen from the air in front of it), outwards
     to the side (towards the cheek) and away from the occlusal plane (towards the chin or the palate)."""
-    from emotional_avatar_extension.operators.drive import LiveAvatar
+    from emotional_avatar_extension.operators.adapters.live_avatar import LiveAvatar
 
     triangles, inside, lips, rim = _mouth(head)
     _pose(head, LiveAvatar(head), names)
@@ -164,7 +165,7 @@ def _seen_from_the_front(head, obj, blockers) -> np.ndarray:
 
 
 def test_a_grin_shows_the_upper_teeth_and_an_open_mouth_the_teeth_and_tongue(head):
-    from emotional_avatar_extension.operators.drive import LiveAvatar
+    from emotional_avatar_extension.operators.adapters.live_avatar import LiveAvatar
 
     parts = _parts(head)
     live = LiveAvatar(head)

@@ -173,8 +173,7 @@ def test_the_adapters_never_import_an_operator():
     """The lower floor (operators/adapters) reads and writes Blender data; operators sit above it."""
     graph = import_graph()
     floor = f"{TOP}.operators.adapters"
-    # materials.py and avatar.py are Blender-data helpers waiting to move into adapters/
-    allowed = {floor, f"{TOP}.operators.materials", f"{TOP}.operators.avatar", f"{TOP}.operators.meshes"}
+    allowed = {floor}
     wrong = {name: sorted(t for t in targets if t.startswith(f"{TOP}.operators") and not t.startswith(floor + ".")
                           and t not in allowed)
              for name, targets in graph.items() if name.startswith(floor)}

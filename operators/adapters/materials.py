@@ -17,7 +17,7 @@ def principled_node(tree) -> bpy.types.Node:
     """The material's Principled BSDF; a clear error when it has none."""
     bsdf = next((n for n in tree.nodes if n.type == 'BSDF_PRINCIPLED'), None)
     if bsdf is None:
-        from ..emotional_avatar.errors import AvatarError
+        from ...emotional_avatar.errors import AvatarError
 
         raise AvatarError("the material has no Principled BSDF")
     return bsdf

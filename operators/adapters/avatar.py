@@ -9,8 +9,8 @@ import bpy
 import numpy as np
 from mathutils import Matrix
 
-from ..emotional_avatar.avatar import load_default_avatar
-from ..emotional_avatar.avatar.eyes import uv_sphere
+from ...emotional_avatar.avatar import load_default_avatar
+from ...emotional_avatar.avatar.eyes import uv_sphere
 from .materials import make_eye_material, make_lip_material, make_mouth_material, make_skin_material
 from .meshes import add_shape_keys, mesh_from_polymesh
 from .mouth_parts import add_mouth_parts
@@ -39,7 +39,7 @@ def _give_the_mouth_its_material(mesh: bpy.types.Mesh, polygons) -> None:
 def _give_the_lips_their_material(mesh: bpy.types.Mesh, mouth_polygons) -> None:
     """The lips take the third slot: the skin shader in lip tones, and a lip colour in the solid viewport
     (where, with one skin colour, the mouth could only be told apart by its shading)."""
-    from ..emotional_avatar.avatar.mouth import lip_polygons
+    from ...emotional_avatar.avatar.mouth import lip_polygons
     from .meshes import polymesh_from_mesh
 
     mesh.materials.append(make_lip_material())
@@ -77,8 +77,8 @@ def _add_blink_keys(head: bpy.types.Object, avatar) -> None:
     Avatar Set-up leaves them as they are (they are not among the keys it owns); live mode and bakes set
     their values, 0..1, per frame. Accessories get their counterparts at set-up (eyelashes close with the lids).
     """
-    from ..emotional_avatar.animation.patterns import BLINK_KEYS
-    from ..emotional_avatar.avatar.lids import blink_offsets
+    from ...emotional_avatar.animation.patterns import BLINK_KEYS
+    from ...emotional_avatar.avatar.lids import blink_offsets
 
     add_shape_keys(head, {BLINK_KEYS[side]: blink_offsets(avatar, side) for side in ("left", "right")})
 
@@ -89,8 +89,8 @@ def _add_gaze_keys(eye: bpy.types.Object) -> None:
 
     The eyes share one mesh, so both eyes look the same way. The head turn's hook acts after the keys.
     """
-    from ..emotional_avatar.animation.patterns import GAZE_KEY_DEGREES, GAZE_KEYS
-    from ..emotional_avatar.avatar.eyes import gaze_offsets
+    from ...emotional_avatar.animation.patterns import GAZE_KEY_DEGREES, GAZE_KEYS
+    from ...emotional_avatar.avatar.eyes import gaze_offsets
 
     rest = np.empty(len(eye.data.vertices) * 3, dtype=np.float64)
     eye.data.vertices.foreach_get("co", rest)

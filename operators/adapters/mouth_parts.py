@@ -13,9 +13,9 @@ import numpy as np
 import bpy
 from mathutils import Matrix
 
-from ..emotional_avatar.avatar.jaw import jaw_skin, rigid_binding, skull_skin
-from ..emotional_avatar.avatar.teeth import mouth_parts
-from .accessories import BINDING_PROP
+from ...emotional_avatar.avatar.jaw import jaw_skin, rigid_binding, skull_skin
+from ...emotional_avatar.avatar.teeth import mouth_parts
+from .accessory_binding import BINDING_PROP
 from .materials import make_gum_material, make_teeth_material, make_tongue_material
 from .meshes import mesh_from_polymesh, polymesh_from_mesh
 
@@ -45,7 +45,7 @@ def mouth_part_objects(face: bpy.types.Object) -> list[bpy.types.Object]:
 def add_mouth_parts(head: bpy.types.Object, avatar) -> list[bpy.types.Object]:
     """Make the teeth, gums and tongue of the default avatar ``avatar`` and bind them to ``head`` (rigid)."""
     face_mesh = polymesh_from_mesh(head.data)
-    from ..emotional_avatar.avatar.mouth import opening_rim
+    from ...emotional_avatar.avatar.mouth import opening_rim
 
     opening = avatar.head.vertices[opening_rim(avatar.head, avatar.mouth_polygons)]
     parts = mouth_parts(*avatar.mouth_helpers, opening=opening)
