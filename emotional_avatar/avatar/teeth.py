@@ -56,7 +56,8 @@ OVERJET = 0.035                # the lower incisors' labial faces sit this far b
 LOWER_INSET = 0.025            # and the lower molars' buccal faces this far inside the upper ones'
 OVERBITE = 0.018               # and the upper incisors overlap the lower ones by this much vertically
 BITE_GAP = 0.004               # the molars' cusps stop this short of each other (no coincident faces)
-REST_CLEARANCE = 0.006         # at rest the incisal edges stay this far above / below the lips' slit
+UPPER_SHOW = 0.04              # the upper incisal edges reach this far under the lips' slit (raised to it if higher)
+LOWER_CLEARANCE = 0.006        # the lower ones stay this far under its lower edge
 SLIT_SHARE = 0.6               # the slit shows what is behind its middle part (the corners close over the rest)
 GUM_HEIGHT = 0.04              # from the gum margin to the ridge over the roots (upper, lower)
 LOWER_GUM_HEIGHT = 0.03
@@ -67,7 +68,8 @@ GUM_STATIONS = 6               # gum cross-sections per tooth
 TONGUE_RINGS, TONGUE_SEGMENTS = 18, 16
 TONGUE_CLEARANCE = 0.014       # between the tongue's sides and the lower teeth's lingual faces
 TONGUE_TIP_CLEARANCE = 0.02    # between its tip and the lower incisors
-TONGUE_DROP = 0.035            # its tip lies this far below the lower incisal edge (a mouth at rest)
+TONGUE_DROP = 0.04             # its top lies this far below the lower teeth's tips (a mouth at rest)
+TONGUE_RISE = 0.02             # and its back this much higher: a tongue at rest lies low, the cavity above it dark
 TONGUE_BACK = 0.5              # its root ends here: a rigid tongue reaching further back leaves the mouth as the jaw opens
 
 
@@ -362,7 +364,7 @@ def _tongue(lower: Arch, lower_teeth, helper: np.ndarray) -> tuple[np.ndarray, l
     tip_z = lower.back + lower.b - front_depth - TONGUE_TIP_CLEARANCE
     back_z = max(float(helper[:, 2].min()), TONGUE_BACK)
     tip_y = lower.tip_height(0.0) - TONGUE_DROP
-    back_y = lower.tip_height(lower.length) + 0.01
+    back_y = tip_y + TONGUE_RISE
     bottom = float(helper[:, 1].min())
     helper_half_width = float(np.abs(helper[:, 0]).max())
     u = np.linspace(0.0, 1.0, TONGUE_RINGS)[1:]                     # 0 is the tip (a single vertex)
@@ -373,7 +375,7 @@ def _tongue(lower: Arch, lower_teeth, helper: np.ndarray) -> tuple[np.ndarray, l
     rounding = np.sqrt(1.0 - (1.0 - np.minimum(u / 0.3, 1.0)) ** 2)   # a round tip over the front 30%
     width = width * rounding
     top = tip_y + (back_y - tip_y) * np.sqrt(u)
-    low = np.maximum(bottom, top - (0.07 + 0.25 * u))                  # thin at the tip, deep at the root
+    low = np.maximum(bottom, top - (0.07 + 0.1 * u))                   # thin at the tip, deeper at the root
     mid, half_height = 0.5 * (top + low), 0.5 * (top - low) * (0.5 + 0.5 * rounding)
     theta = np.linspace(0.0, 2 * np.pi, TONGUE_SEGMENTS, endpoint=False)
     across, up = _power(np.cos(theta), 2 / 2.6), _power(np.sin(theta), 2 / 2.6)
@@ -406,32 +408,29 @@ def _tip_heights(arch: Arch, teeth, front: float, back: float) -> np.ndarray:
     return arch.tip_height(0.5 * (starts + ends)) + np.where(np.isin(kinds, ("incisor", "canine")), front, back)
 
 
-def _clear_of_opening(tips: np.ndarray, arch: Arch, teeth, opening: np.ndarray, down: bool) -> np.ndarray:
-    """Tip heights ``(8,)`` moved together (the jaw's shape kept) so that the teeth behind the middle of the
-    opening's slit stay ``REST_CLEARANCE`` above its upper edge (upper teeth) or below its lower edge: closed lips
-    hide the teeth, as a face at rest keeps them a little apart behind its lips."""
+def _fit_to_opening(tips: np.ndarray, arch: Arch, teeth, opening: np.ndarray, down: bool) -> np.ndarray:
+    """Tip heights ``(8,)`` moved together (the jaw's shape kept) to the lips' slit: the upper incisal edges
+    ``UPPER_SHOW`` under its upper edge (a grin or an open mouth shows them), the lower ones
+    ``LOWER_CLEARANCE`` under its lower edge (behind the lower lip at rest). Only the teeth behind the
+    slit's middle count: its corners close over the rest."""
     starts, ends, _ = _places(arch, teeth)
     x = np.abs(arch.frame(0.5 * (starts + ends))[0][:, 0])
     rim_x, rim_y = np.abs(opening[:, 0]), opening[:, 1]
-    behind = x < SLIT_SHARE * rim_x.max()
-    if not behind.any():
-        return tips
-    shift = 0.0
-    for i in np.flatnonzero(behind):
+    wanted = []
+    for i in np.flatnonzero(x < SLIT_SHARE * rim_x.max()):
         near = np.abs(rim_x - x[i]) <= max(0.5 * (ends[i] - starts[i]), 0.02)
-        if not near.any():
-            continue
-        if down:
-            shift = max(shift, rim_y[near].max() + REST_CLEARANCE - tips[i])
-        else:
-            shift = max(shift, tips[i] - (rim_y[near].min() - REST_CLEARANCE))
-    return tips + shift if down else tips - shift
+        if near.any():
+            wanted.append(rim_y[near].max() - UPPER_SHOW - tips[i] if down else
+                          rim_y[near].min() - LOWER_CLEARANCE - tips[i])
+    if not wanted:
+        return tips
+    return tips + (max(0.0, max(wanted)) if down else min(0.0, min(wanted)))
 
 
 def mouth_parts(upper_helper: np.ndarray, lower_helper: np.ndarray, tongue_helper: np.ndarray,
                 opening: np.ndarray | None = None) -> MouthParts:
     """Teeth, gums and tongue for the mouth the three helpers ``(m, 3)`` mark (the head's frame); ``opening
-    (k, 3)``, the inner lip line's points (``mouth.opening_rim``), keeps the teeth out of sight at rest.
+    (k, 3)``, the inner lip line's points (``mouth.opening_rim``), sets the jaws' heights behind the lips.
 
     The helpers put both jaws' incisal edges at one place; a real bite has the lower arch inside the
     upper one (``OVERJET``, ``LOWER_INSET``) and the upper incisors over the lower ones (``OVERBITE``),
@@ -452,8 +451,8 @@ def mouth_parts(upper_helper: np.ndarray, lower_helper: np.ndarray, tongue_helpe
     lower_tips = _tip_heights(lower_arch, LOWER_TEETH, 0.5 * OVERBITE, 0.5 * BITE_GAP)
     if opening is not None:
         opening = _check_points(opening, "mouth's opening")
-        upper_tips = _clear_of_opening(upper_tips, upper_arch, UPPER_TEETH, opening, down=True)
-        lower_tips = _clear_of_opening(lower_tips, lower_arch, LOWER_TEETH, opening, down=False)
+        upper_tips = _fit_to_opening(upper_tips, upper_arch, UPPER_TEETH, opening, down=True)
+        lower_tips = _fit_to_opening(lower_tips, lower_arch, LOWER_TEETH, opening, down=False)
     upper = _jaw(upper_arch, UPPER_TEETH, True, upper_tips)
     lower = _jaw(lower_arch, LOWER_TEETH, False, lower_tips)
     tongue = _tongue(lower_arch, LOWER_TEETH, tongue_helper)

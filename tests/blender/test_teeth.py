@@ -71,6 +71,10 @@ def _mouth(head):
 
     avatar = load_default_avatar()
     triangles, polygon_of = avatar.head.triangulate()
+    # the head around the mouth only (a ray that would leave this box meets the outer skin, or nothing, either way)
+    v = avatar.head.vertices[triangles].mean(axis=1)
+    near = (np.abs(v[:, 0]) < 0.7) & (v[:, 1] > 0.2) & (v[:, 1] < 1.6) & (v[:, 2] > 0.1)
+    triangles, polygon_of = triangles[near], polygon_of[near]
     return (triangles, np.isin(polygon_of, avatar.mouth_polygons),
             np.isin(polygon_of, lip_polygons(avatar.head, avatar.mouth_polygons)),
             opening_rim(avatar.head, avatar.mouth_polygons))
@@ -107,8 +111,8 @@ def test_the_jaw_carries_the_lower_teeth_and_tongue_and_the_skull_the_upper_teet
     face_motion = np.linalg.norm(np.array([p.co for p in chin.points]) - np.array([v.co for v in head.data.vertices]),
                                  axis=1).max()
     assert moved["Upper Teeth"].max() < 1e-4
-    for name in ("Lower Teeth", "Tongue"):
-        assert moved[name].min() > 0.3 * face_motion, name          # the whole part goes down with the chin
+    for name in ("Lower Teeth", "Tongue"):          # they swing down about the jaw's hinge: the front most
+        assert moved[name].max() > 0.5 * face_motion and moved[name].mean() > 0.2 * face_motion, name
     _pose(head, live, ("EA surprised",))
     opened = np.linalg.norm(_evaluated(parts["Lower Teeth"]) - rest["Lower Teeth"], axis=1)
     assert opened.mean() > 0.02                                  # a surprise opens the jaw: the teeth go with it
@@ -133,7 +137,7 @@ def test_nothing_pokes_through_the_lips_cheeks_or_chin(head, names):
     for name, obj in _parts(head).items():
         points = _evaluated(obj)
         vertical = (0.0, 1.0, 0.0) if name == "Upper Teeth" else (0.0, -1.0, 0.0)
-        side = np.stack([np.sign(points[:, 0]), np.zeros(len(points)), np.zeros(len(points))], axis=1)
+        side = np.stack([np.where(points[:, 0] < 0, -1.0, 1.0), np.zeros(len(points)), np.zeros(len(points))], axis=1)
         for what, direction in (("front", (0.0, 0.0, 1.0)), ("side", side), ("vertical", vertical)):
             ok = first_surface_inside_mouth(points, direction, face, triangles, inside, rim,
                                             lips if what == "front" else None)
