@@ -23,7 +23,10 @@ def test_add_default_avatar_builds_head_eyes_and_shape_keys(ext, empty_scene):
     jaw = np.empty(len(co), dtype=np.float32)
     keys["jawOpen"].data.foreach_get("co", jaw)
     assert np.allclose(jaw.reshape(-1, 3) - co.reshape(-1, 3), avatar.face_unit_dense("jawOpen"), atol=1e-5)
-    eyes = [o for o in bpy.data.objects if o.parent is head]
+    children = [o for o in bpy.data.objects if o.parent is head]
+    eyes = [o for o in children if "Eye" in o.name]
+    assert sorted(o.name for o in children if o not in eyes) == [          # and the teeth and tongue
+        "Avatar Head Lower Teeth", "Avatar Head Tongue", "Avatar Head Upper Teeth"]
     assert sorted(o.name for o in eyes) == ["Avatar Eye.L", "Avatar Eye.R"]
     # Blender's frame: Z up, face towards -Y, real size (a head is ~25-30 cm tall)
     z = [(head.matrix_world @ v.co).z for v in head.data.vertices]

@@ -96,7 +96,7 @@ def test_the_default_avatar_has_teeth_gums_and_a_tongue_bound_as_rigid_accessori
     teeth = parts["Upper Teeth"].data.materials[0]
     assert min(teeth.diffuse_color[:3]) > 0.6 and teeth.diffuse_color[0] > teeth.diffuse_color[2]   # off-white
     mouth = next(m for m in head.data.materials if m.name.startswith("Avatar Mouth"))
-    assert 0.05 < max(mouth.diffuse_color[:3]) < 0.2            # dark, and not black
+    assert 0.06 < max(mouth.diffuse_color[:3]) < 0.2            # dark, and not black
 
 
 def test_the_jaw_carries_the_lower_teeth_and_tongue_and_the_skull_the_upper_teeth(head):
