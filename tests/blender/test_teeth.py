@@ -149,7 +149,7 @@ def test_nothing_pokes_through_the_lips_cheeks_or_chin(head, names):
 def _seen_from_the_front(head, obj, blockers) -> np.ndarray:
     """Which rays from a camera far in front of the face to the vertices of ``obj`` meet ``obj`` first (before
     the head or another part): how much of it is in sight."""
-    from emotional_avatar.handles.raycast import raycast
+    from emotional_avatar.geometry.rays import nearest_hits
 
     points = _evaluated(obj)
     camera = np.array([0.0, points[:, 1].mean(), 20.0])
@@ -163,7 +163,7 @@ def _seen_from_the_front(head, obj, blockers) -> np.ndarray:
         offset += len(v)
     directions = points - camera
     distance = np.linalg.norm(directions, axis=1)
-    hit, t, _ = raycast(np.broadcast_to(camera, points.shape), directions / distance[:, None],
+    hit, t, _ = nearest_hits(np.broadcast_to(camera, points.shape), directions / distance[:, None],
                         np.vstack(vertices), np.vstack(triangles))
     return (hit >= 0) & (np.concatenate(owner)[np.maximum(hit, 0)] == 0)
 
