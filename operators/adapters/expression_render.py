@@ -21,7 +21,7 @@ from .accessories import add_default_accessories
 from ..avatar import add_default_avatar
 from ..materials import MOUTH_MATERIAL
 from .preview import add_camera_and_lights, configure_render, world_bounds
-from .rig import write_accessory_keys_for
+from .rig_setup import write_accessory_keys_for
 
 # studio lights shipped with both Blender 4.5 and 5.x (Workbench's light variations)
 STUDIO_LIGHTS = ("Default", "basic.sl", "outdoor.sl", "paint.sl", "rim.sl", "studio.sl")
