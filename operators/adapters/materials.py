@@ -77,7 +77,8 @@ def make_skin_material(name: str = "Avatar Skin", colours=SKIN_TONES,
 
 MOUTH_MATERIAL = "Avatar Mouth"
 MOUTH_COLOUR = (0.09, 0.025, 0.02, 1.0)
-MOUTH_VIEWPORT = (0.10, 0.03, 0.027, 1.0)
+#: the solid view shades flat colours brighter than Cycles lights a cavity: a darker red-brown reads the same there
+MOUTH_VIEWPORT = (0.05, 0.015, 0.013, 1.0)
 
 
 def make_mouth_material(name: str = MOUTH_MATERIAL) -> bpy.types.Material:

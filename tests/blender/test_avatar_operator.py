@@ -76,6 +76,9 @@ def test_the_open_mouth_is_dark_inside(ext, empty_scene):
     studio = import_blender_module("operators.adapters.expression_render").ExpressionStudio("workbench", 256)
     try:
         studio.set_units({"jawOpen": 0.6})
+        for part in studio.head.children:          # the teeth and tongue fill the opening: measure the bag behind
+            if "Teeth" in part.name or "Tongue" in part.name:
+                part.hide_render = True
         dark = studio.render().mean(axis=2)
         mouth = next(m for m in studio.head.data.materials if m.name.startswith("Avatar Mouth"))
         mouth.diffuse_color = studio.skin_materials[0].diffuse_color       # as before: the skin's colour
@@ -85,6 +88,7 @@ def test_the_open_mouth_is_dark_inside(ext, empty_scene):
     inside = np.abs(dark - lit) > 10                                   # the mouth's inside, as the camera sees it
     assert inside.sum() > 100
     assert np.median(dark[inside]) < 0.5 * np.median(lit[inside])
+    assert np.median(dark[inside]) > 0.1 * np.median(lit[inside])      # dark, but a mouth, not a void
 
 
 def test_the_lips_read_in_the_solid_viewport(ext, empty_scene):
