@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..landmarks.eyes import EyeNeutral, EyeState, EyeTracker, eye_state, make_eye_neutral
+from ..landmarks.eyes import EyeNeutral, EyeState, EyeTracker, RunningEyeNeutral, eye_state, make_eye_neutral
 from ..landmarks.pose import head_rotation, to_euler_degrees, to_quaternion
 from ..landmarks.smoothing import OneEuroFilter
 from ..landmarks.tracker import CROP_SHIFTS, FaceTracker
@@ -83,8 +83,9 @@ class ExpressionAnalyzer:
         frame's cost; an expression outlasts a frame, and the label is filtered over several anyway. Stills
         always run it. A frame after a lost face runs it afresh.
     eyes : eye tracking (blink, gaze: ``landmarks.eyes.EyeTracker``); None = a new one, False = none.
-    eye_neutral : the user's eyes looking at the screen; None = the first ``neutral_frames`` faces of this
-        run (also with a calibration's neutral: the eyes' neutral is not part of a calibration).
+    eye_neutral : the user's eyes looking at the screen; None = learnt as the run goes
+        (``landmarks.eyes.RunningEyeNeutral``; photos: the first one), also with a calibration's neutral: the
+        eyes' neutral is not part of a calibration.
     """
 
     def __init__(self, tracker: FaceTracker | None = None, classifier=None, neutral: Neutral | None = None,
@@ -116,7 +117,7 @@ class ExpressionAnalyzer:
         self._neutral_samples: list[np.ndarray] = []
         self.eyes = EyeTracker() if eyes is None or eyes is True else (eyes or None)
         self.eye_neutral = eye_neutral
-        self._eye_samples: list[np.ndarray] = []
+        self._running_eyes = RunningEyeNeutral()          # the eyes' neutral when none is given
 
     @property
     def mode(self) -> str:
@@ -185,12 +186,12 @@ class ExpressionAnalyzer:
             if landmarks is None:
                 return None
         reading, fresh = self.eyes.update(rgb, landmarks)
-        if self.eye_neutral is None:
-            self._eye_samples.append(reading)
-            if len(self._eye_samples) < self.neutral_frames:
-                return None
-            self.eye_neutral = make_eye_neutral(np.array(self._eye_samples))
-        return eye_state(reading, self.eye_neutral, fresh)
+        if self.eye_neutral is not None:
+            return eye_state(reading, self.eye_neutral, fresh)
+        if self.stills:                  # photos are not a run: each against the first (as the landmarks)
+            self.eye_neutral = make_eye_neutral(reading)
+            return eye_state(reading, self.eye_neutral, fresh)
+        return eye_state(reading, self._running_eyes.update(reading, fresh), fresh)
 
     def _network(self, rgb: np.ndarray, landmarks: np.ndarray) -> np.ndarray:
         """The network's (7,) reading of this face: fresh, or the last one while it is younger than

@@ -31,6 +31,7 @@ pitch > 0 when it moves up (towards the image's -y, in the frame of the eye line
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -115,6 +116,45 @@ def make_eye_neutral(readings: np.ndarray) -> EyeNeutral:
     """The neutral from one reading (2, 3) or several (n, 2, 3) (their median: a blink among them does not count)."""
     readings = np.asarray(readings, dtype=np.float64)
     return EyeNeutral(np.median(readings, axis=0) if readings.ndim == 3 else readings.copy())
+
+
+#: the running neutral remembers the readings of this many network runs (the network runs on ~20% of the frames
+#: of a moving face: some 15 s at 30 fps), so the straight-ahead gaze is the recent typical one: the avatar shows
+#: where the eyes move, not a long-held offset (the crying woman looks down for 10 s, then laughs at the camera)
+NEUTRAL_MEMORY = 90
+#: the eyes' open level is this quantile of the openness seen: blinks, squints and shut eyes are the exceptions
+OPEN_QUANTILE = 0.9
+#: ... and at least this (of the eye's width; people's open eyes measure 0.25-0.35 on the sample videos): a run
+#: that starts with the eyes shut does not take shut for open
+MIN_OPEN = 0.15
+
+
+class RunningEyeNeutral:
+    """The user's eyes' neutral learnt as the run goes, for when no neutral was given.
+
+    A first frame is a poor neutral for the eyes: a crying woman's first frames are shut eyes looking down, so
+    every later open eye read as wide and every gaze as up (the avatar rolled its eyes as she laughed). An
+    absolute gaze (no neutral) is no better: at the camera, people's eyes read 15-35 degrees up (the corners
+    sit below the iris's centre), differently from photo to video. Instead the open level is an upper quantile of the
+    openness seen lately (floored by ``MIN_OPEN``), and the straight-ahead gaze the median gaze of the open
+    eyes seen lately (a user mostly looks at the screen). Updated on fresh readings only.
+    """
+
+    def __init__(self, memory: int = NEUTRAL_MEMORY):
+        self._readings: deque[np.ndarray] = deque(maxlen=memory)
+        self.neutral: EyeNeutral | None = None
+
+    def update(self, reading: np.ndarray, fresh: bool = True) -> EyeNeutral:
+        if fresh or self.neutral is None:
+            self._readings.append(np.asarray(reading, dtype=np.float64))
+            readings = np.array(self._readings)                              # (n, 2, 3)
+            openness = np.maximum(np.quantile(readings[:, :, OPENNESS], OPEN_QUANTILE, axis=0), MIN_OPEN)
+            gaze = np.empty((2, 2))
+            for eye in range(2):
+                open_eye = readings[readings[:, eye, OPENNESS] >= 0.5 * openness[eye], eye, YAW:]
+                gaze[eye] = np.median(open_eye if len(open_eye) else readings[:, eye, YAW:], axis=0)
+            self.neutral = EyeNeutral(np.column_stack([openness, gaze]))
+        return self.neutral
 
 
 @dataclass(frozen=True)
