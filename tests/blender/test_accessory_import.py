@@ -73,9 +73,11 @@ def test_import_places_a_makehuman_asset_exactly_on_the_default_avatar(ext, empt
 def test_import_refuses_a_missing_file_and_leaves_the_scene(ext, empty_scene):
     head = _default_head()
     before = len(bpy.data.objects)
+    bound = {c.name for c in head.children if "emotional_avatar_binding" in c}      # the teeth and tongue
     with pytest.raises(RuntimeError, match="no .mhclo file"):              # bpy.ops raises on an ERROR report
         bpy.ops.avatar.import_makehuman_asset('EXEC_DEFAULT', filepath="/nonexistent/x.mhclo")
-    assert len(bpy.data.objects) == before and not any("emotional_avatar_binding" in c for c in head.children)
+    assert len(bpy.data.objects) == before
+    assert {c.name for c in head.children if "emotional_avatar_binding" in c} == bound
 
 
 def test_register_selected_brings_rough_eyebrows_onto_their_place(ext, empty_scene):
