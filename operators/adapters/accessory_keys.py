@@ -61,12 +61,16 @@ class LiveAccessory:
 
         self.values = KeyValues(keys, self.keys)
 
+    def motion(self, handles: np.ndarray) -> np.ndarray:
+        """The accessory's vertex motion (n_acc, 3) for a handle motion (100, 3): its contact points' rigid fit
+        for a rigid prop, the composed linear map otherwise (live frames and baked mirror modes alike)."""
+        if self.rigid is not None:
+            return self.rigid.pose(self.composed @ handles)
+        return self.composed @ handles
+
     def apply(self, values: dict, live_handles, live_key: str) -> None:
         self.values.write(values)
-        if live_handles is not None and self.rigid is not None:
-            np.add(self.rest, self.rigid.pose(self.composed @ live_handles), out=self._live)
-            self.keys[live_key].points.foreach_set("co", self._live.ravel())
-        elif live_handles is not None:
-            np.add(self.rest, self.composed @ live_handles, out=self._live)
+        if live_handles is not None:
+            np.add(self.rest, self.motion(live_handles), out=self._live)
             self.keys[live_key].points.foreach_set("co", self._live.ravel())
         self.obj.data.update_tag()

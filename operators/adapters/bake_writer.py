@@ -134,7 +134,7 @@ def _write_bake(obj, avatar: LiveAvatar, frame_start: int, times, values, live, 
     channels = {name: np.array([v[name] for v in values]) for name in names}
     channels[LIVE_KEY] = np.zeros(len(frames))        # baked mirror motion lives in the "EA mirror" keys
     targets = [(obj, avatar.rest, lambda mode: avatar.basis.apply(mode))]
-    targets += [(a.obj, a.rest, lambda mode, a=a: a.composed @ mode) for a in avatar.accessories]
+    targets += [(a.obj, a.rest, a.motion) for a in avatar.accessories]
     if mix > 0:
         modes, coefficients = _mirror_modes(live)
         for k, mode in enumerate(modes):
