@@ -38,19 +38,21 @@ def _blender(name: str):
 @contextmanager
 def recording_placement(record: list):
     """Keep the HandlePlacement that Avatar Set-up computes (it reports only its vertices): rays missed."""
-    handles = _blender("operators.adapters.handles")
-    original = handles.place_avatar_handles
+    users = [_blender(name) for name in ("operators.setup", "operators.adapters.rig_setup")]   # its callers
+    original = _blender("operators.adapters.handles").place_avatar_handles
 
     def place(obj):
         placement = original(obj)
         record.append(placement)
         return placement
 
-    handles.place_avatar_handles = place
+    for module in users:
+        module.place_avatar_handles = place
     try:
         yield record
     finally:
-        handles.place_avatar_handles = original
+        for module in users:
+            module.place_avatar_handles = original
 
 
 @dataclass
