@@ -74,6 +74,8 @@ def test_accessories_stay_on_the_skin_in_every_frame(baked):
     rest_surface = Surface(rest_face, tris)
     worst = {}
     for accessory in accessories_of(head):
+        if getattr(follower_for(accessory), "motion", "deform") == "rigid":
+            continue                        # the teeth and tongue keep their shape on the jaw (test_teeth.py)
         rest = polymesh_from_mesh(accessory.data).vertices
         contact = follower_for(accessory).binding.accessory_vertices      # the LD points, on the skin
         for frame in range(scene.frame_start, scene.frame_end + 1, 3):       # every 3rd of 472 frames

@@ -11,12 +11,14 @@ def test_caches_are_keyed_by_data_bounded_and_cleared_on_load(ext, empty_scene, 
     assert bpy.ops.avatar.add_default_accessories(beard=False, moustache=False, topknot=False) == {'FINISHED'}
     head = bpy.data.objects["Avatar Head"]
     brows = next(o for o in head.children if "Eyebrows" in o.name)
-    assert len(rig._basis_cache) == 1 and len(accessories._follower_cache) == 1
+    bound = len(accessories.accessories_of(head))          # the eyebrows, and the teeth and tongue made with the head
+    assert bound == 4
+    assert len(rig._basis_cache) == 1 and len(accessories._follower_cache) == bound
     _, basis = rig.basis_for(head)
     follower = accessories.follower_for(brows)
     head.data.name, brows.data.name = "renamed head", "renamed brows"       # the same data: the same entries
     assert rig.basis_for(head)[1] is basis and accessories.follower_for(brows) is follower
-    assert len(rig._basis_cache) == 1 and len(accessories._follower_cache) == 1
+    assert len(rig._basis_cache) == 1 and len(accessories._follower_cache) == bound
 
     path = tmp_path / "cached.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(path))

@@ -60,4 +60,4 @@ def test_demo_blend_reloads_with_the_avatar(tmp_path):
                               capture_output=True, text=True, timeout=300)
     assert reopened.returncode == 0, reopened.stderr[-2000:]
     count, keys, rigged, named, beards = reopened.stdout.split()[-5:]
-    assert int(count) > 3000 and int(keys) == 60 and rigged == "True" and named == "True" and beards == "1"   # its topknot
+    assert int(count) > 3000 and int(keys) == 62 and rigged == "True" and named == "True" and beards == "1"   # 62: 52 face units, 6 EA keys, EA live, EA blink L/R, the basis; its topknot

@@ -19,7 +19,9 @@ def test_add_default_accessories_makes_eyebrows_that_move_with_the_brow_keys(ext
     head = bpy.context.active_object
     assert bpy.ops.avatar.add_default_accessories(beard=False, moustache=False, topknot=False) == {'FINISHED'}
     brows = bpy.data.objects["Avatar Head Eyebrows"]
-    assert accessories_of(head) == [brows] and brows.parent is head
+    mouth = [c for c in head.children if "Teeth" in c.name or "Tongue" in c.name]     # made with the head
+    assert sorted(accessories_of(head), key=lambda o: o.name) == sorted([brows, *mouth], key=lambda o: o.name)
+    assert len(mouth) == 3 and brows.parent is head
     assert max(brows.active_material.diffuse_color[:3]) < 0.1                # dark, in Workbench too
 
     face_keys, keys = head.data.shape_keys.key_blocks, brows.data.shape_keys.key_blocks
