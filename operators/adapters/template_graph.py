@@ -144,6 +144,16 @@ def _skin_material(obj: bpy.types.Object) -> bpy.types.Material:
     raise AvatarError(f"'{obj.name}' has no node material with a Principled BSDF")
 
 
+def _insert_before(tree, node, source, group_input: str, group_output: str, target) -> None:
+    """Put the group ``node`` between the BSDF socket ``target`` and what fed it: ``source`` (node name,
+    socket identifier) is linked into the group's ``group_input``, or the socket's own value copied there."""
+    if source:
+        tree.links.new(_socket(tree.nodes[source[0]], source[1], outputs=True), node.inputs[group_input])
+    else:
+        node.inputs[group_input].default_value = target.default_value
+    tree.links.new(node.outputs[group_output], target)
+
+
 def insert_group(mat: bpy.types.Material, group: bpy.types.NodeTree, images, choices: dict,
                  roughness: bool) -> bpy.types.Node:
     """Put ``group`` between the Base Color (and Roughness) sources and the BSDF; record what it replaced."""
@@ -158,19 +168,9 @@ def insert_group(mat: bpy.types.Material, group: bpy.types.NodeTree, images, cho
     node.name = node.label = NODE_NAME
     node.location = (bsdf.location.x - 260, bsdf.location.y + 40)
     node.width = 200
-    if record["base_color_from"]:
-        src = tree.nodes[record["base_color_from"][0]]
-        tree.links.new(_socket(src, record["base_color_from"][1], outputs=True), node.inputs["Skin"])
-    else:
-        node.inputs["Skin"].default_value = base.default_value
-    tree.links.new(node.outputs["Color"], base)
+    _insert_before(tree, node, record["base_color_from"], "Skin", "Color", base)
     if roughness:
-        if record["roughness_from"]:
-            src = tree.nodes[record["roughness_from"][0]]
-            tree.links.new(_socket(src, record["roughness_from"][1], outputs=True), node.inputs["Roughness"])
-        else:
-            node.inputs["Roughness"].default_value = rough.default_value
-        tree.links.new(node.outputs["Roughness"], rough)
+        _insert_before(tree, node, record["roughness_from"], "Roughness", "Roughness", rough)
     record["node"] = node.name
     mat[PROP] = json.dumps(record)
     return node

@@ -6,6 +6,7 @@ import bpy
 
 from emotional_avatar.animation.driver import DriveFrame, DriveSettings
 from emotional_avatar.animation.rig import AvatarRig
+from meshdata import evaluated_vertices
 
 YAW = np.radians(30.0)
 QUAT = np.array([np.cos(YAW / 2), 0.0, np.sin(YAW / 2), 0.0])     # about the avatar's up (+Y of its mesh)
@@ -35,13 +36,6 @@ def _rest(obj) -> np.ndarray:
     obj.data.vertices.foreach_get("co", co)
     return co.reshape(-1, 3).astype(np.float64)
 
-
-def _evaluated(obj) -> np.ndarray:
-    bpy.context.view_layer.update()
-    mesh = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
-    co = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
-    mesh.vertices.foreach_get("co", co)
-    return co.reshape(-1, 3).astype(np.float64)
 
 
 def _rotated(points, pivot) -> np.ndarray:
@@ -81,7 +75,7 @@ def test_a_30_degree_yaw_bends_the_neck_and_turns_the_head(rigged):
     rig = AvatarRig.from_json(head["emotional_avatar_rig"])
     rest = _rest(head)
     _turned(head)
-    turned = _evaluated(head)
+    turned = evaluated_vertices(head)
     head.data.calc_loop_triangles()
     triangles = np.array([list(t.vertices) for t in head.data.loop_triangles])
     rim = boundary_vertices(polymesh_from_mesh(head.data))
@@ -100,7 +94,7 @@ def test_a_30_degree_yaw_bends_the_neck_and_turns_the_head(rigged):
     assert neck.sum() > 50 and (np.einsum("ij,ij->i", before, after) > 0).all()
     eye = bpy.data.objects["Avatar Eye.L"]                                   # the eyes turn with the head:
     local = np.array(eye.matrix_parent_inverse @ eye.matrix_basis)          # their vertices in the face's frame
-    in_face = _evaluated(eye) @ local[:3, :3].T + local[:3, 3]
+    in_face = evaluated_vertices(eye) @ local[:3, :3].T + local[:3, 3]
     expected = _rotated(_rest(eye) @ local[:3, :3].T + local[:3, 3], rig.pivot)
     assert np.abs(in_face - expected).max() < 1e-4
 
@@ -116,7 +110,7 @@ def test_a_beard_on_the_neck_bends_with_it(rigged):
     assert 0.0 < weights.min() < 0.9 and weights.max() > 0.95                # it bends: not one rigid piece
     rest_face, rest_beard = _rest(head), _rest(beard)
     _turned(head)
-    face, turned = _evaluated(head), _evaluated(beard)
+    face, turned = evaluated_vertices(head), evaluated_vertices(beard)
     ld = binding.accessory_vertices
     skin_motion = binding.targets(face) - binding.targets(rest_face)         # where the skin under each LD point went
     beard_motion = turned[ld] - rest_beard[ld]

@@ -61,7 +61,8 @@ def test_accessories_carry_exact_counterparts_of_the_face_keys(rigged):
 
     head = _open(rigged[0])
     accessories = accessories_of(head)
-    assert sorted(a.name for a in accessories) == ["Avatar Head Beard", "Avatar Head Eyebrows", "Avatar Head Topknot"]
+    assert sorted(a.name for a in accessories) == ["Avatar Head Beard", "Avatar Head Eyebrows", "Avatar Head Lower Teeth",
+                                                   "Avatar Head Tongue", "Avatar Head Topknot", "Avatar Head Upper Teeth"]
     face_keys = head.data.shape_keys.key_blocks
     for accessory in accessories:
         keys = accessory.data.shape_keys.key_blocks

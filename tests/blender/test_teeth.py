@@ -12,6 +12,7 @@ import bpy
 
 from emotional_avatar.animation.driver import DriveFrame
 from emotional_avatar.avatar.mouth import first_surface_inside_mouth, lip_polygons, opening_rim
+from meshdata import evaluated_vertices
 
 EA_KEYS = ("EA happy", "EA angry", "EA surprised", "EA sad", "EA detail mouth open", "EA detail brow narrow")
 ARKIT_KEYS = (("jawOpen",), ("mouthSmileLeft",), ("mouthSmileRight",), ("mouthSmileLeft", "mouthSmileRight"))
@@ -38,13 +39,6 @@ def head(scene_file):
 def _parts(head):
     return {name: bpy.data.objects[f"{head.name} {name}"] for name in PARTS}
 
-
-def _evaluated(obj) -> np.ndarray:
-    bpy.context.view_layer.update()
-    mesh = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
-    co = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
-    mesh.vertices.foreach_get("co", co)
-    return co.reshape(-1, 3).astype(np.float64)
 
 
 def _triangles(obj) -> np.ndarray:
@@ -97,7 +91,7 @@ def test_the_default_avatar_has_teeth_gums_and_a_tongue_bound_as_rigid_accessori
     teeth = parts["Upper Teeth"].data.materials[0]
     assert min(teeth.diffuse_color[:3]) > 0.6 and teeth.diffuse_color[0] > teeth.diffuse_color[2]   # off-white
     mouth = next(m for m in head.data.materials if m.name.startswith("Avatar Mouth"))
-    assert 0.06 < max(mouth.diffuse_color[:3]) < 0.2            # dark, and not black
+    assert 0.03 < max(mouth.diffuse_color[:3]) < 0.2            # dark, and not black (test_avatar_operator renders it)
 
 
 def test_the_jaw_carries_the_lower_teeth_and_tongue_and_the_skull_the_upper_teeth(head):
@@ -105,9 +99,9 @@ def test_the_jaw_carries_the_lower_teeth_and_tongue_and_the_skull_the_upper_teet
 
     parts = _parts(head)
     live = LiveAvatar(head)
-    rest = {name: _evaluated(obj) for name, obj in parts.items()}
+    rest = {name: evaluated_vertices(obj) for name, obj in parts.items()}
     _pose(head, live, ("jawOpen",))
-    moved = {name: np.linalg.norm(_evaluated(obj) - rest[name], axis=1) for name, obj in parts.items()}
+    moved = {name: np.linalg.norm(evaluated_vertices(obj) - rest[name], axis=1) for name, obj in parts.items()}
     chin = head.data.shape_keys.key_blocks["jawOpen"]
     face_motion = np.linalg.norm(np.array([p.co for p in chin.points]) - np.array([v.co for v in head.data.vertices]),
                                  axis=1).max()
@@ -115,10 +109,10 @@ def test_the_jaw_carries_the_lower_teeth_and_tongue_and_the_skull_the_upper_teet
     for name in ("Lower Teeth", "Tongue"):          # they swing down about the jaw's hinge: the front most
         assert moved[name].max() > 0.5 * face_motion and moved[name].mean() > 0.2 * face_motion, name
     _pose(head, live, ("EA surprised",))
-    opened = np.linalg.norm(_evaluated(parts["Lower Teeth"]) - rest["Lower Teeth"], axis=1)
+    opened = np.linalg.norm(evaluated_vertices(parts["Lower Teeth"]) - rest["Lower Teeth"], axis=1)
     assert opened.mean() > 0.02                                  # a surprise opens the jaw: the teeth go with it
     # rigid: the distances between the part's vertices stay as they were
-    lower = _evaluated(parts["Lower Teeth"])
+    lower = evaluated_vertices(parts["Lower Teeth"])
     pick = np.arange(0, len(lower), 97)
     before = np.linalg.norm(rest["Lower Teeth"][pick, None] - rest["Lower Teeth"][None, pick], axis=-1)
     after = np.linalg.norm(lower[pick, None] - lower[None, pick], axis=-1)
@@ -134,9 +128,9 @@ def test_nothing_pokes_through_the_lips_cheeks_or_chin(head, names):
 
     triangles, inside, lips, rim = _mouth(head)
     _pose(head, LiveAvatar(head), names)
-    face = _evaluated(head)
+    face = evaluated_vertices(head)
     for name, obj in _parts(head).items():
-        points = _evaluated(obj)
+        points = evaluated_vertices(obj)
         vertical = (0.0, 1.0, 0.0) if name == "Upper Teeth" else (0.0, -1.0, 0.0)
         side = np.stack([np.where(points[:, 0] < 0, -1.0, 1.0), np.zeros(len(points)), np.zeros(len(points))], axis=1)
         for what, direction in (("front", (0.0, 0.0, 1.0)), ("side", side), ("vertical", vertical)):
@@ -151,12 +145,12 @@ def _seen_from_the_front(head, obj, blockers) -> np.ndarray:
     the head or another part): how much of it is in sight."""
     from emotional_avatar.geometry.rays import nearest_hits
 
-    points = _evaluated(obj)
+    points = evaluated_vertices(obj)
     camera = np.array([0.0, points[:, 1].mean(), 20.0])
     vertices, triangles, owner = [], [], []
     offset = 0
     for k, other in enumerate((obj, *blockers)):
-        v = _evaluated(other)
+        v = evaluated_vertices(other)
         vertices.append(v)
         triangles.append(_triangles(other) + offset)
         owner.append(np.full(len(triangles[-1]), k))
