@@ -30,7 +30,7 @@ def raise_errors(ext, monkeypatch):
 
 @pytest.fixture
 def head(ext, empty_scene):
-    return _ops(ext, "avatar").add_default_avatar(empty_scene.collection)
+    return _ops(ext, "adapters.avatar").add_default_avatar(empty_scene.collection)
 
 
 def _value(v):
@@ -291,7 +291,7 @@ def test_a_mesh_without_set_up_gets_its_handles_by_render_detect_raycast(ext, em
     from emotional_avatar.templates import align_template
     from templatedata import reshaped_copy
 
-    meshes, materials, avatar = _ops(ext, "adapters.meshes"), _ops(ext, "materials"), _ops(ext, "avatar")
+    meshes, materials, avatar = _ops(ext, "adapters.meshes"), _ops(ext, "adapters.materials"), _ops(ext, "adapters.avatar")
     tp = _ops(ext, "adapters.template_graph")
     polymesh = reshaped_copy(load_default_avatar().head)
     obj = bpy.data.objects.new("Other Head", meshes.mesh_from_polymesh("Other Head", polymesh))
